@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(crane_automation VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(CRANE_WERROR "Treat warnings as errors" ON)
+option(CRANE_BUILD_TESTS "Build unit and integration tests" ON)
+option(CRANE_BUILD_BENCH "Build benchmarks" ON)
+option(CRANE_BUILD_DDS "Build the DDS services (needs Fast DDS and fastddsgen)" ON)
+
+add_compile_options(-Wall -Wextra)
+if(CRANE_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_subdirectory(common)
+if(CRANE_BUILD_DDS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/idl/CMakeLists.txt)
+  add_subdirectory(idl)
+endif()
+add_subdirectory(services)
+
+if(CRANE_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

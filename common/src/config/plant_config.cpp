@@ -1,0 +1,264 @@
+#include "crane/config/plant_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <set>
+#include <sstream>
+
+namespace crane::config {
+namespace {
+
+/// Thrown inside the loader only; parse_plant_config turns it into an Error.
+struct ConfigError {
+  std::string text;
+};
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+/// A YAML mapping whose keys are consumed one by one; whatever is left is an unknown key.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string path, const std::string& source)
+      : node_(node), path_(std::move(path)), source_(source) {
+    if (node_ && !node_.IsMap()) fail(node_, path_, "must be a mapping of keys to values");
+  }
+
+  bool has(const char* key) const { return node_ && node_[key]; }
+
+  /// A finite number within [lo, hi] (bounds inclusive unless `open_lo`).
+  void number(const char* key, double& out, double lo, double hi, bool open_lo = false) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    double v = 0.0;
+    try {
+      if (!value.IsScalar()) throw YAML::BadConversion(value.Mark());
+      v = value.as<double>();
+    } catch (const YAML::BadConversion&) {
+      fail(value, name(key), "expected a number, got '" + scalar_text(value) + "'");
+    }
+    if (!std::isfinite(v)) fail(value, name(key), "must be a finite number, got " + fmt(v));
+    if (open_lo ? !(v > lo) : !(v >= lo)) {
+      fail(value, name(key), std::string("must be ") + (open_lo ? "> " : "≥ ") + fmt(lo) + ", got " + fmt(v));
+    }
+    if (!(v <= hi)) fail(value, name(key), "must be ≤ " + fmt(hi) + ", got " + fmt(v));
+    out = v;
+  }
+  void positive(const char* key, double& out, double hi = std::numeric_limits<double>::max()) {
+    number(key, out, 0.0, hi, true);
+  }
+  void optional_positive(const char* key, std::optional<double>& out) {
+    if (!has(key)) return;
+    double v = 0.0;
+    positive(key, v);
+    out = v;
+  }
+  void integer(const char* key, long long& out, long long lo, long long hi) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    long long v = 0;
+    try {
+      if (!value.IsScalar()) throw YAML::BadConversion(value.Mark());
+      v = value.as<long long>();
+    } catch (const YAML::BadConversion&) {
+      fail(value, name(key), "expected an integer, got '" + scalar_text(value) + "'");
+    }
+    if (v < lo || v > hi) {
+      fail(value, name(key), "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                 "], got " + std::to_string(v));
+    }
+    out = v;
+  }
+  template <typename Int>
+  void integer(const char* key, Int& out, long long lo, long long hi) {
+    long long v = out;
+    integer(key, v, lo, hi);
+    out = static_cast<Int>(v);
+  }
+  void boolean(const char* key, bool& out) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    try {
+      if (!value.IsScalar()) throw YAML::BadConversion(value.Mark());
+      out = value.as<bool>();
+    } catch (const YAML::BadConversion&) {
+      fail(value, name(key), "expected true or false, got '" + scalar_text(value) + "'");
+    }
+  }
+  void text(const char* key, std::string& out, bool allow_empty = false) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    if (!value.IsScalar()) fail(value, name(key), "expected a string");
+    out = value.Scalar();
+    if (!allow_empty && out.empty()) fail(value, name(key), "must not be empty");
+  }
+  Section child(const char* key) { return Section(take(key), name(key), source_); }
+
+  /// Fails on the first key that no one asked for.
+  void finish() const {
+    if (!node_) return;
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.Scalar();
+      if (!taken_.count(key)) fail(entry.first, name(key.c_str()), "unknown key");
+    }
+  }
+
+  /// A cross-field check: fails at `key` when `ok` is false.
+  void require(bool ok, const char* key, const std::string& reason) const {
+    if (ok) return;
+    const YAML::Node at = node_ && node_[key] ? node_[key] : node_;
+    fail(at, name(key), reason);
+  }
+
+ private:
+  YAML::Node take(const char* key) {
+    taken_.insert(key);
+    if (!node_) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node value = node_[key];
+    if (value && value.IsNull()) fail(value, name(key), "has no value");
+    return value;
+  }
+  std::string name(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
+  static std::string scalar_text(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : "<not a scalar>"; }
+  [[noreturn]] void fail(const YAML::Node& at, const std::string& key, const std::string& reason) const {
+    const int line = at ? at.Mark().line + 1 : 0;
+    throw ConfigError{source_ + ":" + std::to_string(std::max(line, 1)) + ": " + key + ": " + reason};
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  const std::string& source_;
+  std::set<std::string> taken_;
+};
+
+void read_crane(Section s, CraneConfig& c) {
+  auto& l = c.limits;
+  const double inf = std::numeric_limits<double>::infinity();
+  const double big = std::numeric_limits<double>::max();
+  s.text("id", c.id);
+  s.number("rail_min_m", l.rail_min_m, -big, big);
+  s.number("rail_max_m", l.rail_max_m, -big, big);
+  s.number("cable_min_m", l.cable_min_m, 0.0, big);
+  s.positive("cable_max_m", l.cable_max_m);
+  s.positive("trolley_speed_max_mps", l.trolley_speed_max_mps);
+  s.positive("hoist_speed_max_mps", l.hoist_speed_max_mps);
+  s.number("swing_limit_rad", l.swing_limit_rad, 0.0, std::numbers::pi / 2.0 - 1e-6, true);
+  s.number("park_position_m", c.park_position_m, -big, big);
+  s.positive("park_cable_m", c.park_cable_m);
+  s.require(l.rail_min_m < l.rail_max_m, "rail_max_m",
+            "must be greater than rail_min_m (" + fmt(l.rail_min_m) + "), got " + fmt(l.rail_max_m));
+  s.require(l.cable_min_m < l.cable_max_m, "cable_max_m",
+            "must be greater than cable_min_m (" + fmt(l.cable_min_m) + "), got " + fmt(l.cable_max_m));
+  s.require(c.park_position_m >= l.rail_min_m && c.park_position_m <= l.rail_max_m, "park_position_m",
+            "must lie on the rail [" + fmt(l.rail_min_m) + ", " + fmt(l.rail_max_m) + "], got " +
+                fmt(c.park_position_m));
+  s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
+            "must lie in the cable range [" + fmt(l.cable_min_m) + ", " + fmt(l.cable_max_m) +
+                "], got " + fmt(c.park_cable_m));
+  (void)inf;
+  s.finish();
+}
+
+void read_simulator(Section s, SimulatorConfig& c) {
+  s.positive("trolley_mass_kg", c.crane.trolley_mass_kg);
+  s.positive("payload_mass_kg", c.crane.payload_mass_kg);
+  s.number("friction_static_n", c.crane.friction_static_n, 0.0, 1e9);
+  s.positive("friction_epsilon_mps", c.crane.friction_epsilon_mps);
+  s.number("friction_kr_ns2pm2", c.crane.friction_kr_ns2pm2, -1e9, 1e9);
+  s.positive("gravity_mps2", c.crane.gravity_mps2, 100.0);
+  s.positive("step_s", c.step_s, 0.01);
+  s.positive("telemetry_rate_hz", c.telemetry_rate_hz, 10000.0);
+  s.positive("command_timeout_s", c.command_timeout_s, 60.0);
+  s.finish();
+}
+
+void read_controller(Section s, ControllerConfig& c) {
+  s.positive("kp_npm", c.gains.kp_npm);
+  s.number("kd_nspm", c.gains.kd_nspm, 0.0, 1e12);
+  s.boolean("feedforward", c.feedforward);
+  s.positive("rate_hz", c.rate_hz, 10000.0);
+  s.number("settle_s", c.settle_s, 0.0, 3600.0);
+  s.finish();
+}
+
+void read_planner(Section s, plan::PlannerSettings& p) {
+  s.positive("alpha", p.alpha, 1e9);
+  s.boolean("finish", p.finish);
+  s.optional_positive("tf1_min_s", p.tf1_min_s);
+  s.optional_positive("tf1_max_s", p.tf1_max_s);
+  s.optional_positive("k0_max", p.k0_max);
+  if (p.tf1_min_s && p.tf1_max_s) {
+    s.require(*p.tf1_min_s < *p.tf1_max_s, "tf1_max_s",
+              "must be greater than tf1_min_s (" + fmt(*p.tf1_min_s) + "), got " + fmt(*p.tf1_max_s));
+  }
+  Section pso = s.child("pso");
+  pso.integer("swarm_size", p.pso.swarm_size, 1, 10000);
+  pso.integer("iterations", p.pso.iterations, 0, 100000);
+  pso.number("inertia_w", p.pso.inertia_w, 0.0, 2.0);
+  pso.number("c1", p.pso.c1, 0.0, 10.0);
+  pso.number("c2", p.pso.c2, 0.0, 10.0);
+  pso.integer("seed", p.pso.seed, 0, std::numeric_limits<long long>::max());
+  pso.integer("max_redraws", p.pso.max_redraws, 1, 100000);
+  pso.finish();
+  s.finish();
+}
+
+void read_dds(Section s, DdsConfig& d) {
+  s.integer("domain_id", d.domain_id, 0, 232);
+  s.text("profile_file", d.profile_file, true);
+  s.finish();
+}
+
+}  // namespace
+
+PlantConfig default_config() {
+  PlantConfig c;
+  c.source = "<built-in>";
+  c.crane.id = "lab-crane";
+  c.crane.limits = plan::CraneLimits{};
+  c.crane.limits.trolley_speed_max_mps = 0.3;
+  c.crane.limits.hoist_speed_max_mps = 2.0;
+  c.controller.gains = {700.0, 200.0};
+  c.planner.alpha = 5.0;
+  return c;
+}
+
+Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std::string& source) {
+  PlantConfig config = default_config();
+  config.source = source;
+  try {
+    const YAML::Node root = YAML::Load(yaml_text);
+    if (!root || root.IsNull()) return config;
+    Section top(root, "", source);
+    read_crane(top.child("crane"), config.crane);
+    read_simulator(top.child("simulator"), config.simulator);
+    read_controller(top.child("controller"), config.controller);
+    read_planner(top.child("planner"), config.planner);
+    read_dds(top.child("dds"), config.dds);
+    top.finish();
+  } catch (const ConfigError& e) {
+    return Error{"config", e.text};
+  } catch (const YAML::Exception& e) {
+    return Error{"config", source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg};
+  }
+  config.crane.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
+  return config;
+}
+
+Expected<PlantConfig> load_plant_config(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{"config", path + ":0: cannot open file"};
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_plant_config(buffer.str(), path);
+}
+
+}  // namespace crane::config

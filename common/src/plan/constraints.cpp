@@ -1,0 +1,144 @@
+#include "crane/plan/constraints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "crane/model/kinematics.h"
+
+namespace crane::plan {
+namespace {
+
+class Report {
+ public:
+  explicit Report(std::vector<Violation>& out) : out_(out) {}
+
+  // Records a violation when value > limit.
+  void at_most(const std::string& name, double value, double limit, const std::string& what) {
+    if (!(value <= limit)) add(name, value, limit, what + " is " + str(value) + ", limit " + str(limit));
+  }
+  void at_least(const std::string& name, double value, double limit, const std::string& what) {
+    if (!(value >= limit)) add(name, value, limit, what + " is " + str(value) + ", must be ≥ " + str(limit));
+  }
+
+ private:
+  static std::string str(double v) {
+    std::ostringstream s;
+    s.precision(9);
+    s << v;
+    return s.str();
+  }
+  void add(const std::string& name, double value, double limit, const std::string& message) {
+    out_.push_back({name, value, limit, message});
+  }
+  std::vector<Violation>& out_;
+};
+
+}  // namespace
+
+std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits& limits,
+                                        const CheckSettings& settings) {
+  std::vector<Violation> out;
+  Report report(out);
+  const Task& task = trj.task();
+  const double d = task.direction();
+  const double tol = settings.boundary_tolerance;
+  const double length_scale = std::max(1.0, task.distance_m());
+
+  // Boundary conditions (6).
+  const auto first = trj.at(0.0);
+  const auto last = trj.at(trj.duration_s());
+  report.at_most("boundary_position_start", std::abs(first.x_m - task.start_m), tol * length_scale,
+                 "|x(t0) − x0| [m]");
+  report.at_most("boundary_position_end", std::abs(last.x_m - task.target_m), tol * length_scale,
+                 "|x(ttot) − xtot| [m]");
+  report.at_most("boundary_speed_start", std::abs(first.xd_mps), tol, "|ẋ(t0)| [m/s]");
+  report.at_most("boundary_speed_end", std::abs(last.xd_mps), tol, "|ẋ(ttot)| [m/s]");
+
+  // (8) and (10)–(12) at every stage joint.
+  const std::pair<const char*, double> joints[] = {
+      {"t0", 0.0}, {"tf1", trj.tf1_s()}, {"tf2", trj.tf2_s()}, {"ttot", trj.duration_s()}};
+  for (const auto& [name, t] : joints) {
+    // Evaluate both sides of a joint: the sample just inside each stage.
+    for (const double side : {-1.0, 1.0}) {
+      const double when = std::clamp(t + side * 1e-12 * std::max(1.0, t), 0.0, trj.duration_s());
+      const auto s = trj.at(when);
+      const std::string at = std::string(" at ") + name;
+      if (std::string(name) != "t0") {
+        report.at_most(std::string("accel_nonzero_") + name, std::abs(s.xdd_mps2), 1e-6,
+                       "|ẍ|" + at + " [m/s²]");
+      }
+      report.at_most(std::string("swing_nonzero_") + name, std::abs(s.theta_rad), tol,
+                     "|θ|" + at + " [rad]");
+      report.at_most(std::string("swing_rate_nonzero_") + name, std::abs(s.thetad_radps), 1e-7,
+                     "|θ̇|" + at + " [rad/s]");
+      report.at_most(std::string("swing_accel_nonzero_") + name, std::abs(s.thetadd_radps2), 1e-6,
+                     "|θ̈|" + at + " [rad/s²]");
+    }
+  }
+
+  // Stage joins: both ramps reach the same cruise speed; the cruise has non-negative length.
+  const double v_a = trj.accel_ramp().end_speed_mps();
+  const double v_b = trj.decel_ramp().end_speed_mps();
+  if (trj.decel_ramp().duration_s() > 0.0) {
+    report.at_most("cruise_speed_mismatch", std::abs(v_a - v_b), 1e-9 * std::max(1.0, std::abs(v_a)),
+                   "|v(stage 1) − v(stage 3)| [m/s]");
+  }
+  const double cruise_m = task.distance_m() - std::abs(trj.accel_ramp().displacement_m()) -
+                          std::abs(trj.decel_ramp().displacement_m());
+  report.at_least("cruise_length", cruise_m, -tol * length_scale, "cruise length [m]");
+
+  // Sign condition (9), measured precisely on each ramp.
+  if (trj.accel_ramp().shape().k > 0.0) {
+    report.at_least("sign_condition_stage1", sign_margin(trj.accel_ramp().shape()), 0.0,
+                    "stage-1 sign margin min d·ẍ/ẍ_ref");
+  }
+  if (trj.decel_ramp().shape().k > 0.0) {
+    report.at_least("sign_condition_stage3", sign_margin(trj.decel_ramp().shape()), 0.0,
+                    "stage-3 sign margin min d·ẍ/ẍ_ref");
+  }
+
+  // Dense sweep: speed limit (5), direction of motion, stage-wise sign of ẍ, crane limits.
+  double max_speed = 0.0, min_x = first.x_m, max_x = first.x_m;
+  double min_cable = first.cable_m, max_cable = first.cable_m, max_hoist = 0.0, max_swing = 0.0;
+  double worst_backward = 0.0, worst_sign1 = 0.0, worst_sign3 = 0.0;
+  const auto sweep = [&](double t0, double t1, int stage) {
+    if (t1 <= t0) return;
+    const int n = settings.samples_per_stage;
+    for (int i = 0; i <= n; ++i) {
+      const double t = t0 + (t1 - t0) * i / n;
+      const auto s = trj.at(t);
+      max_speed = std::max(max_speed, std::abs(s.xd_mps));
+      worst_backward = std::min(worst_backward, d * s.xd_mps);
+      min_x = std::min(min_x, s.x_m);
+      max_x = std::max(max_x, s.x_m);
+      min_cable = std::min(min_cable, s.cable_m);
+      max_cable = std::max(max_cable, s.cable_m);
+      max_hoist = std::max(max_hoist, std::abs(s.cabled_mps));
+      max_swing = std::max(max_swing, std::abs(s.theta_rad));
+      if (i > 0 && i < n) {
+        if (stage == 1) worst_sign1 = std::min(worst_sign1, d * s.xdd_mps2);
+        if (stage == 3) worst_sign3 = std::min(worst_sign3, -d * s.xdd_mps2);
+      }
+    }
+  };
+  const bool moving = task.distance_m() > 0.0;
+  sweep(0.0, trj.tf1_s(), moving ? 1 : 0);
+  sweep(trj.tf1_s(), trj.tf2_s(), 2);
+  sweep(trj.tf2_s(), trj.duration_s(), 3);
+
+  report.at_most("speed_limit", max_speed, limits.trolley_speed_max_mps, "max |ẋ| [m/s]");
+  report.at_least("moves_backwards", worst_backward, -tol, "min d·ẋ [m/s]");
+  report.at_least("sign_condition_stage1_sampled", worst_sign1, 0.0, "min d·ẍ in stage 1 [m/s²]");
+  report.at_least("sign_condition_stage3_sampled", worst_sign3, 0.0, "min −d·ẍ in stage 3 [m/s²]");
+  report.at_least("beyond_rail_min", min_x, limits.rail_min_m, "min x [m]");
+  report.at_most("beyond_rail_max", max_x, limits.rail_max_m, "max x [m]");
+  report.at_least("cable_below_min", min_cable, std::max(limits.cable_min_m, 0.0), "min L [m]");
+  report.at_most("cable_above_max", max_cable, limits.cable_max_m, "max L [m]");
+  report.at_most("hoist_speed_limit", max_hoist, limits.hoist_speed_max_mps, "max |L̇| [m/s]");
+  report.at_most("swing_limit", std::max(max_swing, trj.peak_swing_rad()), limits.swing_limit_rad,
+                 "max |θ| [rad]");
+  return out;
+}
+
+}  // namespace crane::plan

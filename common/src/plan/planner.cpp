@@ -1,0 +1,418 @@
+#include "crane/plan/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <sstream>
+
+namespace crane::plan {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kInvPhi = 0.6180339887498949;
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+RampShape accel_shape(const Task& task, double gravity, double duration_s, double k) {
+  return RampShape{duration_s, k, task.direction(), task.cable_start_m, task.cable_travel_m, gravity};
+}
+
+RampShape decel_shape(const Task& task, double gravity, double duration_s, double k) {
+  return RampShape{duration_s, k, task.direction(), task.cable_end_m, task.cable_travel_m, gravity};
+}
+
+/// Small-angle estimate of the k that gives cruise speed |v| with a constant cable:
+/// v = g k T⁷ / 140.
+double k_for_speed_estimate(double speed_mps, double duration_s, double gravity) {
+  return 140.0 * speed_mps / (gravity * std::pow(duration_s, 7));
+}
+
+/// Finds k so that the ramp `shape` (its k ignored) reaches |v| = speed_mps. v is close to
+/// linear in k, so the rescaling iteration k ← k·v*/v(k) followed by secant steps converges in
+/// a handful of integrations.
+std::pair<double, RampSummary> solve_k_for_speed(RampShape shape, double speed_mps) {
+  shape.k = k_for_speed_estimate(speed_mps, shape.duration_s, shape.gravity_mps2);
+  RampSummary sum = summarize_ramp(shape);
+  double k_prev = 0.0, f_prev = -speed_mps;  // v(0) = 0
+  for (int it = 0; it < 30; ++it) {
+    const double f = std::abs(sum.end_speed_mps) - speed_mps;
+    if (std::abs(f) <= 1e-14 * speed_mps) break;
+    double k_next = (f != f_prev) ? shape.k - f * (shape.k - k_prev) / (f - f_prev) : shape.k;
+    if (!(k_next > 0.0) || !std::isfinite(k_next)) k_next = 0.5 * shape.k;
+    k_prev = shape.k;
+    f_prev = f;
+    shape.k = k_next;
+    sum = summarize_ramp(shape);
+  }
+  return {shape.k, sum};
+}
+
+/// One candidate evaluated with every constraint; see evaluate_candidate().
+class Evaluator {
+ public:
+  Evaluator(const Task& task, const CraneLimits& limits, double alpha, double margin)
+      : task_(task), limits_(limits), alpha_(alpha), margin_(margin) {}
+
+  Candidate operator()(double tf1, double k0, std::optional<double> tf3, bool precise) const {
+    return judge(measure(tf1, k0, tf3, precise));
+  }
+
+  /// Slack of the constraints that tighten smoothly as k0 grows — speed, swing, cruise —
+  /// normalised (> 0: all satisfied); −inf when the durations themselves are not allowed.
+  double motion_slack(double tf1, double k0, std::optional<double> tf3) const {
+    const Metrics m = measure(tf1, k0, tf3, false);
+    if (m.failed_early) return -kInf;
+    double slack = 1.0 - margin_ - m.speed / limits_.trolley_speed_max_mps;
+    slack = std::min(slack, 1.0 - m.peak_swing / limits_.swing_limit_rad);
+    return std::min(slack, m.cruise_m / task_.distance_m());
+  }
+
+  /// Precise sign-condition slack over both ramps (> 0: satisfied).
+  double sign_slack(double tf1, double k0, std::optional<double> tf3) const {
+    const Metrics m = measure(tf1, k0, tf3, true);
+    if (m.failed_early) return -kInf;
+    return std::min(m.sign_a, m.sign_b) - margin_;
+  }
+
+  int evaluations() const { return evaluations_; }
+
+ private:
+  struct Metrics {
+    Candidate c;
+    bool failed_early = false;
+    double speed = 0.0, peak_swing = 0.0, cruise_m = 0.0;
+    double sign_a = kInf, sign_b = kInf;
+  };
+
+  Metrics measure(double tf1, double k0, std::optional<double> tf3, bool precise) const {
+    ++evaluations_;
+    Metrics m;
+    Candidate& c = m.c;
+    const double g = limits_.gravity_mps2;
+    c.accel = accel_shape(task_, g, tf1, k0);
+    c.decel = c.accel;
+    const auto early = [&](const char* why) {
+      m.failed_early = true;
+      c.violated = why;
+      return m;
+    };
+    if (!(tf1 > 0.0) || !(k0 > 0.0) || (tf3 && !(*tf3 > 0.0))) return early("bounds");
+    if (c.accel.peak_hoist_speed_mps() > limits_.hoist_speed_max_mps) return early("hoist_speed_limit");
+    const RampSummary a = summarize_ramp(c.accel);
+    m.speed = std::abs(a.end_speed_mps);
+    if (!(m.speed > 0.0)) return early("no_motion");
+    RampSummary b = a;
+    if (tf3) {
+      c.decel = decel_shape(task_, g, *tf3, 0.0);
+      if (c.decel.peak_hoist_speed_mps() > limits_.hoist_speed_max_mps) return early("hoist_speed_limit");
+      std::tie(c.decel.k, b) = solve_k_for_speed(c.decel, m.speed);
+    }
+    m.peak_swing = std::max(c.accel.peak_swing_rad(), c.decel.peak_swing_rad());
+    m.cruise_m = task_.distance_m() - std::abs(a.displacement_m) - std::abs(b.displacement_m);
+    m.sign_a = precise ? sign_margin(c.accel) : a.sign_margin;
+    if (tf3) m.sign_b = precise ? sign_margin(c.decel) : b.sign_margin;
+    c.cruise_speed_mps = m.speed;
+    c.peak_swing_rad = m.peak_swing;
+    c.duration_s = c.accel.duration_s + c.decel.duration_s + std::max(0.0, m.cruise_m) / m.speed;
+    c.objective = c.duration_s + alpha_ * m.peak_swing;
+    return m;
+  }
+
+  Candidate judge(Metrics m) const {
+    Candidate& c = m.c;
+    if (m.failed_early) return c;
+    if (m.speed > limits_.trolley_speed_max_mps * (1.0 - margin_)) c.violated = "speed_limit";
+    else if (m.peak_swing > limits_.swing_limit_rad) c.violated = "swing_limit";
+    else if (m.cruise_m < 0.0) c.violated = "cruise_length";
+    else if (!(m.sign_a > margin_)) c.violated = "sign_condition_stage1";
+    else if (!(m.sign_b > margin_)) c.violated = "sign_condition_stage3";
+    else c.feasible = true;
+    return c;
+  }
+
+  Task task_;
+  CraneLimits limits_;
+  double alpha_;
+  double margin_;
+  mutable int evaluations_ = 0;
+};
+
+/// Golden-section minimisation of f on [lo, hi]; f may return +inf for infeasible points.
+template <typename F>
+std::pair<double, double> golden_minimize(F&& f, double lo, double hi, double rel_tol) {
+  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  while (hi - lo > rel_tol * std::max(std::abs(lo), std::abs(hi))) {
+    if (f1 <= f2) {
+      hi = x2; x2 = x1; f2 = f1;
+      x1 = hi - kInvPhi * (hi - lo); f1 = f(x1);
+    } else {
+      lo = x1; x1 = x2; f1 = f2;
+      x2 = lo + kInvPhi * (hi - lo); f2 = f(x2);
+    }
+  }
+  return f1 <= f2 ? std::pair{x1, f1} : std::pair{x2, f2};
+}
+
+/// The finishing step. For fixed ramp durations the constraints that bind as k0 grows (speed,
+/// swing, cruise, sign) are monotone in k0, so the best k0 is either the largest feasible one —
+/// found by a bracketing root search on the combined slack — or an interior minimum of F.
+/// The durations are then improved by golden-section search on this reduced objective.
+class Finisher {
+ public:
+  Finisher(const Evaluator& eval, const CraneLimits& limits) : eval_(eval), limits_(limits) {}
+
+  /// Best k0 for the given durations and its candidate (infeasible if none).
+  Candidate best_for(double tf1, std::optional<double> tf3) {
+    ++inner_calls_;
+    const auto motion = [&](double k) { return eval_.motion_slack(tf1, k, tf3); };
+    const auto sign = [&](double k) { return eval_.sign_slack(tf1, k, tf3); };
+    // Largest k0 the speed, swing and cruise limits allow, then the sign condition on top.
+    const double k_est = k_for_speed_estimate(limits_.trolley_speed_max_mps, tf1, limits_.gravity_mps2);
+    double k_up = largest_feasible(motion, 1e-6 * k_est, k_est);
+    if (!(k_up > 0.0)) return Candidate{};
+    if (!(sign(k_up) > 0.0)) {
+      k_up = largest_feasible(sign, 1e-6 * k_up, k_up);
+      if (!(k_up > 0.0)) return Candidate{};
+    }
+    Candidate at_bound = eval_(tf1, k_up, tf3, true);
+    if (!at_bound.feasible) return at_bound;
+    // If F still falls towards the bound, the bound is the optimum (F is convex in k0 here).
+    const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, true);
+    if (!inside.feasible || inside.objective >= at_bound.objective) return at_bound;
+    const double k_best = golden_minimize(
+                              [&](double k) {
+                                const Candidate c = eval_(tf1, k, tf3, false);
+                                return c.feasible ? c.objective : kInf;
+                              },
+                              1e-6 * k_up, k_up, 1e-9)
+                              .first;
+    const Candidate c = eval_(tf1, k_best, tf3, true);
+    return c.feasible && c.objective < at_bound.objective ? c : at_bound;
+  }
+
+  int inner_calls() const { return inner_calls_; }
+
+ private:
+  /// For a slack decreasing in k: the largest k with slack(k) > 0, starting from a bracket
+  /// guess [k_lo, k_hi] (widened upwards as needed). 0 when even k_lo fails. Illinois regula
+  /// falsi, which keeps the returned end feasible.
+  template <typename Slack>
+  static double largest_feasible(Slack&& slack, double k_lo, double k_hi) {
+    double s_lo = slack(k_lo);
+    if (!(s_lo > 0.0)) return 0.0;
+    double s_hi = slack(k_hi);
+    for (int i = 0; i < 60 && s_hi > 0.0; ++i) {
+      k_lo = k_hi; s_lo = s_hi;
+      k_hi *= 2.0;
+      s_hi = slack(k_hi);
+    }
+    if (s_hi > 0.0) return k_hi;
+    int side = 0;
+    for (int it = 0; it < 100 && k_hi - k_lo > 1e-12 * k_hi; ++it) {
+      double k = std::isfinite(s_hi) ? k_hi - s_hi * (k_hi - k_lo) / (s_hi - s_lo) : 0.5 * (k_lo + k_hi);
+      if (!(k > k_lo && k < k_hi)) k = 0.5 * (k_lo + k_hi);
+      const double s = slack(k);
+      if (s > 0.0) {
+        k_lo = k; s_lo = s;
+        if (side == -1) s_hi *= 0.5;
+        side = -1;
+      } else {
+        k_hi = k; s_hi = s;
+        if (side == 1) s_lo *= 0.5;
+        side = 1;
+      }
+    }
+    return k_lo;
+  }
+
+  const Evaluator& eval_;
+  CraneLimits limits_;
+  int inner_calls_ = 0;
+};
+
+struct SearchBox {
+  double t_lo, t_hi, k_hi;
+};
+
+SearchBox search_box(const Task& task, const CraneLimits& limits, const PlannerSettings& settings) {
+  const double g = limits.gravity_mps2;
+  const double l_min = std::min({task.cable_start_m, task.cable_travel_m, task.cable_end_m});
+  const double l_max = std::max({task.cable_start_m, task.cable_travel_m, task.cable_end_m});
+  const double t_hoist = 1.875 *
+                         std::max(std::abs(task.cable_travel_m - task.cable_start_m),
+                                  std::abs(task.cable_travel_m - task.cable_end_m)) /
+                         limits.hoist_speed_max_mps;
+  const double t_sign = std::sqrt(24.0 * l_max / g);
+  // Unconstrained optimum of T + α·140·v/(64 g T) at v = Vmax (small-angle, constant cable).
+  const double t_balance = std::sqrt(settings.alpha * 140.0 * limits.trolley_speed_max_mps / (64.0 * g));
+  SearchBox box;
+  box.t_lo = settings.tf1_min_s.value_or(0.3 * std::sqrt(24.0 * l_min / g));
+  box.t_hi = settings.tf1_max_s.value_or(4.0 * std::max({t_sign, t_hoist, t_balance}));
+  box.k_hi = settings.k0_max.value_or(64.0 * limits.swing_limit_rad / std::pow(box.t_lo, 6));
+  return box;
+}
+
+Expected<Plan> plan_hoist_only(const Task& task, const CraneLimits& limits,
+                               const PlannerSettings& settings) {
+  Plan plan;
+  const double lift = std::abs(task.cable_end_m - task.cable_start_m);
+  const double duration = 1.875 * lift / limits.hoist_speed_max_mps * (1.0 + settings.strict_margin);
+  plan.accel = RampShape{duration, 0.0, 1.0, task.cable_start_m, task.cable_end_m, limits.gravity_mps2};
+  plan.decel = RampShape{0.0, 0.0, 1.0, task.cable_end_m, task.cable_end_m, limits.gravity_mps2};
+  plan.duration_s = duration;
+  plan.objective = duration;
+  plan.pso_objective = duration;
+  return plan;
+}
+
+}  // namespace
+
+Candidate evaluate_candidate(const Task& task, const CraneLimits& limits, double alpha,
+                             double strict_margin, double tf1_s, double k0,
+                             std::optional<double> tf3_s, bool precise) {
+  return Evaluator(task, limits, alpha, strict_margin)(tf1_s, k0, tf3_s, precise);
+}
+
+std::optional<Error> apply_overrides(const JobOverrides& overrides, CraneLimits& limits,
+                                     PlannerSettings& settings, bool cap_at_crane_limit) {
+  if (overrides.vmax_mps) {
+    const double v = *overrides.vmax_mps;
+    if (!std::isfinite(v) || !(v > 0.0)) {
+      return Error{"bad_speed_limit", "job speed limit must be a finite number > 0 m/s, got " + fmt(v)};
+    }
+    if (cap_at_crane_limit && v > limits.trolley_speed_max_mps) {
+      return Error{"bad_speed_limit", "job speed limit " + fmt(v) + " m/s exceeds the crane's limit " +
+                                          fmt(limits.trolley_speed_max_mps) + " m/s"};
+    }
+    limits.trolley_speed_max_mps = v;
+  }
+  if (overrides.alpha) {
+    if (!std::isfinite(*overrides.alpha) || !(*overrides.alpha > 0.0)) {
+      return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(*overrides.alpha)};
+    }
+    settings.alpha = *overrides.alpha;
+  }
+  if (overrides.seed) settings.pso.seed = *overrides.seed;
+  return std::nullopt;
+}
+
+Trajectory make_trajectory(const Task& task, const Plan& plan) {
+  if (task.distance_m() == 0.0) {
+    return Trajectory::hoist_only(task, plan.accel.duration_s, plan.accel.gravity_mps2);
+  }
+  return Trajectory(task, plan.accel, plan.decel);
+}
+
+Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
+                         const PlannerSettings& settings) {
+  if (auto error = validate_task(task, limits)) return *error;
+  if (!(settings.alpha > 0.0) || !std::isfinite(settings.alpha)) {
+    return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(settings.alpha)};
+  }
+  if (task.distance_m() == 0.0) return plan_hoist_only(task, limits, settings);
+
+  const bool symmetric = task.symmetric();
+  const Evaluator eval(task, limits, settings.alpha, settings.strict_margin);
+  const SearchBox box = search_box(task, limits, settings);
+  if (!(box.t_lo > 0.0 && box.t_hi > box.t_lo && box.k_hi > 0.0)) {
+    return Error{"bad_bounds", "planner search box is empty: tf1 in [" + fmt(box.t_lo) + ", " +
+                                   fmt(box.t_hi) + "] s, k0 up to " + fmt(box.k_hi)};
+  }
+  const double g = limits.gravity_mps2;
+
+  // Global search: PSO over (T, k0) or (T, k0, T3).
+  std::map<std::string, int> rejected;
+  PsoProblem problem;
+  problem.dimensions = symmetric ? 2 : 3;
+  problem.lower = {box.t_lo, 0.0};
+  problem.upper = {box.t_hi, box.k_hi};
+  if (!symmetric) {
+    problem.lower.push_back(box.t_lo);
+    problem.upper.push_back(box.t_hi);
+  }
+  problem.objective = [&](const std::vector<double>& p) -> std::optional<double> {
+    const auto c = eval(p[0], p[1], symmetric ? std::nullopt : std::optional(p[2]), false);
+    if (!c.feasible) {
+      ++rejected[c.violated];
+      return std::nullopt;
+    }
+    return c.objective;
+  };
+  // Draw k0 where the speed limit leaves room: k0 = u · k(Vmax, T), the small-angle k that
+  // reaches Vmax. Keeps re-drawn particles mostly feasible across the wide range of T.
+  problem.draw = [&](const std::vector<double>& u) {
+    std::vector<double> p(u.size());
+    p[0] = box.t_lo + u[0] * (box.t_hi - box.t_lo);
+    p[1] = u[1] * std::min(box.k_hi, 1.2 * k_for_speed_estimate(limits.trolley_speed_max_mps, p[0], g));
+    if (!symmetric) p[2] = box.t_lo + u[2] * (box.t_hi - box.t_lo);
+    return p;
+  };
+  const PsoResult pso = run_pso(problem, settings.pso);
+  if (!pso.found) {
+    std::string worst = "none";
+    int count = -1;
+    for (const auto& [name, n] : rejected) {
+      if (n > count) { worst = name; count = n; }
+    }
+    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + fmt(box.t_lo) +
+                                   ", " + fmt(box.t_hi) + "] s): most candidates violate " + worst};
+  }
+  const std::optional<double> pso_t3 = symmetric ? std::nullopt : std::optional(pso.best[2]);
+  Candidate best = eval(pso.best[0], pso.best[1], pso_t3, true);
+
+  if (settings.finish) {
+    Finisher finisher(eval, limits);
+    const auto reduced = [&](double t1, std::optional<double> t3) {
+      const Candidate c = finisher.best_for(t1, t3);
+      return c.feasible ? c.objective : kInf;
+    };
+    double t1 = pso.best[0];
+    std::optional<double> t3 = pso_t3;
+    const int rounds = symmetric ? 1 : 4;
+    for (int round = 0; round < rounds; ++round) {
+      double width = round == 0 ? 0.25 : 0.05;
+      t1 = golden_minimize([&](double t) { return reduced(t, t3); },
+                           std::max(box.t_lo, t1 * (1.0 - width)), std::min(box.t_hi, t1 * (1.0 + width)),
+                           1e-6)
+               .first;
+      if (t3) {
+        t3 = golden_minimize([&](double t) { return reduced(t1, t); },
+                             std::max(box.t_lo, *t3 * (1.0 - width)),
+                             std::min(box.t_hi, *t3 * (1.0 + width)), 1e-6)
+                 .first;
+      }
+    }
+    const Candidate finished = finisher.best_for(t1, t3);
+    if (finished.feasible && (!best.feasible || finished.objective < best.objective)) best = finished;
+  }
+  if (!best.feasible) {
+    return Error{"infeasible", "best candidate violates " + best.violated};
+  }
+
+  Plan plan;
+  plan.accel = best.accel;
+  plan.decel = best.decel;
+  plan.objective = best.objective;
+  plan.duration_s = best.duration_s;
+  plan.peak_swing_rad = best.peak_swing_rad;
+  plan.cruise_speed_mps = best.cruise_speed_mps;
+  plan.evaluations = eval.evaluations();
+  plan.pso_objective = pso.best_value;
+
+  // Final word: the dense checker on the built trajectory.
+  const auto violations = check_trajectory(make_trajectory(task, plan), limits);
+  if (!violations.empty()) {
+    return Error{"infeasible", "planned trajectory fails " + violations.front().name + ": " +
+                                   violations.front().message};
+  }
+  return plan;
+}
+
+}  // namespace crane::plan
