@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
   auto* sim_cmd = app.add_subcommand(
       "simulate", "Plan a move and track it with the controller on the simulated crane (offline)");
   cranectl::add_job_flags(*sim_cmd, sim.job);
-  sim_cmd->add_option("--controller", sim.controller, "pd (PD only) or pd-ff (PD + feedforward)")
+  sim_cmd->add_option("--controller", sim.controller, "pd (PD only) or pd-ff (PD + feedforward); default: the plant's setting")
       ->check(CLI::IsMember({"pd", "pd-ff"}));
   sim_cmd->add_option("--settle", sim.settle_s, "Time simulated after the planned end [s]")
       ->check(CLI::Range(0.0, 3600.0));

@@ -44,7 +44,7 @@ crane::Expected<PreparedJob> prepare(const JobFlags& flags) {
   job.task.target_m = *flags.to_m;
   job.task.cable_start_m = flags.cable_start_m.value_or(job.config.crane.park_cable_m);
   job.task.cable_travel_m = flags.cable_travel_m.value_or(job.task.cable_start_m);
-  job.task.cable_end_m = flags.cable_end_m.value_or(job.task.cable_travel_m);
+  job.task.cable_end_m = flags.cable_end_m.value_or(job.task.cable_start_m);
   job.limits = job.config.crane.limits;
   job.settings = job.config.planner;
   crane::plan::JobOverrides overrides;
@@ -118,7 +118,7 @@ void add_job_flags(CLI::App& cmd, JobFlags& flags) {
   cmd.add_option("--to", flags.to_m, "Target trolley position xtot [m]")->required();
   cmd.add_option("--cable-start", flags.cable_start_m, "Cable length at pick-up L0 [m]");
   cmd.add_option("--cable-travel", flags.cable_travel_m, "Cable length while travelling Lf [m]");
-  cmd.add_option("--cable-end", flags.cable_end_m, "Cable length at set-down [m] (default: Lf)");
+  cmd.add_option("--cable-end", flags.cable_end_m, "Cable length at set-down Le [m] (default: L0, the paper's mirror)");
   cmd.add_option("--vmax", flags.vmax_mps, "Trolley speed limit for this job [m/s]");
   cmd.add_option("--alpha", flags.alpha, "Weight of the peak swing in the objective [s/rad]");
   cmd.add_option("--seed", flags.seed, "PSO random seed");
@@ -157,7 +157,9 @@ int run_simulate(const SimulateOptions& options) {
   const auto& plant = job->config;
   crane::control::ControllerSettings controller_settings;
   controller_settings.gains = plant.controller.gains;
-  controller_settings.feedforward = options.controller == "pd-ff";
+  const std::string mode =
+      options.controller.empty() ? (plant.controller.feedforward ? "pd-ff" : "pd") : options.controller;
+  controller_settings.feedforward = mode == "pd-ff";
   controller_settings.model = plant.simulator.crane;
   const crane::control::PdController controller(controller_settings);
 
@@ -181,7 +183,7 @@ int run_simulate(const SimulateOptions& options) {
             << r.state.cable_m << ',' << r.force_n << '\n';
       });
   json j = plan_json(*job, planned->plan, trajectory, planned->plan_time_ms);
-  j["controller"] = options.controller;
+  j["controller"] = mode;
   j["settle_s"] = loop.settle_s;
   j["max_swing_deg"] = result.max_swing_deg;
   j["residual_swing_deg"] = result.residual_swing_deg;

@@ -29,7 +29,7 @@ int run_plan(const PlanOptions& options);
 
 struct SimulateOptions {
   JobFlags job;
-  std::string controller = "pd";  ///< "pd" or "pd-ff"
+  std::string controller;  ///< "pd" or "pd-ff"; empty: as the plant's controller.feedforward says
   std::optional<double> settle_s;
   std::optional<double> sim_step_s;
   std::string csv_file;

@@ -123,8 +123,14 @@ class Section {
     taken_.insert(key);
     if (!node_) return YAML::Node(YAML::NodeType::Undefined);
     const YAML::Node value = node_[key];
-    if (value && value.IsNull()) fail(value, name(key), "has no value");
+    if (value && value.IsNull()) fail(key_node(key), name(key), "has no value");
     return value;
+  }
+  YAML::Node key_node(const char* key) const {
+    for (const auto& entry : node_) {
+      if (entry.first.Scalar() == key) return entry.first;
+    }
+    return node_;
   }
   std::string name(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
   static std::string scalar_text(const YAML::Node& n) { return n.IsScalar() ? n.Scalar() : "<not a scalar>"; }

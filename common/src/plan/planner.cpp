@@ -373,21 +373,24 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
       const Candidate c = finisher.best_for(t1, t3);
       return c.feasible ? c.objective : kInf;
     };
+    // Symmetric: one golden-section search over T. Asymmetric: nested searches, T3 inside T,
+    // because F holds max(|θ1|, |θ3|) and a coordinate-wise search stalls on its kink.
     double t1 = pso.best[0];
     std::optional<double> t3 = pso_t3;
-    const int rounds = symmetric ? 1 : 4;
-    for (int round = 0; round < rounds; ++round) {
-      double width = round == 0 ? 0.25 : 0.05;
-      t1 = golden_minimize([&](double t) { return reduced(t, t3); },
-                           std::max(box.t_lo, t1 * (1.0 - width)), std::min(box.t_hi, t1 * (1.0 + width)),
-                           1e-6)
-               .first;
-      if (t3) {
-        t3 = golden_minimize([&](double t) { return reduced(t1, t); },
-                             std::max(box.t_lo, *t3 * (1.0 - width)),
-                             std::min(box.t_hi, *t3 * (1.0 + width)), 1e-6)
-                 .first;
-      }
+    const auto clamp_box = [&](double t, double f) {
+      return std::pair{std::max(box.t_lo, t * (1.0 - f)), std::min(box.t_hi, t * (1.0 + f))};
+    };
+    if (symmetric) {
+      const auto [lo, hi] = clamp_box(t1, 0.25);
+      t1 = golden_minimize([&](double t) { return reduced(t, std::nullopt); }, lo, hi, 1e-6).first;
+    } else {
+      const auto best_t3 = [&](double t) {
+        const auto [lo, hi] = clamp_box(*pso_t3, 0.5);
+        return golden_minimize([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
+      };
+      const auto [lo, hi] = clamp_box(t1, 0.5);
+      t1 = golden_minimize([&](double t) { return best_t3(t).second; }, lo, hi, 1e-6).first;
+      t3 = best_t3(t1).first;
     }
     const Candidate finished = finisher.best_for(t1, t3);
     if (finished.feasible && (!best.feasible || finished.objective < best.objective)) best = finished;

@@ -15,11 +15,12 @@ struct Task {
   double target_m = 0.0;         ///< xtot: trolley position at the end
   double cable_start_m = 1.0;    ///< L0: cable length at pick-up
   double cable_travel_m = 1.0;   ///< Lf: cable length while cruising
-  double cable_end_m = 1.0;      ///< Le: cable length at set-down (= Lf for the paper's jobs)
+  double cable_end_m = 1.0;      ///< Le: cable length at set-down (= L0 in the paper's jobs)
 
   double distance_m() const;     ///< |xtot − x0|
   double direction() const;      ///< d = sign(xtot − x0), +1 when there is no travel
-  bool symmetric() const { return cable_end_m == cable_travel_m; }
+  /// Drop height equals pick height: stage 3 is the paper's mirror image of stage 1.
+  bool symmetric() const { return cable_end_m == cable_start_m; }
 };
 
 /// The crane's own limits. A limit left at infinity is not enforced.

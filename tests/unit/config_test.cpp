@@ -1,0 +1,89 @@
+// Plant configuration: the shipped files load; every kind of bad input fails with
+// `file:line: key: reason`.
+
+#include <gtest/gtest.h>
+
+#include "crane/config/plant_config.h"
+
+namespace crane::config {
+namespace {
+
+std::string error_of(const std::string& yaml) {
+  auto c = parse_plant_config(yaml, "plant.yaml");
+  return c.ok() ? std::string("ok") : c.error().message;
+}
+
+TEST(Config, ShippedPlantFilesLoad) {
+  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml"}) {
+    auto c = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/" + name);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+  }
+  auto lab = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane.yaml");
+  EXPECT_EQ(lab->crane.id, "lab-crane");
+  EXPECT_EQ(lab->simulator.crane.trolley_mass_kg, 7.0);
+  EXPECT_EQ(lab->simulator.crane.payload_mass_kg, 1.025);
+  EXPECT_EQ(lab->simulator.crane.friction_static_n, 4.4);
+  EXPECT_EQ(lab->simulator.crane.friction_epsilon_mps, 0.01);
+  EXPECT_EQ(lab->simulator.crane.friction_kr_ns2pm2, -0.5);
+  EXPECT_EQ(lab->controller.gains.kp_npm, 700.0);
+  EXPECT_EQ(lab->controller.gains.kd_nspm, 200.0);
+  EXPECT_EQ(lab->crane.limits.trolley_speed_max_mps, 0.3);
+  EXPECT_EQ(lab->planner.alpha, 5.0);
+  EXPECT_EQ(lab->planner.pso.swarm_size, 20);
+}
+
+TEST(Config, EmptyFileGivesTheDefaults) {
+  auto c = parse_plant_config("", "empty.yaml");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->controller.gains.kp_npm, 700.0);
+  EXPECT_TRUE(std::isinf(c->crane.limits.rail_max_m));
+}
+
+TEST(Config, UnknownKeyIsNamedWithItsLine) {
+  EXPECT_EQ(error_of("crane:\n  id: a\n  rail_maxx_m: 3\n"), "plant.yaml:3: crane.rail_maxx_m: unknown key");
+  EXPECT_EQ(error_of("cranes: {}\n"), "plant.yaml:1: cranes: unknown key");
+  EXPECT_EQ(error_of("planner:\n  pso:\n    swarm: 3\n"), "plant.yaml:3: planner.pso.swarm: unknown key");
+}
+
+TEST(Config, WrongTypesAreNamed) {
+  EXPECT_EQ(error_of("controller:\n  kp_npm: lots\n"),
+            "plant.yaml:2: controller.kp_npm: expected a number, got 'lots'");
+  EXPECT_EQ(error_of("controller:\n  feedforward: maybe\n"),
+            "plant.yaml:2: controller.feedforward: expected true or false, got 'maybe'");
+  EXPECT_EQ(error_of("planner:\n  pso:\n    swarm_size: 2.5\n"),
+            "plant.yaml:3: planner.pso.swarm_size: expected an integer, got '2.5'");
+  EXPECT_EQ(error_of("crane: 5\n"), "plant.yaml:1: crane: must be a mapping of keys to values");
+  EXPECT_EQ(error_of("simulator:\n  step_s: [1, 2]\n"),
+            "plant.yaml:2: simulator.step_s: expected a number, got '<not a scalar>'");
+  EXPECT_EQ(error_of("crane:\n  id:\n"), "plant.yaml:2: crane.id: has no value");
+}
+
+TEST(Config, OutOfRangeValuesAreNamed) {
+  EXPECT_EQ(error_of("simulator:\n  trolley_mass_kg: -7\n"),
+            "plant.yaml:2: simulator.trolley_mass_kg: must be > 0, got -7");
+  EXPECT_EQ(error_of("simulator:\n  gravity_mps2: .nan\n"),
+            "plant.yaml:2: simulator.gravity_mps2: must be a finite number, got nan");
+  EXPECT_EQ(error_of("crane:\n  swing_limit_rad: 2\n"),
+            "plant.yaml:2: crane.swing_limit_rad: must be ≤ 1.57079533, got 2");
+  EXPECT_EQ(error_of("dds:\n  domain_id: 300\n"), "plant.yaml:2: dds.domain_id: must be in [0, 232], got 300");
+}
+
+TEST(Config, CrossFieldChecksNameTheSecondKey) {
+  EXPECT_EQ(error_of("crane:\n  rail_min_m: 2\n  rail_max_m: 1\n"),
+            "plant.yaml:3: crane.rail_max_m: must be greater than rail_min_m (2), got 1");
+  EXPECT_EQ(error_of("crane:\n  rail_min_m: 0\n  rail_max_m: 1\n  park_position_m: 3\n"),
+            "plant.yaml:4: crane.park_position_m: must lie on the rail [0, 1], got 3");
+  EXPECT_EQ(error_of("planner:\n  tf1_min_s: 2\n  tf1_max_s: 1\n"),
+            "plant.yaml:3: planner.tf1_max_s: must be greater than tf1_min_s (2), got 1");
+}
+
+TEST(Config, SyntaxErrorsAndMissingFilesAreReported) {
+  const std::string e = error_of("crane:\n  id: [unclosed\n");
+  EXPECT_EQ(e.rfind("plant.yaml:", 0), 0u) << e;
+  auto missing = load_plant_config("/nonexistent/plant.yaml");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().message, "/nonexistent/plant.yaml:0: cannot open file");
+}
+
+}  // namespace
+}  // namespace crane::config
