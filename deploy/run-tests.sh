@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# README command 2: install, build, and run every test (unit and integration) with CTest.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${CRANE_BUILD_DIR:-$root/build}"
+bash "$root/deploy/build.sh"
+cd "$build"
+ctest --output-on-failure --timeout 300 -j "$(nproc)" "$@"

@@ -1,0 +1,97 @@
+// Plan time of the paper's two tasks (target: median < 2 ms per plan, objective within 0.1 % of
+// the optimum), plus the pieces a plan is made of and the offline closed loop.
+
+#include <benchmark/benchmark.h>
+
+#include "crane/control/closed_loop.h"
+#include "crane/plan/planner.h"
+
+namespace {
+
+using namespace crane;
+
+struct Job {
+  plan::Task task;
+  plan::CraneLimits limits;
+  plan::PlannerSettings settings;
+};
+
+Job experiment() {
+  Job j;
+  j.task = {0.0, 0.6, 0.4, 0.4, 0.4};
+  j.limits.trolley_speed_max_mps = 0.3;
+  j.settings.alpha = 5.0;
+  return j;
+}
+
+Job simulation() {
+  Job j;
+  j.task = {0.0, 10.0, 3.0, 1.5, 3.0};
+  j.limits.trolley_speed_max_mps = 1.5;
+  j.limits.hoist_speed_max_mps = 2.0;
+  j.settings.alpha = 25.0;
+  return j;
+}
+
+Job asymmetric() {
+  Job j = simulation();
+  j.task.cable_end_m = 2.2;
+  return j;
+}
+
+void run_plan(benchmark::State& state, const Job& job) {
+  double objective = 0.0, evaluations = 0.0;
+  for (auto _ : state) {
+    auto plan = plan::plan_move(job.task, job.limits, job.settings);
+    if (!plan) {
+      state.SkipWithError(plan.error().message.c_str());
+      return;
+    }
+    objective = plan->objective;
+    evaluations = plan->evaluations;
+    benchmark::DoNotOptimize(plan);
+  }
+  state.counters["objective"] = objective;
+  state.counters["evaluations"] = evaluations;
+}
+
+void BM_PlanExperiment(benchmark::State& state) { run_plan(state, experiment()); }
+void BM_PlanSimulation(benchmark::State& state) { run_plan(state, simulation()); }
+void BM_PlanAsymmetric(benchmark::State& state) { run_plan(state, asymmetric()); }
+
+void BM_RampSummary(benchmark::State& state) {
+  const plan::RampShape shape{1.0, 4.2237, 1.0, 0.4, 0.4, 9.81};
+  for (auto _ : state) benchmark::DoNotOptimize(plan::summarize_ramp(shape));
+}
+
+void BM_SignMargin(benchmark::State& state) {
+  const plan::RampShape shape{1.0, 4.2237, 1.0, 0.4, 0.4, 9.81};
+  for (auto _ : state) benchmark::DoNotOptimize(plan::sign_margin(shape));
+}
+
+void BM_ClosedLoopExperiment(benchmark::State& state) {
+  const Job job = experiment();
+  const auto plan = plan::plan_move(job.task, job.limits, job.settings);
+  const auto trajectory = plan::make_trajectory(job.task, plan.value());
+  control::ControllerSettings cs;
+  cs.feedforward = true;
+  const control::PdController controller(cs);
+  control::ClosedLoopSettings loop;
+  loop.settle_s = 3.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(control::run_closed_loop(trajectory, controller, cs.model, loop));
+  }
+  state.counters["sim_seconds_per_second"] =
+      benchmark::Counter((trajectory.duration_s() + loop.settle_s) * state.iterations(), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_PlanExperiment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanSimulation)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanAsymmetric)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RampSummary)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SignMargin)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ClosedLoopExperiment)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
