@@ -3,3 +3,4 @@
 find_package(benchmark REQUIRED)
 add_executable(crane_bench plan_bench.cpp)
 target_link_libraries(crane_bench PRIVATE crane_common benchmark::benchmark)
+target_include_directories(crane_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

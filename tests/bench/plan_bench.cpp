@@ -5,33 +5,15 @@
 
 #include "crane/control/closed_loop.h"
 #include "crane/plan/planner.h"
+#include "paper_tasks.h"
 
 namespace {
 
 using namespace crane;
 
-struct Job {
-  plan::Task task;
-  plan::CraneLimits limits;
-  plan::PlannerSettings settings;
-};
-
-Job experiment() {
-  Job j;
-  j.task = {0.0, 0.6, 0.4, 0.4, 0.4};
-  j.limits.trolley_speed_max_mps = 0.3;
-  j.settings.alpha = 5.0;
-  return j;
-}
-
-Job simulation() {
-  Job j;
-  j.task = {0.0, 10.0, 3.0, 1.5, 3.0};
-  j.limits.trolley_speed_max_mps = 1.5;
-  j.limits.hoist_speed_max_mps = 2.0;
-  j.settings.alpha = 25.0;
-  return j;
-}
+using Job = test::PaperTask;
+Job experiment() { return test::experiment(); }
+Job simulation() { return test::simulation(); }
 
 Job asymmetric() {
   Job j = simulation();

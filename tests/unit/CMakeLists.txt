@@ -8,6 +8,7 @@ add_executable(crane_unit_tests
   config_test.cpp
 )
 target_link_libraries(crane_unit_tests PRIVATE crane_common GTest::gtest_main)
+target_include_directories(crane_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_compile_definitions(crane_unit_tests PRIVATE
   CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(crane_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

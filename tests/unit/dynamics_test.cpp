@@ -6,7 +6,7 @@
 
 #include "crane/control/closed_loop.h"
 #include "crane/plan/planner.h"
-#include "test_support.h"
+#include "paper_tasks.h"
 
 namespace crane {
 namespace {

@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "crane/plan/planner.h"
-#include "test_support.h"
+#include "paper_tasks.h"
 
 namespace crane::plan {
 namespace {

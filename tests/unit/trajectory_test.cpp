@@ -9,7 +9,7 @@
 #include "crane/model/kinematics.h"
 #include "crane/plan/constraints.h"
 #include "crane/plan/planner.h"
-#include "test_support.h"
+#include "paper_tasks.h"
 
 namespace crane::plan {
 namespace {

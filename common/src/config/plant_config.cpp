@@ -147,7 +147,6 @@ class Section {
 
 void read_crane(Section s, CraneConfig& c) {
   auto& l = c.limits;
-  const double inf = std::numeric_limits<double>::infinity();
   const double big = std::numeric_limits<double>::max();
   s.text("id", c.id);
   s.number("rail_min_m", l.rail_min_m, -big, big);
@@ -169,7 +168,6 @@ void read_crane(Section s, CraneConfig& c) {
   s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
             "must lie in the cable range [" + fmt(l.cable_min_m) + ", " + fmt(l.cable_max_m) +
                 "], got " + fmt(c.park_cable_m));
-  (void)inf;
   s.finish();
 }
 

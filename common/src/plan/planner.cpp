@@ -409,8 +409,11 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
   plan.evaluations = eval.evaluations();
   plan.pso_objective = pso.best_value;
 
-  // Final word: the dense checker on the built trajectory.
-  const auto violations = check_trajectory(make_trajectory(task, plan), limits);
+  // Final word: the dense checker on the built trajectory (200 samples per stage on top of the
+  // precise sign margins; tests run it at the default density).
+  CheckSettings check;
+  check.samples_per_stage = 200;
+  const auto violations = check_trajectory(make_trajectory(task, plan), limits, check);
   if (!violations.empty()) {
     return Error{"infeasible", "planned trajectory fails " + violations.front().name + ": " +
                                    violations.front().message};

@@ -1,5 +1,5 @@
 #pragma once
-// Shared fixtures for the core tests: the paper's two tasks.
+// The paper's two tasks as planner inputs, shared by the unit tests and the benchmarks.
 
 #include "crane/plan/planner.h"
 
