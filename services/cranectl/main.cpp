@@ -30,8 +30,10 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : cranectl::kUsageError;
+    const int code = app.exit(e);  // help text or the parse error, for people
+    if (code == 0) return 0;
+    cranectl::print_usage_error(e.what());
+    return cranectl::kUsageError;
   }
   if (*plan_cmd) return cranectl::run_plan(plan);
   if (*sim_cmd) return cranectl::run_simulate(sim);

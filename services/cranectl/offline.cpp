@@ -111,6 +111,8 @@ crane::Expected<Planned> timed_plan(const PreparedJob& job) {
 
 }  // namespace
 
+void print_usage_error(const std::string& message) { report_error({"usage", message}, kUsageError); }
+
 void add_job_flags(CLI::App& cmd, JobFlags& flags) {
   cmd.add_option("--config", flags.config_file, "Plant YAML file (default: built-in lab crane)")
       ->check(CLI::ExistingFile);

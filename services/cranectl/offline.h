@@ -36,6 +36,9 @@ struct SimulateOptions {
 };
 int run_simulate(const SimulateOptions& options);
 
+/// Prints a command-line error as the JSON error object every subcommand uses.
+void print_usage_error(const std::string& message);
+
 /// Exit codes of cranectl.
 enum ExitCode : int {
   kOk = 0,

@@ -193,6 +193,27 @@ TEST(Planner, LoweringWhileTravelling) {
   EXPECT_GT(trj.at(0.5 * trj.tf1_s()).cabled_mps, 0.0);
 }
 
+TEST(Planner, AHigherSpeedLimitNeverGivesAWorsePlan) {
+  auto p = test::experiment();
+  double previous = INFINITY;
+  for (double vmax : {0.1, 0.3, 1.0, 10.0, 1e9}) {
+    p.limits.trolley_speed_max_mps = vmax;
+    const Plan plan = plan_ok(p);
+    EXPECT_LE(plan.objective, previous * (1.0 + 1e-6)) << "Vmax = " << vmax;
+    previous = plan.objective;
+  }
+}
+
+TEST(Planner, TinyAndHugeJobsStillPlan) {
+  auto p = test::experiment();
+  p.task.target_m = 1e-6;  // a micrometre: the cruise constraint keeps k0 tiny
+  EXPECT_NEAR(make_trajectory(p.task, plan_ok(p)).at(1e9).x_m, 1e-6, 1e-15);
+  p.task.target_m = 1e5;   // a hundred kilometres at 0.3 m/s
+  EXPECT_NEAR(plan_ok(p).duration_s, 1e5 / 0.3, 10.0);
+  p.task = {0.0, 0.6, 50.0, 50.0, 50.0};  // a 50 m cable: T ≥ sqrt(24 L / g) ≈ 11 s
+  EXPECT_GT(plan_ok(p).accel.duration_s, std::sqrt(24.0 * 50.0 / 9.81));
+}
+
 TEST(Planner, RespectsTheHoistSpeedLimit) {
   auto p = test::simulation();
   p.limits.hoist_speed_max_mps = 0.5;  // 1.5 m of lift needs T ≥ 5.6 s

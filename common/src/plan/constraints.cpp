@@ -55,27 +55,27 @@ std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits
   report.at_most("boundary_speed_start", std::abs(first.xd_mps), tol, "|ẋ(t0)| [m/s]");
   report.at_most("boundary_speed_end", std::abs(last.xd_mps), tol, "|ẋ(ttot)| [m/s]");
 
-  // (8) and (10)–(12) at every stage joint.
+  // (8) and (10)–(12) at every stage joint, on both sides: the trajectory there, and each
+  // ramp at its own two ends (the stage-1 side of tf1, the stage-3 side of tf2, ...).
+  const auto check_joint = [&](const std::string& name, double xdd, const model::Swing& swing) {
+    const std::string at = " at " + name;
+    if (name != "t0") report.at_most("accel_nonzero_" + name, std::abs(xdd), 1e-9, "|ẍ|" + at + " [m/s²]");
+    report.at_most("swing_nonzero_" + name, std::abs(swing.theta_rad), tol, "|θ|" + at + " [rad]");
+    report.at_most("swing_rate_nonzero_" + name, std::abs(swing.rate_radps), tol, "|θ̇|" + at + " [rad/s]");
+    report.at_most("swing_accel_nonzero_" + name, std::abs(swing.accel_radps2), tol, "|θ̈|" + at + " [rad/s²]");
+  };
   const std::pair<const char*, double> joints[] = {
       {"t0", 0.0}, {"tf1", trj.tf1_s()}, {"tf2", trj.tf2_s()}, {"ttot", trj.duration_s()}};
   for (const auto& [name, t] : joints) {
-    // Evaluate both sides of a joint: the sample just inside each stage.
-    for (const double side : {-1.0, 1.0}) {
-      const double when = std::clamp(t + side * 1e-12 * std::max(1.0, t), 0.0, trj.duration_s());
-      const auto s = trj.at(when);
-      const std::string at = std::string(" at ") + name;
-      if (std::string(name) != "t0") {
-        report.at_most(std::string("accel_nonzero_") + name, std::abs(s.xdd_mps2), 1e-6,
-                       "|ẍ|" + at + " [m/s²]");
-      }
-      report.at_most(std::string("swing_nonzero_") + name, std::abs(s.theta_rad), tol,
-                     "|θ|" + at + " [rad]");
-      report.at_most(std::string("swing_rate_nonzero_") + name, std::abs(s.thetad_radps), 1e-7,
-                     "|θ̇|" + at + " [rad/s]");
-      report.at_most(std::string("swing_accel_nonzero_") + name, std::abs(s.thetadd_radps2), 1e-6,
-                     "|θ̈|" + at + " [rad/s²]");
-    }
+    const auto s = trj.at(t);
+    check_joint(name, s.xdd_mps2, {s.theta_rad, s.thetad_radps, s.thetadd_radps2});
   }
+  const RampShape& a = trj.accel_ramp().shape();
+  const RampShape& b = trj.decel_ramp().shape();
+  check_joint("t0", a.trolley_accel(0.0), a.swing(0.0));
+  check_joint("tf1", a.trolley_accel(a.duration_s), a.swing(a.duration_s));
+  check_joint("tf2", b.trolley_accel(b.duration_s), b.swing(b.duration_s));
+  check_joint("ttot", b.trolley_accel(0.0), b.swing(0.0));
 
   // Stage joins: both ramps reach the same cruise speed; the cruise has non-negative length.
   const double v_a = trj.accel_ramp().end_speed_mps();

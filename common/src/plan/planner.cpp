@@ -33,6 +33,12 @@ double k_for_speed_estimate(double speed_mps, double duration_s, double gravity)
   return 140.0 * speed_mps / (gravity * std::pow(duration_s, 7));
 }
 
+/// Largest cruise speed the limits leave for ramps of duration T (small-angle): the speed limit,
+/// and v·T ≤ distance for a non-negative cruise.
+double speed_room(const Task& task, const CraneLimits& limits, double duration_s) {
+  return std::min(limits.trolley_speed_max_mps, task.distance_m() / duration_s);
+}
+
 /// Finds k so that the ramp `shape` (its k ignored) reaches |v| = speed_mps. v is close to
 /// linear in k, so the rescaling iteration k ← k·v*/v(k) followed by secant steps converges in
 /// a handful of integrations.
@@ -166,7 +172,8 @@ std::pair<double, double> golden_minimize(F&& f, double lo, double hi, double re
 /// The durations are then improved by golden-section search on this reduced objective.
 class Finisher {
  public:
-  Finisher(const Evaluator& eval, const CraneLimits& limits) : eval_(eval), limits_(limits) {}
+  Finisher(const Evaluator& eval, const Task& task, const CraneLimits& limits)
+      : eval_(eval), task_(task), limits_(limits) {}
 
   /// Best k0 for the given durations and its candidate (infeasible if none).
   Candidate best_for(double tf1, std::optional<double> tf3) {
@@ -174,7 +181,7 @@ class Finisher {
     const auto motion = [&](double k) { return eval_.motion_slack(tf1, k, tf3); };
     const auto sign = [&](double k) { return eval_.sign_slack(tf1, k, tf3); };
     // Largest k0 the speed, swing and cruise limits allow, then the sign condition on top.
-    const double k_est = k_for_speed_estimate(limits_.trolley_speed_max_mps, tf1, limits_.gravity_mps2);
+    const double k_est = k_for_speed_estimate(speed_room(task_, limits_, tf1), tf1, limits_.gravity_mps2);
     double k_up = largest_feasible(motion, 1e-6 * k_est, k_est);
     if (!(k_up > 0.0)) return Candidate{};
     if (!(sign(k_up) > 0.0)) {
@@ -233,6 +240,7 @@ class Finisher {
   }
 
   const Evaluator& eval_;
+  Task task_;
   CraneLimits limits_;
   int inner_calls_ = 0;
 };
@@ -250,8 +258,12 @@ SearchBox search_box(const Task& task, const CraneLimits& limits, const PlannerS
                                   std::abs(task.cable_travel_m - task.cable_end_m)) /
                          limits.hoist_speed_max_mps;
   const double t_sign = std::sqrt(24.0 * l_max / g);
-  // Unconstrained optimum of T + α·140·v/(64 g T) at v = Vmax (small-angle, constant cable).
-  const double t_balance = std::sqrt(settings.alpha * 140.0 * limits.trolley_speed_max_mps / (64.0 * g));
+  // Where F balances time against swing (small-angle, constant cable): T² = α·140·Vmax/(64 g)
+  // when the speed limit binds, T³ = α·140·D/(64 g) when the cruise length does; the smaller
+  // one is the regime the job is in.
+  const double weight = settings.alpha * 140.0 / (64.0 * g);
+  const double t_balance = std::min(std::sqrt(weight * limits.trolley_speed_max_mps),
+                                    std::cbrt(weight * task.distance_m()));
   SearchBox box;
   box.t_lo = settings.tf1_min_s.value_or(0.3 * std::sqrt(24.0 * l_min / g));
   box.t_hi = settings.tf1_max_s.value_or(4.0 * std::max({t_sign, t_hoist, t_balance}));
@@ -345,12 +357,12 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
     }
     return c.objective;
   };
-  // Draw k0 where the speed limit leaves room: k0 = u · k(Vmax, T), the small-angle k that
-  // reaches Vmax. Keeps re-drawn particles mostly feasible across the wide range of T.
+  // Draw k0 where the limits leave room: k0 = u · k(v, T), the small-angle k that reaches the
+  // largest admissible speed v. Keeps re-drawn particles mostly feasible across the range of T.
   problem.draw = [&](const std::vector<double>& u) {
     std::vector<double> p(u.size());
     p[0] = box.t_lo + u[0] * (box.t_hi - box.t_lo);
-    p[1] = u[1] * std::min(box.k_hi, 1.2 * k_for_speed_estimate(limits.trolley_speed_max_mps, p[0], g));
+    p[1] = u[1] * std::min(box.k_hi, 1.2 * k_for_speed_estimate(speed_room(task, limits, p[0]), p[0], g));
     if (!symmetric) p[2] = box.t_lo + u[2] * (box.t_hi - box.t_lo);
     return p;
   };
@@ -368,7 +380,7 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
   Candidate best = eval(pso.best[0], pso.best[1], pso_t3, true);
 
   if (settings.finish) {
-    Finisher finisher(eval, limits);
+    Finisher finisher(eval, task, limits);
     const auto reduced = [&](double t1, std::optional<double> t3) {
       const Candidate c = finisher.best_for(t1, t3);
       return c.feasible ? c.objective : kInf;
