@@ -10,6 +10,7 @@ add_library(crane_common
   src/control/pd_controller.cpp
   src/control/closed_loop.cpp
   src/config/plant_config.cpp
+  src/journal/journal.cpp
 )
 target_include_directories(crane_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(crane_common PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)

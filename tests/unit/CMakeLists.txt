@@ -6,6 +6,7 @@ add_executable(crane_unit_tests
   planner_test.cpp
   dynamics_test.cpp
   config_test.cpp
+  journal_test.cpp
 )
 target_link_libraries(crane_unit_tests PRIVATE crane_common GTest::gtest_main)
 target_include_directories(crane_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
