@@ -13,6 +13,7 @@ option(CRANE_WERROR "Treat warnings as errors" ON)
 option(CRANE_BUILD_TESTS "Build unit and integration tests" ON)
 option(CRANE_BUILD_BENCH "Build benchmarks" ON)
 option(CRANE_BUILD_DDS "Build the DDS services (needs Fast DDS and fastddsgen)" ON)
+option(CRANE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 add_compile_options(-Wall -Wextra)
 if(CRANE_WERROR)

@@ -1,0 +1,3 @@
+planner:
+  pso:
+    swarm_size: 2.5

@@ -1,0 +1,45 @@
+# Industrial gantry for the paper's simulation task (0 → 10 m, lifting 3 m → 1.5 m, 1.5 m/s).
+# Masses are those of a light workshop crane; the PD gains are scaled from the lab crane's
+# (same natural frequency order, critically damped): kp = (M+m)·ω², kd = 2·√(kp·(M+m)),
+# ω = 6 rad/s.
+
+crane:
+  id: gantry-10m
+  rail_min_m: 0.0
+  rail_max_m: 20.0
+  cable_min_m: 1.0
+  cable_max_m: 6.0
+  trolley_speed_max_mps: 1.5
+  hoist_speed_max_mps: 1.2
+  swing_limit_rad: 0.25
+  park_position_m: 0.0
+  park_cable_m: 3.0
+
+simulator:
+  trolley_mass_kg: 1500
+  payload_mass_kg: 3000
+  friction_static_n: 600
+  friction_epsilon_mps: 0.01
+  friction_kr_ns2pm2: -50
+  gravity_mps2: 9.81
+  step_s: 0.00025
+  telemetry_rate_hz: 200
+  command_timeout_s: 0.2
+
+controller:
+  kp_npm: 162000
+  kd_nspm: 54000
+  feedforward: true
+  rate_hz: 500
+  settle_s: 5.0
+
+planner:
+  alpha: 25
+  pso:
+    swarm_size: 20
+    iterations: 30
+    seed: 1
+
+dds:
+  domain_id: 43
+  profile_file: loopback-profile.xml

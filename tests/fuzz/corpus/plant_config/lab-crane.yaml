@@ -1,0 +1,50 @@
+# Lab crane: the scaled testbed of the paper's experiment (Wang, Fang, Jiang 2014, section 3).
+# Every key is optional; a key left out takes the default shown in the comment. Units are in
+# the key names (m, s, rad, kg, N, Hz). Unknown keys are an error.
+
+crane:
+  id: lab-crane                  # crane id jobs name (default crane-1)
+  rail_min_m: 0.0                # trolley travel range on the rail
+  rail_max_m: 1.0
+  cable_min_m: 0.2               # cable length range the hoist can reach
+  cable_max_m: 0.8
+  trolley_speed_max_mps: 0.3     # Vmax: no job may ask for more
+  hoist_speed_max_mps: 0.3       # largest cable speed |L̇|
+  swing_limit_rad: 0.2           # largest swing a plan may ask for
+  park_position_m: 0.0           # where the (simulated) trolley starts
+  park_cable_m: 0.4              # cable length it starts with
+
+simulator:                       # crane dynamics (method.md, "Crane dynamics")
+  trolley_mass_kg: 7.0           # M
+  payload_mass_kg: 1.025         # m
+  friction_static_n: 4.4         # f_r0 in f_r = f_r0·tanh(ẋ/ε) − k_r·|ẋ|·ẋ
+  friction_epsilon_mps: 0.01     # ε
+  friction_kr_ns2pm2: -0.5       # k_r
+  gravity_mps2: 9.81             # g (also used by the planner)
+  step_s: 0.00025                # RK4 integrator step
+  telemetry_rate_hz: 500         # telemetry publication rate of the simulator service
+  command_timeout_s: 0.1         # simulator brakes when actuator commands stop this long
+
+controller:
+  kp_npm: 700                    # PD gains of the paper's experiment
+  kd_nspm: 200
+  feedforward: true              # add the model-based force along the plan (masses, swing, friction)
+  rate_hz: 1000                  # control loop rate
+  settle_s: 3.0                  # time held at the target after the planned end
+
+planner:
+  alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]
+  finish: true                   # land on the active constraint after PSO
+  # tf1_min_s / tf1_max_s / k0_max: PSO search box; derived from the job when left out
+  pso:
+    swarm_size: 20
+    iterations: 30
+    inertia_w: 0.7
+    c1: 1.5
+    c2: 1.5
+    seed: 1
+    max_redraws: 40              # draws tried to replace one infeasible particle
+
+dds:
+  domain_id: 42                  # overridden by the CRANE_DOMAIN_ID environment variable
+  profile_file: loopback-profile.xml   # Fast DDS profile, relative to this file: loopback only
