@@ -36,3 +36,7 @@ if(CRANE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# Installed layout (used by the container image): bin/ with the services and cranectl,
+# share/crane/configs/ with the plant files and the loopback profile.
+install(DIRECTORY configs/ DESTINATION share/crane/configs)

@@ -4,6 +4,9 @@
 #include <CLI/CLI.hpp>
 
 #include "offline.h"
+#if CRANECTL_WITH_DDS
+#include "dds_commands.h"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"cranectl — swing-free overhead crane moves: plan, simulate, submit, watch"};
@@ -27,6 +30,10 @@ int main(int argc, char** argv) {
   sim_cmd->add_option("--sim-step", sim.sim_step_s, "Integrator step [s]")->check(CLI::Range(1e-6, 0.01));
   sim_cmd->add_option("--csv", sim.csv_file, "Write the simulated run to this CSV file");
 
+#if CRANECTL_WITH_DDS
+  const auto run_dds = cranectl::add_dds_commands(app);
+#endif
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -37,5 +44,8 @@ int main(int argc, char** argv) {
   }
   if (*plan_cmd) return cranectl::run_plan(plan);
   if (*sim_cmd) return cranectl::run_simulate(sim);
+#if CRANECTL_WITH_DDS
+  if (const int code = run_dds(); code >= 0) return code;
+#endif
   return cranectl::kUsageError;
 }

@@ -1,0 +1,67 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS 2.9 participant profile: the crane system's default network setting.
+
+  Every participant stays on this machine: the built-in transports (which multicast on every
+  interface) are switched off; discovery and data go over UDPv4 bound to 127.0.0.1 only, with
+  unicast initial peers on 127.0.0.1 (the loopback interface has no MULTICAST flag), and over
+  shared memory between processes. Nothing is sent to any address outside 127.0.0.0/8.
+
+  The services load this file when the plant YAML names it (dds.profile_file, relative to the
+  YAML file); when the YAML names no profile and FASTRTPS_DEFAULT_PROFILES_FILE is unset, they
+  use a copy of this file compiled into them. Either way the participant is created with
+  PARTICIPANT_QOS_DEFAULT, so this profile (is_default_profile="true") is what applies.
+
+  Using the network is an explicit choice: write a profile whose UDPv4 transport white-lists the
+  plant network's interface address (or drop interfaceWhiteList), whose initialPeersList names the
+  other hosts (or a Discovery Server, `fastdds discovery`), mark it is_default_profile="true", and
+  point dds.profile_file at it. The domain id comes from dds.domain_id, or $CRANE_DOMAIN_ID.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>crane_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <!-- initial peers probe this many participant ids per host (several services + clients) -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
+      </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>crane_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="crane_loopback" is_default_profile="true">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>crane_shm</transport_id>
+          <transport_id>crane_udp_loopback</transport_id>
+        </userTransports>
+        <builtin>
+          <discovery_config>
+            <!-- announce often: a participant that missed the first announcements (ports of
+                 a participant that just left are reused) is found within about a second -->
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <initialAnnouncements>
+              <count>10</count>
+              <period><nanosec>100000000</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>127.0.0.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>

@@ -1,0 +1,4 @@
+add_executable(crane_controller main.cpp controller_node.cpp)
+target_link_libraries(crane_controller PRIVATE crane_dds_common)
+set_target_properties(crane_controller PROPERTIES OUTPUT_NAME crane-controller)
+install(TARGETS crane_controller RUNTIME DESTINATION bin)

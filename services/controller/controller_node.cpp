@@ -1,0 +1,269 @@
+#include "controller_node.h"
+
+#include <asio/post.hpp>
+#include <cmath>
+#include <iostream>
+#include <numbers>
+
+#include "crane/plan/planner.h"
+#include "crane_dds/convert.h"
+
+namespace crane::services {
+namespace {
+
+control::ControllerSettings controller_settings(const config::PlantConfig& config) {
+  control::ControllerSettings s;
+  s.gains = config.controller.gains;
+  s.feedforward = config.controller.feedforward;
+  s.model = config.simulator.crane;
+  return s;
+}
+
+constexpr double kTelemetryStaleS = 0.25;  // no command is sent on older telemetry
+
+}  // namespace
+
+Expected<std::unique_ptr<dds::Node>> ControllerNode::create(asio::io_context& io,
+                                                            const config::PlantConfig& config) {
+  auto participant = dds::Participant::create(config, "crane-controller");
+  if (!participant) return participant.error();
+  std::cerr << "crane-controller: crane '" << config.crane.id << "', " << (*participant)->describe() << ", "
+            << config.controller.rate_hz << " Hz, kp " << config.controller.gains.kp_npm << " kd "
+            << config.controller.gains.kd_nspm << (config.controller.feedforward ? " + feedforward" : "")
+            << "\n";
+  return std::unique_ptr<dds::Node>(new ControllerNode(io, config, std::move(participant).value()));
+}
+
+ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& config,
+                               std::unique_ptr<dds::Participant> participant)
+    : io_(io),
+      config_(config),
+      pd_(controller_settings(config)),
+      participant_(std::move(participant)),
+      timer_(io),
+      period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(1.0 / config.controller.rate_hz))) {
+  commands_ = std::make_unique<dds::Writer<crane_dds::ActuatorCommandPubSubType>>(*participant_,
+                                                                                  dds::kActuatorCommandTopic);
+  status_ = std::make_unique<dds::Writer<crane_dds::ControllerStatusPubSubType>>(*participant_,
+                                                                                 dds::kControllerStatusTopic);
+  telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
+      *participant_, dds::kTelemetryTopic, [this](const crane_dds::Telemetry& t) {
+        if (t.crane_id() != config_.crane.id) return;
+        std::lock_guard lock(telemetry_mutex_);
+        latest_ = t;
+        latest_received_s_ = dds::mono_s();
+      });
+  execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
+      *participant_, dds::kExecuteTopic,
+      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); });
+  stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
+      *participant_, dds::kStopCommandTopic,
+      [this](const crane_dds::StopCommand& s) { asio::post(io_, [this, s] { on_stop(s); }); });
+  next_tick_ = std::chrono::steady_clock::now();
+  schedule();
+}
+
+ControllerNode::~ControllerNode() {
+  // Readers first: their callbacks use the node.
+  stops_.reset();
+  execute_.reset();
+  telemetry_.reset();
+}
+
+void ControllerNode::on_execute(const crane_dds::Plan& p) {
+  if (p.crane_id() != config_.crane.id || !p.feasible()) return;
+  if (finished_jobs_.count(p.job_id()) || (move_ && move_->job_id == p.job_id())) return;  // repeat
+  if (state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING ||
+      state_ == crane_dds::CONTROLLER_STOPPING) {
+    std::cerr << "crane-controller: busy with job '" << job_id_ << "', ignoring job '" << p.job_id() << "'\n";
+    return;
+  }
+  const double now = dds::mono_s();
+  move_ = Move{p.job_id(), plan::make_trajectory(dds::task_of(p), dds::core_plan(p)), now};
+  stop_.reset();
+  job_id_ = p.job_id();
+  move_time_s_ = 0.0;
+  tracking_error_m_ = 0.0;
+  max_tracking_error_m_ = 0.0;
+  std::cerr << "crane-controller: job '" << job_id_ << "': tracking " << move_->trajectory.duration_s()
+            << " s move " << p.start_position_m() << " -> " << p.target_position_m() << " m\n";
+  set_state(crane_dds::CONTROLLER_TRACKING, now);
+}
+
+void ControllerNode::on_stop(const crane_dds::StopCommand& s) {
+  const bool for_us = s.crane_id().empty() || s.crane_id() == config_.crane.id;
+  const bool busy = state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING;
+  if (!for_us || !busy) return;
+  if (s.kind() == crane_dds::STOP_CANCEL_JOB && s.job_id() != job_id_) return;
+  std::cerr << "crane-controller: job '" << job_id_
+            << "': " << (s.kind() == crane_dds::STOP_EMERGENCY ? "emergency stop" : "cancel") << "\n";
+  begin_stop(dds::mono_s(), s.kind() == crane_dds::STOP_EMERGENCY);
+}
+
+void ControllerNode::begin_stop(double now, bool emergency) {
+  const plan::Trajectory& trajectory = move_->trajectory;
+  const double t = now - move_->start_s;
+  Stop stop;
+  stop.start_s = now;
+  if (!emergency && t < trajectory.tf2_s()) {
+    stop.trajectory = trajectory;
+    stop.move_start_s = move_->start_s;
+    stop.cut_s = std::max(t, trajectory.tf1_s());
+    stop.shift_m = trajectory.at(trajectory.tf2_s()).x_m - trajectory.at(stop.cut_s).x_m;
+    stop.end_s = move_->start_s + stop.cut_s + (trajectory.duration_s() - trajectory.tf2_s());
+  } else if (!emergency) {
+    stop.trajectory = trajectory;  // already decelerating: the plan itself is the stop
+    stop.move_start_s = move_->start_s;
+    stop.cut_s = trajectory.tf2_s();
+    stop.end_s = move_->start_s + trajectory.duration_s();
+  } else {
+    const plan::TrajectorySample ref = trajectory.at(t);
+    stop.x0_m = ref.x_m;
+    stop.v0_mps = ref.xd_mps;
+    stop.ramp_s = std::max(0.05, std::numbers::pi * std::abs(ref.xd_mps) / (2.0 * kStopDecelMps2));
+    stop.cable_m = ref.cable_m;
+    stop.end_s = now + stop.ramp_s;
+  }
+  stop_ = stop;
+  finished_jobs_.insert(job_id_);
+  move_.reset();
+  set_state(crane_dds::CONTROLLER_STOPPING, now);
+}
+
+plan::TrajectorySample ControllerNode::Stop::at(double now) const {
+  if (trajectory) {
+    const double t = now - move_start_s;
+    if (t < cut_s) return trajectory->at(t);
+    plan::TrajectorySample s = trajectory->at(trajectory->tf2_s() + (t - cut_s));
+    s.time_s = t;
+    s.x_m -= shift_m;
+    return s;
+  }
+  plan::TrajectorySample s;
+  const double t = now - start_s;
+  const double tc = std::clamp(t, 0.0, ramp_s);
+  const double w = std::numbers::pi / ramp_s;
+  s.time_s = t;
+  s.x_m = x0_m + v0_mps * (tc / 2.0 + std::sin(w * tc) / (2.0 * w));
+  s.xd_mps = v0_mps * (1.0 + std::cos(w * tc)) / 2.0;
+  s.xdd_mps2 = t < ramp_s ? -v0_mps * w * std::sin(w * tc) / 2.0 : 0.0;
+  s.cable_m = cable_m;
+  return s;
+}
+
+void ControllerNode::schedule() {
+  next_tick_ += period_;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - next_tick_ > period_) ++late_ticks_;
+  if (next_tick_ < now - 10 * period_) next_tick_ = now;
+  timer_.expires_at(next_tick_);
+  timer_.async_wait([this](const std::error_code& ec) {
+    if (!ec) tick();
+  });
+}
+
+void ControllerNode::tick() {
+  const double now = dds::mono_s();
+  std::optional<crane_dds::Telemetry> t;
+  double received = 0.0;
+  {
+    std::lock_guard lock(telemetry_mutex_);
+    t = latest_;
+    received = latest_received_s_;
+  }
+  const bool fresh = t && now - received <= kTelemetryStaleS;
+  if (t && !holding_) {
+    holding_ = true;
+    hold_x_m_ = t->trolley_position_m();
+    hold_cable_m_ = t->cable_length_m();
+  }
+
+  plan::TrajectorySample ref;
+  ref.x_m = hold_x_m_;
+  ref.cable_m = hold_cable_m_;
+  switch (state_) {
+    case crane_dds::CONTROLLER_TRACKING:
+    case crane_dds::CONTROLLER_SETTLING: {
+      const plan::Trajectory& trajectory = move_->trajectory;
+      move_time_s_ = now - move_->start_s;
+      ref = trajectory.at(move_time_s_);
+      if (state_ == crane_dds::CONTROLLER_TRACKING && move_time_s_ >= trajectory.duration_s()) {
+        set_state(crane_dds::CONTROLLER_SETTLING, now);
+      } else if (state_ == crane_dds::CONTROLLER_SETTLING &&
+                 move_time_s_ >= trajectory.duration_s() + config_.controller.settle_s) {
+        hold_x_m_ = ref.x_m;
+        hold_cable_m_ = ref.cable_m;
+        finished_jobs_.insert(move_->job_id);
+        move_.reset();
+        set_state(crane_dds::CONTROLLER_DONE, now);
+        set_state(crane_dds::CONTROLLER_IDLE, now);
+      }
+      break;
+    }
+    case crane_dds::CONTROLLER_STOPPING: {
+      ref = stop_->at(now);
+      move_time_s_ = now - stop_->start_s;
+      const bool still = t && std::abs(t->trolley_speed_mps()) < 0.005;
+      if (now >= stop_->end_s + kStopHoldS && still) {
+        hold_x_m_ = ref.x_m;
+        hold_cable_m_ = ref.cable_m;
+        stop_.reset();
+        set_state(crane_dds::CONTROLLER_STOPPED, now);
+        set_state(crane_dds::CONTROLLER_IDLE, now);
+      }
+      break;
+    }
+    default:
+      break;
+  }
+
+  if (fresh && holding_) {
+    const double x = t->trolley_position_m(), xd = t->trolley_speed_mps();
+    tracking_error_m_ = ref.x_m - x;
+    if (state_ != crane_dds::CONTROLLER_IDLE) {
+      max_tracking_error_m_ = std::max(max_tracking_error_m_, std::abs(tracking_error_m_));
+    }
+    crane_dds::ActuatorCommand c;
+    c.crane_id(config_.crane.id);
+    c.command_number(++command_number_);
+    c.stamp_ns(dds::wall_ns());
+    c.trolley_force_n(pd_.update(ref, x, xd));
+    c.hoist_cable_m(ref.cable_m);
+    c.hoist_cable_speed_mps(ref.cabled_mps);
+    c.hoist_cable_accel_mps2(ref.cabledd_mps2);
+    commands_->write(c);
+  }
+
+  const double status_period = state_ == crane_dds::CONTROLLER_IDLE ? 0.5 : 0.05;
+  if (now - last_status_s_ >= status_period) publish_status(now);
+  schedule();
+}
+
+void ControllerNode::set_state(crane_dds::ControllerState state, double now) {
+  state_ = state;
+  if (state == crane_dds::CONTROLLER_IDLE) {
+    last_status_s_ = now;  // the DONE/STOPPED sample just sent stands for this tick
+    return;
+  }
+  publish_status(now);
+}
+
+void ControllerNode::publish_status(double now) {
+  last_status_s_ = now;
+  crane_dds::ControllerStatus s;
+  s.crane_id(config_.crane.id);
+  s.job_id(state_ == crane_dds::CONTROLLER_IDLE ? std::string() : job_id_);
+  s.state(state_);
+  s.stamp_ns(dds::wall_ns());
+  s.move_time_s(move_time_s_);
+  s.move_duration_s(move_ ? move_->trajectory.duration_s() : 0.0);
+  s.settle_s(config_.controller.settle_s);
+  s.tracking_error_m(tracking_error_m_);
+  s.max_tracking_error_m(max_tracking_error_m_);
+  s.rate_hz(config_.controller.rate_hz);
+  s.late_ticks(late_ticks_);
+  status_->write(s);
+}
+
+}  // namespace crane::services

@@ -1,0 +1,109 @@
+#pragma once
+// Controller node: tracks the plan of the job being executed with crane::control::PdController
+// (PD + optional feedforward) at controller.rate_hz on an Asio steady timer, from the latest
+// telemetry, and sends the trolley force and the hoist set-point to the crane.
+//
+// In:  crane/execute (a feasible Plan for this crane: the move to run now; the trajectory is
+//      rebuilt exactly from its parameters with crane::plan::make_trajectory),
+//      crane/telemetry (own crane), crane/stop_command (cancel of the running job, or emergency
+//      stop of this crane).
+// Out: crane/actuator_command every tick (none while telemetry is missing or stale, so the
+//      crane's brake takes over), crane/controller_status on every state change, at 20 Hz
+//      while busy and at 2 Hz while idle.
+// States: IDLE (hold the trolley where the last move ended) -> TRACKING (t < planned end) ->
+//      SETTLING (hold the target for controller.settle_s) -> DONE -> IDLE; on a stop:
+//      STOPPING (a swing-free deceleration on cancel, an immediate one on emergency stop; see
+//      Stop) -> STOPPED -> IDLE.
+
+#include <asio/steady_timer.hpp>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+
+#include "crane/config/plant_config.h"
+#include "crane/control/pd_controller.h"
+#include "crane/plan/trajectory.h"
+#include "crane_dds/cranePubSubTypes.h"
+#include "crane_dds/participant.h"
+#include "crane_dds/service.h"
+
+namespace crane::services {
+
+class ControllerNode : public dds::Node {
+ public:
+  static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
+  ControllerNode(asio::io_context& io, const config::PlantConfig& config,
+                 std::unique_ptr<dds::Participant> participant);
+  ~ControllerNode() override;
+
+  /// Peak trolley deceleration of an emergency stop [m/s²].
+  static constexpr double kStopDecelMps2 = 0.5;
+  /// Time held after a stop ramp before the stop is reported complete [s].
+  static constexpr double kStopHoldS = 0.5;
+
+ private:
+  struct Move {
+    std::string job_id;
+    plan::Trajectory trajectory;
+    double start_s = 0.0;  // monotonic
+  };
+  /// The reference after a stop. A cancel stops swing-free: the plan runs on to the end of its
+  /// acceleration (if still accelerating) and then goes straight into its own deceleration, its
+  /// cruise cut short, so the payload arrives at rest without swing. An emergency stop
+  /// decelerates at once from the current reference speed, the speed falling as a half cosine
+  /// (peak deceleration kStopDecelMps2); the payload may swing.
+  struct Stop {
+    double start_s = 0.0;  // monotonic time of the stop command
+    double end_s = 0.0;    // monotonic time the reference is at rest
+    // swing-free cancel
+    std::optional<plan::Trajectory> trajectory;
+    double move_start_s = 0.0;  // monotonic time of the move's t = 0
+    double cut_s = 0.0;         // move time where the deceleration starts
+    double shift_m = 0.0;       // cruise distance skipped
+    // emergency ramp
+    double x0_m = 0.0, v0_mps = 0.0, ramp_s = 0.0, cable_m = 0.0;
+    plan::TrajectorySample at(double now) const;
+  };
+
+  void on_execute(const crane_dds::Plan& plan);
+  void on_stop(const crane_dds::StopCommand& stop);
+  void schedule();
+  void tick();
+  void begin_stop(double now, bool emergency);
+  void set_state(crane_dds::ControllerState state, double now);
+  void publish_status(double now);
+
+  asio::io_context& io_;
+  config::PlantConfig config_;
+  control::PdController pd_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<crane_dds::ActuatorCommandPubSubType>> commands_;
+  std::unique_ptr<dds::Writer<crane_dds::ControllerStatusPubSubType>> status_;
+  std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
+  std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> execute_;
+  std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
+  asio::steady_timer timer_;
+  std::chrono::steady_clock::time_point next_tick_;
+  std::chrono::steady_clock::duration period_;
+
+  std::mutex telemetry_mutex_;
+  std::optional<crane_dds::Telemetry> latest_;  // guarded
+  double latest_received_s_ = 0.0;              // guarded
+
+  crane_dds::ControllerState state_ = crane_dds::CONTROLLER_IDLE;
+  std::string job_id_;  // job of the current or last move
+  std::optional<Move> move_;
+  std::optional<Stop> stop_;
+  std::set<std::string> finished_jobs_;  // never run a job twice
+  bool holding_ = false;                 // hold point known (first telemetry seen)
+  double hold_x_m_ = 0.0, hold_cable_m_ = 0.0;
+  double move_time_s_ = 0.0, tracking_error_m_ = 0.0, max_tracking_error_m_ = 0.0;
+  double last_status_s_ = 0.0;
+  std::uint64_t command_number_ = 0;
+  std::uint32_t late_ticks_ = 0;
+};
+
+}  // namespace crane::services

@@ -1,0 +1,72 @@
+#include "dds_commands.h"
+
+#include <iostream>
+#include <memory>
+
+#include "crane_client/client.h"
+
+namespace cranectl {
+
+std::function<int()> add_dds_commands(CLI::App& app) {
+  using namespace crane::client;
+  struct Flags {
+    SubmitOptions submit;
+    StatusOptions status;
+    WatchOptions watch;
+    CancelOptions cancel;
+    std::optional<double> target_m;
+  };
+  auto flags = std::make_shared<Flags>();
+
+  auto* submit = app.add_subcommand("submit", "Submit a job to the dispatcher over DDS");
+  submit->add_option("--config", flags->submit.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  submit->add_option("--to", flags->target_m, "Target trolley position [m] (the move starts where the crane is)")
+      ->required();
+  submit->add_option("--cable-travel", flags->submit.cable_travel_m,
+                     "Cable length while travelling [m] (default: the current cable length)");
+  submit->add_option("--cable-end", flags->submit.cable_drop_m,
+                     "Cable length at set-down [m] (default: the current cable length)");
+  submit->add_option("--vmax", flags->submit.vmax_mps, "Trolley speed limit for this job [m/s]");
+  submit->add_option("--alpha", flags->submit.alpha, "Weight of the peak swing in the objective [s/rad]");
+  submit->add_option("--job", flags->submit.job_id, "Job id (default: generated)");
+  submit->add_option("--crane", flags->submit.crane_id, "Crane id (default: the plant's crane)");
+  submit->add_option("--priority", flags->submit.priority, "Higher runs first among queued jobs");
+  submit->add_option("--submitter", flags->submit.submitter, "Who submits (default: $USER)");
+  submit->add_flag("--wait", flags->submit.wait, "Show progress and wait for the final status");
+  submit->add_option("--timeout", flags->submit.timeout_s, "--wait gives up after this long [s]");
+
+  auto* status = app.add_subcommand("status", "Show the status of one job, or of all jobs");
+  status->add_option("--config", flags->status.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  status->add_option("job", flags->status.job_id, "Job id (default: all jobs)");
+
+  auto* watch = app.add_subcommand("watch", "Stream crane telemetry until interrupted");
+  watch->add_option("--config", flags->watch.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  watch->add_option("--crane", flags->watch.crane_id, "Only this crane");
+  watch->add_option("--csv", flags->watch.csv_file, "Write every telemetry sample to this CSV file");
+  watch->add_option("--duration", flags->watch.duration_s, "Stop after this long [s] (default: until Ctrl-C)");
+
+  auto* cancel = app.add_subcommand("cancel", "Cancel a job (or --emergency: stop a crane now)");
+  cancel->add_option("--config", flags->cancel.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  cancel->add_option("job", flags->cancel.job_id, "Job id");
+  cancel->add_flag("--emergency", flags->cancel.emergency, "Emergency-stop the crane instead");
+  cancel->add_option("--crane", flags->cancel.crane_id, "Crane to stop (with --emergency)");
+
+  return [=]() -> int {
+    if (*submit) {
+      flags->submit.target_m = *flags->target_m;
+      return cmd_submit(flags->submit);
+    }
+    if (*status) return cmd_status(flags->status);
+    if (*watch) return cmd_watch(flags->watch);
+    if (*cancel) {
+      if (flags->cancel.job_id.empty() && !flags->cancel.emergency) {
+        std::cerr << "cancel: give a job id, or --emergency\n";
+        return kUsageError;
+      }
+      return cmd_cancel(flags->cancel);
+    }
+    return -1;
+  };
+}
+
+}  // namespace cranectl

@@ -1,0 +1,180 @@
+#pragma once
+// The DDS client side of the crane system, for `cranectl` and for plant (MES) programs:
+// submit jobs, read their status, watch telemetry, cancel jobs and emergency-stop cranes.
+//
+// CraneClient is the building block (one participant, the MES-facing topics); the cmd_*
+// functions are complete `cranectl` subcommands on top of it. They print JSON on `out`, people's
+// messages and the live progress line on `err`, and return cranectl's exit codes (below; the
+// same values as cranectl::ExitCode).
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <iosfwd>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "crane/config/plant_config.h"
+#include "crane/util/expected.h"
+#include "crane_dds/cranePubSubTypes.h"
+#include "crane_dds/participant.h"
+
+namespace crane::client {
+
+enum ExitCode : int {
+  kOk = 0,
+  kJobFailed = 1,    ///< the job ran and did not succeed (failed or cancelled), or no such job
+  kJobRejected = 2,  ///< invalid or infeasible job
+  kConfigError = 3,  ///< the plant configuration could not be loaded
+  kUsageError = 4,
+  kNoSystem = 5,  ///< the services could not be reached in time
+};
+
+/// One MES-side participant: writes job requests and stop commands, reads job status and
+/// telemetry. Thread-safe; status and telemetry arrive on Fast DDS threads.
+class CraneClient {
+ public:
+  static Expected<std::unique_ptr<CraneClient>> create(const config::PlantConfig& config);
+  ~CraneClient();
+
+  /// Waits until a dispatcher reads our job requests and we read its status [s]. True when so.
+  bool wait_for_dispatcher(double timeout_s);
+  /// Waits until a controller and a dispatcher read our stop commands.
+  bool wait_for_stop_readers(int readers, double timeout_s);
+  /// Waits until some crane's telemetry arrives.
+  bool wait_for_telemetry(double timeout_s);
+
+  /// Sends a job request. The request stays on the (transient-local) request topic until the
+  /// job's final status arrives, then its instance is unregistered.
+  bool submit(const crane_dds::JobRequest& request);
+  bool cancel(const std::string& job_id, const std::string& submitter);
+  bool emergency_stop(const std::string& crane_id, const std::string& submitter);
+
+  /// The newest status of a job, if one was received.
+  std::optional<crane_dds::JobStatus> status(const std::string& job_id) const;
+  /// The newest status of every job seen.
+  std::map<std::string, crane_dds::JobStatus> statuses() const;
+  /// Every status sample received for a job, in arrival order.
+  std::vector<crane_dds::JobStatus> history(const std::string& job_id) const;
+  /// Waits until the job's newest status satisfies `done` (or the timeout); returns that status.
+  std::optional<crane_dds::JobStatus> wait_status(
+      const std::string& job_id, const std::function<bool(const crane_dds::JobStatus&)>& done,
+      double timeout_s) const;
+  /// Waits until the job is in a final state.
+  std::optional<crane_dds::JobStatus> wait_final(const std::string& job_id, double timeout_s) const;
+  /// Waits until `quiet_s` passes without a status of a job not seen before (or `timeout_s`):
+  /// collects the dispatcher's stored (transient-local) statuses after matching.
+  void wait_status_quiet(double quiet_s, double timeout_s) const;
+
+  std::optional<crane_dds::Telemetry> latest_telemetry(const std::string& crane_id) const;
+  std::uint64_t telemetry_count() const;
+  /// Called for every telemetry sample / status sample, on a Fast DDS thread. Setting a new
+  /// callback (or an empty one) waits for a running call to return. A callback must not call
+  /// on_telemetry / on_status of another thread's client.
+  void on_telemetry(std::function<void(const crane_dds::Telemetry&)> callback);
+  void on_status(std::function<void(const crane_dds::JobStatus&)> callback);
+
+  const config::PlantConfig& config() const { return config_; }
+
+ private:
+  explicit CraneClient(const config::PlantConfig& config) : config_(config) {}
+  void handle_status(const crane_dds::JobStatus& s);
+  void handle_telemetry(const crane_dds::Telemetry& t);
+
+  config::PlantConfig config_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;
+  std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
+  std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_reader_;
+
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  std::map<std::string, std::vector<crane_dds::JobStatus>> history_;
+  std::map<std::string, crane_dds::JobRequest> pending_;  // submitted, not final yet
+  std::map<std::string, crane_dds::Telemetry> telemetry_;
+  std::uint64_t telemetry_count_ = 0;
+  std::chrono::steady_clock::time_point last_status_at_{};
+  std::recursive_mutex callback_mutex_;  // serialises the callbacks with their replacement
+  std::function<void(const crane_dds::Telemetry&)> telemetry_callback_;
+  std::function<void(const crane_dds::JobStatus&)> status_callback_;
+};
+
+/// JSON forms (SI values; swing also in degrees for people).
+nlohmann::json to_json(const crane_dds::JobStatus& status);
+nlohmann::json to_json(const crane_dds::Telemetry& telemetry);
+
+/// Loads the plant file, or the built-in defaults when `config_file` is empty.
+Expected<config::PlantConfig> load_config(const std::string& config_file);
+
+// ------------------------------------------------------------------ cranectl subcommands
+
+/// `cranectl submit`: send one job. Without --wait prints the job's status as soon as the
+/// dispatcher has answered (queued, planning, ... or rejected) as JSON; with --wait shows a live one-line
+/// progress display on `err` and ends with the final status as JSON. Returns kOk only when the job was
+/// accepted (no wait) or succeeded (wait).
+struct SubmitOptions {
+  std::string config_file;               ///< empty: built-in defaults
+  std::string job_id;                    ///< empty: generated ("job-<host>-<pid>-<ms>")
+  std::string crane_id;                  ///< empty: the plant's crane
+  double target_m = 0.0;                 ///< trolley target position [m] (required)
+  std::optional<double> cable_travel_m;  ///< default: the crane's current cable length
+  std::optional<double> cable_drop_m;    ///< default: the crane's current cable length (L0)
+  std::optional<double> vmax_mps;        ///< default: plant limit
+  std::optional<double> alpha;           ///< default: plant default
+  int priority = 0;
+  std::string submitter;  ///< default: $USER
+  bool wait = false;
+  double timeout_s = 300.0;           ///< --wait: give up after this long (exit kNoSystem)
+  double discovery_timeout_s = 10.0;  ///< time to find the dispatcher
+  std::ostream* out = nullptr;        ///< JSON (default std::cout)
+  std::ostream* err = nullptr;        ///< messages, progress line (default std::cerr)
+};
+int cmd_submit(const SubmitOptions& options);
+
+/// `cranectl status [JOB]`: the current status of one job (a JSON object) or of every job the
+/// dispatcher knows (a JSON array, in submission order). kJobFailed when JOB is unknown.
+struct StatusOptions {
+  std::string config_file;
+  std::string job_id;  ///< empty: all jobs
+  double discovery_timeout_s = 10.0;
+  std::ostream* out = nullptr;
+  std::ostream* err = nullptr;
+};
+int cmd_status(const StatusOptions& options);
+
+/// `cranectl watch [--crane ID] [--csv OUT]`: telemetry live (one line a second per crane on
+/// `out`, job status changes as they come) until SIGINT/SIGTERM or `duration_s`; with a CSV
+/// file, every telemetry sample goes there.
+struct WatchOptions {
+  std::string config_file;
+  std::string crane_id;   ///< empty: all cranes
+  std::string csv_file;   ///< empty: no CSV
+  double duration_s = 0;  ///< 0: until a signal
+  std::ostream* out = nullptr;
+  std::ostream* err = nullptr;
+};
+int cmd_watch(const WatchOptions& options);
+
+/// `cranectl cancel JOB` (or an emergency stop of a crane with `emergency`): sends the command,
+/// then waits up to `wait_s` for the job to reach a final state and prints its status as JSON.
+struct CancelOptions {
+  std::string config_file;
+  std::string job_id;  ///< job to cancel (not with emergency)
+  bool emergency = false;
+  std::string crane_id;   ///< emergency: crane to stop (empty: the plant's crane)
+  std::string submitter;  ///< default: $USER
+  double wait_s = 20.0;
+  double discovery_timeout_s = 10.0;
+  std::ostream* out = nullptr;
+  std::ostream* err = nullptr;
+};
+int cmd_cancel(const CancelOptions& options);
+
+}  // namespace crane::client

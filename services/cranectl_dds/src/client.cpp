@@ -1,0 +1,263 @@
+#include "crane_client/client.h"
+
+#include <cmath>
+#include <numbers>
+
+#include "crane_dds/convert.h"
+
+namespace crane::client {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+std::chrono::milliseconds ms(double s) { return std::chrono::milliseconds(static_cast<long long>(s * 1e3)); }
+
+double deg(double rad) { return rad * 180.0 / std::numbers::pi; }
+
+}  // namespace
+
+Expected<config::PlantConfig> load_config(const std::string& config_file) {
+  if (config_file.empty()) return config::default_config();
+  return config::load_plant_config(config_file);
+}
+
+Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantConfig& config) {
+  std::unique_ptr<CraneClient> c(new CraneClient(config));
+  auto participant = dds::Participant::create(config, "crane-client");
+  if (!participant) return participant.error();
+  c->participant_ = std::move(participant).value();
+  auto& p = *c->participant_;
+  c->requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(p, dds::kJobRequestTopic);
+  c->stops_ = std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(p, dds::kStopCommandTopic);
+  CraneClient* self = c.get();
+  c->status_reader_ = std::make_unique<dds::Reader<crane_dds::JobStatusPubSubType>>(
+      p, dds::kJobStatusTopic, [self](const crane_dds::JobStatus& s) { self->handle_status(s); });
+  c->telemetry_reader_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
+      p, dds::kTelemetryTopic, [self](const crane_dds::Telemetry& t) { self->handle_telemetry(t); });
+  return c;
+}
+
+CraneClient::~CraneClient() {
+  telemetry_reader_.reset();
+  status_reader_.reset();
+  stops_.reset();
+  requests_.reset();
+}
+
+void CraneClient::handle_status(const crane_dds::JobStatus& s) {
+  std::optional<crane_dds::JobRequest> done;
+  {
+    std::lock_guard lock(mutex_);
+    history_[s.job_id()].push_back(s);
+    last_status_at_ = Clock::now();
+    if (dds::is_final(s.state())) {
+      if (auto it = pending_.find(s.job_id()); it != pending_.end()) {
+        done = it->second;
+        pending_.erase(it);
+      }
+    }
+  }
+  if (done) requests_->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
+  changed_.notify_all();
+  std::lock_guard lock(callback_mutex_);  // held during the call: replacing waits for it
+  if (status_callback_) status_callback_(s);
+}
+
+void CraneClient::handle_telemetry(const crane_dds::Telemetry& t) {
+  {
+    std::lock_guard lock(mutex_);
+    telemetry_[t.crane_id()] = t;
+    ++telemetry_count_;
+  }
+  changed_.notify_all();
+  std::lock_guard lock(callback_mutex_);
+  if (telemetry_callback_) telemetry_callback_(t);
+}
+
+bool CraneClient::wait_for_dispatcher(double timeout_s) {
+  const auto deadline = Clock::now() + seconds(timeout_s);
+  if (!requests_->wait_matched(1, ms(timeout_s))) return false;
+  const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
+  return status_reader_->wait_matched(1, ms(std::max(0.0, left)));
+}
+
+bool CraneClient::wait_for_stop_readers(int readers, double timeout_s) {
+  return stops_->wait_matched(readers, ms(timeout_s));
+}
+
+bool CraneClient::wait_for_telemetry(double timeout_s) {
+  std::unique_lock lock(mutex_);
+  return changed_.wait_for(lock, seconds(timeout_s), [&] { return telemetry_count_ > 0; });
+}
+
+bool CraneClient::submit(const crane_dds::JobRequest& request) {
+  {
+    std::lock_guard lock(mutex_);
+    pending_[request.job_id()] = request;
+  }
+  return requests_->write(request);
+}
+
+bool CraneClient::cancel(const std::string& job_id, const std::string& submitter) {
+  crane_dds::StopCommand c;
+  c.kind(crane_dds::STOP_CANCEL_JOB);
+  c.job_id(job_id);
+  if (auto s = status(job_id)) c.crane_id(s->crane_id());
+  c.submitter(submitter);
+  c.issued_ns(dds::wall_ns());
+  return stops_->write(c);
+}
+
+bool CraneClient::emergency_stop(const std::string& crane_id, const std::string& submitter) {
+  crane_dds::StopCommand c;
+  c.kind(crane_dds::STOP_EMERGENCY);
+  c.crane_id(crane_id);
+  c.submitter(submitter);
+  c.issued_ns(dds::wall_ns());
+  return stops_->write(c);
+}
+
+std::optional<crane_dds::JobStatus> CraneClient::status(const std::string& job_id) const {
+  std::lock_guard lock(mutex_);
+  auto it = history_.find(job_id);
+  if (it == history_.end() || it->second.empty()) return std::nullopt;
+  return it->second.back();
+}
+
+std::map<std::string, crane_dds::JobStatus> CraneClient::statuses() const {
+  std::lock_guard lock(mutex_);
+  std::map<std::string, crane_dds::JobStatus> out;
+  for (const auto& [id, list] : history_) {
+    if (!list.empty()) out.emplace(id, list.back());
+  }
+  return out;
+}
+
+std::vector<crane_dds::JobStatus> CraneClient::history(const std::string& job_id) const {
+  std::lock_guard lock(mutex_);
+  auto it = history_.find(job_id);
+  return it == history_.end() ? std::vector<crane_dds::JobStatus>{} : it->second;
+}
+
+std::optional<crane_dds::JobStatus> CraneClient::wait_status(
+    const std::string& job_id, const std::function<bool(const crane_dds::JobStatus&)>& done,
+    double timeout_s) const {
+  std::unique_lock lock(mutex_);
+  std::optional<crane_dds::JobStatus> last;
+  changed_.wait_for(lock, seconds(timeout_s), [&] {
+    auto it = history_.find(job_id);
+    if (it == history_.end() || it->second.empty()) return false;
+    last = it->second.back();
+    return done(*last);
+  });
+  return last;
+}
+
+std::optional<crane_dds::JobStatus> CraneClient::wait_final(const std::string& job_id,
+                                                            double timeout_s) const {
+  return wait_status(
+      job_id, [](const crane_dds::JobStatus& s) { return dds::is_final(s.state()); }, timeout_s);
+}
+
+void CraneClient::wait_status_quiet(double quiet_s, double timeout_s) const {
+  const auto deadline = Clock::now() + seconds(timeout_s);
+  std::unique_lock lock(mutex_);
+  std::size_t known = history_.size();
+  auto quiet_until = Clock::now() + seconds(quiet_s);
+  while (true) {
+    const auto now = Clock::now();
+    if (now >= quiet_until || now >= deadline) return;
+    changed_.wait_until(lock, std::min(quiet_until, deadline));
+    if (history_.size() != known) {  // a job not seen before: its stored statuses keep coming
+      known = history_.size();
+      quiet_until = Clock::now() + seconds(quiet_s);
+    }
+  }
+}
+
+std::optional<crane_dds::Telemetry> CraneClient::latest_telemetry(const std::string& crane_id) const {
+  std::lock_guard lock(mutex_);
+  auto it = telemetry_.find(crane_id);
+  if (it == telemetry_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::uint64_t CraneClient::telemetry_count() const {
+  std::lock_guard lock(mutex_);
+  return telemetry_count_;
+}
+
+void CraneClient::on_telemetry(std::function<void(const crane_dds::Telemetry&)> callback) {
+  std::lock_guard lock(callback_mutex_);
+  telemetry_callback_ = std::move(callback);
+}
+
+void CraneClient::on_status(std::function<void(const crane_dds::JobStatus&)> callback) {
+  std::lock_guard lock(callback_mutex_);
+  status_callback_ = std::move(callback);
+}
+
+nlohmann::json to_json(const crane_dds::JobStatus& s) {
+  nlohmann::json j;
+  j["job_id"] = s.job_id();
+  j["crane_id"] = s.crane_id();
+  j["state"] = dds::to_string(s.state());
+  j["reason_code"] = s.reason_code();
+  j["reason_text"] = s.reason_text();
+  j["progress"] = s.progress();
+  j["queue_position"] = s.queue_position();
+  j["submitted_ns"] = s.submitted_ns();
+  j["started_ns"] = s.started_ns();
+  j["finished_ns"] = s.finished_ns();
+  j["start_position_m"] = s.start_position_m();
+  j["target_position_m"] = s.target_position_m();
+  const auto& p = s.plan();
+  if (p.valid()) {
+    j["plan"] = {{"duration_s", p.duration_s()},
+                 {"peak_swing_rad", p.peak_swing_rad()},
+                 {"peak_swing_deg", deg(p.peak_swing_rad())},
+                 {"cruise_speed_mps", p.cruise_speed_mps()},
+                 {"objective", p.objective()},
+                 {"tf1_s", p.tf1_s()},
+                 {"tf2_s", p.tf2_s()}};
+  } else {
+    j["plan"] = nullptr;
+  }
+  const auto& o = s.outcome();
+  if (o.valid()) {
+    j["outcome"] = {{"final_position_m", o.final_position_m()},
+                    {"final_position_error_m", o.final_position_error_m()},
+                    {"final_position_error_mm", o.final_position_error_m() * 1e3},
+                    {"max_swing_rad", o.max_swing_rad()},
+                    {"max_swing_deg", deg(o.max_swing_rad())},
+                    {"residual_swing_rad", o.residual_swing_rad()},
+                    {"residual_swing_deg", deg(o.residual_swing_rad())},
+                    {"max_speed_mps", o.max_speed_mps()},
+                    {"telemetry_samples", o.telemetry_samples()},
+                    {"telemetry_gap_max_s", o.telemetry_gap_max_s()}};
+  } else {
+    j["outcome"] = nullptr;
+  }
+  return j;
+}
+
+nlohmann::json to_json(const crane_dds::Telemetry& t) {
+  return {{"crane_id", t.crane_id()},
+          {"sample_number", t.sample_number()},
+          {"stamp_ns", t.stamp_ns()},
+          {"time_s", t.time_s()},
+          {"trolley_position_m", t.trolley_position_m()},
+          {"trolley_speed_mps", t.trolley_speed_mps()},
+          {"cable_length_m", t.cable_length_m()},
+          {"cable_speed_mps", t.cable_speed_mps()},
+          {"swing_rad", t.swing_rad()},
+          {"swing_rate_radps", t.swing_rate_radps()},
+          {"applied_force_n", t.applied_force_n()},
+          {"braked", t.braked()}};
+}
+
+}  // namespace crane::client

@@ -1,0 +1,323 @@
+// The cranectl subcommands that talk to the running system over DDS.
+#include <unistd.h>
+
+#include <asio/io_context.hpp>
+#include <asio/signal_set.hpp>
+#include <asio/steady_timer.hpp>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <numbers>
+#include <sstream>
+#include <thread>
+
+#include "crane_client/client.h"
+#include "crane_dds/convert.h"
+
+namespace crane::client {
+namespace {
+
+std::ostream& out_of(std::ostream* s) { return s ? *s : std::cout; }
+std::ostream& err_of(std::ostream* s) { return s ? *s : std::cerr; }
+
+std::string default_submitter(const std::string& given) {
+  if (!given.empty()) return given;
+  const char* user = std::getenv("USER");
+  return user && *user ? user : "cranectl";
+}
+
+std::string generate_job_id() {
+  char host[64] = "host";
+  gethostname(host, sizeof host - 1);
+  return "job-" + std::string(host) + "-" + std::to_string(getpid()) + "-" +
+         std::to_string(dds::wall_ns() / 1000000);
+}
+
+/// Config + client + dispatcher found, or an exit code.
+struct Session {
+  std::unique_ptr<CraneClient> client;
+  int exit_code = kOk;
+};
+
+Session open_session(const std::string& config_file, double discovery_timeout_s, std::ostream& err) {
+  Session s;
+  auto config = load_config(config_file);
+  if (!config) {
+    err << "cranectl: " << config.error().message << "\n";
+    s.exit_code = kConfigError;
+    return s;
+  }
+  auto client = CraneClient::create(*config);
+  if (!client) {
+    err << "cranectl: " << client.error().message << "\n";
+    s.exit_code = client.error().code == "bad_domain_id" ? kConfigError : kNoSystem;
+    return s;
+  }
+  s.client = std::move(client).value();
+  if (!s.client->wait_for_dispatcher(discovery_timeout_s)) {
+    err << "cranectl: no dispatcher answered within " << discovery_timeout_s << " s ("
+        << s.client->config().dds.domain_id << " in the config; CRANE_DOMAIN_ID overrides)\n";
+    s.exit_code = kNoSystem;
+  }
+  return s;
+}
+
+int exit_code_of(const crane_dds::JobStatus& s) {
+  switch (s.state()) {
+    case crane_dds::JOB_SUCCEEDED:
+      return kOk;
+    case crane_dds::JOB_REJECTED:
+      return kJobRejected;
+    default:
+      return kJobFailed;
+  }
+}
+
+std::string progress_line(const crane_dds::JobStatus& s, const std::optional<crane_dds::Telemetry>& t) {
+  std::ostringstream line;
+  line << std::fixed << std::setprecision(3) << s.job_id() << " " << std::setw(9) << std::left
+       << dds::to_string(s.state()) << std::right;
+  if (s.state() == crane_dds::JOB_QUEUED) line << " #" << s.queue_position();
+  if (s.state() == crane_dds::JOB_EXECUTING)
+    line << " " << std::setw(3) << std::lround(s.progress() * 100) << "%";
+  if (t) {
+    line << "  x " << std::setw(7) << t->trolley_position_m() << " m  v " << std::setw(6)
+         << t->trolley_speed_mps() << " m/s  L " << t->cable_length_m() << " m  swing "
+         << std::setprecision(2) << std::setw(5) << t->swing_rad() * 180.0 / std::numbers::pi << " deg";
+  }
+  return line.str();
+}
+
+}  // namespace
+
+int cmd_submit(const SubmitOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
+  const config::PlantConfig& config = client.config();
+
+  crane_dds::JobRequest r;
+  r.job_id(o.job_id.empty() ? generate_job_id() : o.job_id);
+  r.crane_id(o.crane_id.empty() ? config.crane.id : o.crane_id);
+  r.target_position_m(o.target_m);
+  // Cable lengths default to the crane's current one (L0), as `cranectl plan` does.
+  double current_cable = config.crane.park_cable_m;
+  if (!o.cable_travel_m || !o.cable_drop_m) {
+    if (client.wait_for_telemetry(2.0)) {
+      if (auto t = client.latest_telemetry(r.crane_id())) current_cable = t->cable_length_m();
+    }
+  }
+  r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
+  r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
+  r.max_speed_mps(o.vmax_mps.value_or(0.0));
+  r.alpha_s_per_rad(o.alpha.value_or(0.0));
+  r.priority(o.priority);
+  r.submitter(default_submitter(o.submitter));
+  if (!client.submit(r)) {
+    err << "cranectl: could not send the job request\n";
+    return kNoSystem;
+  }
+
+  if (!o.wait) {
+    const auto first = client.wait_status(
+        r.job_id(), [](const crane_dds::JobStatus&) { return true; }, 10.0);
+    if (!first) {
+      err << "cranectl: no answer from the dispatcher for job '" << r.job_id() << "'\n";
+      return kNoSystem;
+    }
+    out << to_json(*first).dump(2) << "\n";
+    return first->state() == crane_dds::JOB_REJECTED ? kJobRejected : kOk;
+  }
+
+  // --wait: a live one-line display until the job is final.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
+  const bool tty = isatty(fileno(stderr));
+  std::optional<crane_dds::JobStatus> last;
+  while (std::chrono::steady_clock::now() < deadline) {
+    last = client.wait_status(
+        r.job_id(), [](const crane_dds::JobStatus& s) { return dds::is_final(s.state()); }, 0.1);
+    if (last) {
+      const std::string line = progress_line(*last, client.latest_telemetry(r.crane_id()));
+      if (tty) {
+        err << "\r\033[K" << line << std::flush;
+      }
+      if (dds::is_final(last->state())) break;
+    }
+  }
+  if (tty) err << "\n";
+  if (!last || !dds::is_final(last->state())) {
+    err << "cranectl: job '" << r.job_id() << "' not finished within " << o.timeout_s << " s\n";
+    if (last) out << to_json(*last).dump(2) << "\n";
+    return kNoSystem;
+  }
+  if (!tty) err << progress_line(*last, client.latest_telemetry(r.crane_id())) << "\n";
+  out << to_json(*last).dump(2) << "\n";
+  return exit_code_of(*last);
+}
+
+int cmd_status(const StatusOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
+  if (!o.job_id.empty()) {
+    // Transient-local: the dispatcher's stored status arrives right after matching.
+    auto s = client.wait_status(
+        o.job_id, [](const crane_dds::JobStatus&) { return true; }, 2.0);
+    // The stored samples of the job arrive in one burst: take the newest once it is over.
+    for (std::size_t seen = 0, rounds = 0; s && rounds < 20; ++rounds) {
+      const std::size_t now_seen = client.history(o.job_id).size();
+      if (now_seen == seen) break;
+      seen = now_seen;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    s = client.status(o.job_id);
+    if (!s) {
+      err << "cranectl: no job '" << o.job_id << "' known to the dispatcher\n";
+      return kJobFailed;
+    }
+    out << to_json(*s).dump(2) << "\n";
+    return kOk;
+  }
+  client.wait_status_quiet(0.5, 5.0);
+  std::vector<crane_dds::JobStatus> all;
+  for (auto& [id, s] : client.statuses()) all.push_back(s);
+  std::sort(all.begin(), all.end(),
+            [](const auto& a, const auto& b) { return a.submitted_ns() < b.submitted_ns(); });
+  nlohmann::json array = nlohmann::json::array();
+  for (const auto& s : all) array.push_back(to_json(s));
+  out << array.dump(2) << "\n";
+  return kOk;
+}
+
+int cmd_watch(const WatchOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  auto config = load_config(o.config_file);
+  if (!config) {
+    err << "cranectl: " << config.error().message << "\n";
+    return kConfigError;
+  }
+  auto made = CraneClient::create(*config);
+  if (!made) {
+    err << "cranectl: " << made.error().message << "\n";
+    return kNoSystem;
+  }
+  CraneClient& client = **made;
+
+  std::ofstream csv;
+  std::mutex csv_mutex;
+  if (!o.csv_file.empty()) {
+    csv.open(o.csv_file);
+    if (!csv) {
+      err << "cranectl: cannot write " << o.csv_file << "\n";
+      return kUsageError;
+    }
+    csv << "stamp_ns,crane_id,sample,time_s,trolley_position_m,trolley_speed_mps,cable_length_m,"
+           "cable_speed_mps,swing_rad,swing_rate_radps,applied_force_n,braked\n";
+    csv << std::setprecision(9);
+  }
+  client.on_telemetry([&](const crane_dds::Telemetry& t) {
+    if (!o.crane_id.empty() && t.crane_id() != o.crane_id) return;
+    if (!csv.is_open()) return;
+    std::lock_guard lock(csv_mutex);
+    csv << t.stamp_ns() << "," << t.crane_id() << "," << t.sample_number() << "," << t.time_s() << ","
+        << t.trolley_position_m() << "," << t.trolley_speed_mps() << "," << t.cable_length_m() << ","
+        << t.cable_speed_mps() << "," << t.swing_rad() << "," << t.swing_rate_radps() << ","
+        << t.applied_force_n() << "," << (t.braked() ? 1 : 0) << "\n";
+  });
+  std::mutex out_mutex;
+  client.on_status([&](const crane_dds::JobStatus& s) {
+    std::lock_guard lock(out_mutex);
+    out << "job " << s.job_id() << " " << dds::to_string(s.state())
+        << (s.reason_code().empty() ? "" : " (" + s.reason_code() + ")") << "\n";
+  });
+
+  asio::io_context io;
+  asio::signal_set signals(io, SIGINT, SIGTERM);
+  signals.async_wait([&](const std::error_code&, int) { io.stop(); });
+  asio::steady_timer print(io);
+  std::function<void()> each_second = [&] {
+    print.expires_after(std::chrono::seconds(1));
+    print.async_wait([&](const std::error_code& ec) {
+      if (ec) return;
+      std::vector<std::string> cranes;
+      if (!o.crane_id.empty())
+        cranes.push_back(o.crane_id);
+      else
+        cranes.push_back(client.config().crane.id);
+      for (const auto& id : cranes) {
+        auto t = client.latest_telemetry(id);
+        std::lock_guard lock(out_mutex);
+        if (!t) {
+          out << id << ": no telemetry\n";
+          continue;
+        }
+        out << std::fixed << std::setprecision(4) << id << " t " << t->time_s() << " s  x "
+            << t->trolley_position_m() << " m  v " << t->trolley_speed_mps() << " m/s  L "
+            << t->cable_length_m() << " m  swing " << t->swing_rad() * 180.0 / std::numbers::pi << " deg  F "
+            << t->applied_force_n() << " N" << (t->braked() ? "  braked" : "") << "\n"
+            << std::defaultfloat;
+      }
+      each_second();
+    });
+  };
+  each_second();
+  asio::steady_timer stop_after(io);
+  if (o.duration_s > 0) {
+    stop_after.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(o.duration_s)));
+    stop_after.async_wait([&](const std::error_code& ec) {
+      if (!ec) io.stop();
+    });
+  }
+  io.run();
+  client.on_telemetry({});
+  client.on_status({});
+  return kOk;
+}
+
+int cmd_cancel(const CancelOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  if (!o.emergency && o.job_id.empty()) {
+    err << "cranectl: cancel needs a job id\n";
+    return kUsageError;
+  }
+  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
+  // The controller reads stop commands too; give it a moment to match.
+  client.wait_for_stop_readers(2, 2.0);
+  const std::string submitter = default_submitter(o.submitter);
+  if (o.emergency) {
+    const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
+    client.emergency_stop(crane, submitter);
+    err << "cranectl: emergency stop sent to crane '" << crane << "'\n";
+    return kOk;
+  }
+  client.wait_status(
+      o.job_id, [](const crane_dds::JobStatus&) { return true; }, 2.0);
+  if (!client.status(o.job_id)) {
+    err << "cranectl: no job '" << o.job_id << "' known to the dispatcher\n";
+    return kJobFailed;
+  }
+  client.cancel(o.job_id, submitter);
+  auto final_status = client.wait_final(o.job_id, o.wait_s);
+  if (!final_status || !dds::is_final(final_status->state())) {
+    err << "cranectl: job '" << o.job_id << "' not stopped within " << o.wait_s << " s\n";
+    return kNoSystem;
+  }
+  out << to_json(*final_status).dump(2) << "\n";
+  return final_status->state() == crane_dds::JOB_CANCELLED ? kOk : kJobFailed;
+}
+
+}  // namespace crane::client

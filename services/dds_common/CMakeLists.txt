@@ -1,0 +1,18 @@
+# crane_dds_common: participant set-up (loopback profile, domain id), topic QoS table, typed
+# writers/readers, IDL <-> core conversions and the common service main().
+# standalone Asio (libasio-dev) is header-only: no CMake package, just the definitions below.
+find_package(Threads REQUIRED)
+
+file(READ ${PROJECT_SOURCE_DIR}/configs/loopback-profile.xml CRANE_LOOPBACK_XML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/configs/loopback-profile.xml)
+configure_file(src/loopback_profile.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/loopback_profile.cpp @ONLY)
+
+add_library(crane_dds_common STATIC
+  src/participant.cpp
+  src/topics.cpp
+  src/convert.cpp
+  src/service.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/loopback_profile.cpp)
+target_include_directories(crane_dds_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(crane_dds_common PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_link_libraries(crane_dds_common PUBLIC crane_idl crane_common CLI11::CLI11 Threads::Threads)

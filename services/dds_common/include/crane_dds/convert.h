@@ -1,0 +1,39 @@
+#pragma once
+// Mapping between the IDL types (crane_dds::*) and the core types (crane::*), and clocks.
+
+#include <cstdint>
+#include <string>
+
+#include "crane/plan/planner.h"
+#include "crane/plan/task.h"
+#include "crane/plan/trajectory.h"
+#include "crane_dds/crane.h"
+
+namespace crane::dds {
+
+/// Wall-clock time, UNIX-epoch nanoseconds (the *_ns fields of the IDL).
+std::int64_t wall_ns();
+/// Monotonic time in seconds (for rates and timeouts inside one process).
+double mono_s();
+
+crane_dds::RampParameters to_idl(const plan::RampShape& shape);
+plan::RampShape from_idl(const crane_dds::RampParameters& ramp);
+crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& sample);
+
+/// The task a Plan or PlanRequest describes.
+plan::Task task_of(const crane_dds::Plan& plan);
+plan::Task task_of(const crane_dds::PlanRequest& request);
+
+/// Fills the parameters and the sampled reference of `out` from a core plan (feasible = true).
+/// Samples every `period_s` from 0 to the end inclusive; the period grows if the move would
+/// need more than `max_samples` points.
+void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan, double period_s,
+               int max_samples = 4000);
+/// The core plan a feasible IDL Plan carries (enough for make_trajectory).
+plan::Plan core_plan(const crane_dds::Plan& plan);
+
+const char* to_string(crane_dds::JobState state);
+const char* to_string(crane_dds::ControllerState state);
+bool is_final(crane_dds::JobState state);
+
+}  // namespace crane::dds

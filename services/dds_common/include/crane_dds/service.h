@@ -1,0 +1,31 @@
+#pragma once
+// What every service's main() does: parse `--config FILE`, load and validate the plant YAML
+// (a bad file stops here with `file:line: key: reason`), build the node on an Asio io_context,
+// run it until SIGINT or SIGTERM, then tear the node down (DDS entities in reverse order) and
+// return 0. Exit codes: 0 clean stop, 1 start-up failure, 2 bad arguments or configuration.
+
+#include <asio/io_context.hpp>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "crane/config/plant_config.h"
+#include "crane/util/expected.h"
+
+namespace crane::dds {
+
+/// A running service node; destroyed on shutdown.
+class Node {
+ public:
+  virtual ~Node() = default;
+  /// Called once, on the io_context thread, when a stop signal arrives (before the io_context
+  /// stops): a chance to publish a last sample.
+  virtual void shutdown() {}
+};
+
+using NodeFactory =
+    std::function<Expected<std::unique_ptr<Node>>(asio::io_context&, const config::PlantConfig&)>;
+
+int service_main(int argc, char** argv, const std::string& service_name, const NodeFactory& make_node);
+
+}  // namespace crane::dds

@@ -1,0 +1,48 @@
+#pragma once
+// Topic names and the QoS of every topic of the crane system, in one place. Both ends of a
+// topic take their QoS from here, so a writer and a reader can never disagree (Fast DDS 2.9
+// defaults differ between readers and writers). The same table is in idl/crane.idl.
+
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+
+namespace crane::dds {
+
+/// The QoS of one topic.
+struct TopicSpec {
+  const char* name;
+  bool reliable;     ///< RELIABLE (true) or BEST_EFFORT
+  bool transient;    ///< TRANSIENT_LOCAL (true) or VOLATILE
+  int writer_depth;  ///< KEEP_LAST depth per instance on the writer
+  int reader_depth;  ///< KEEP_LAST depth per instance on the reader
+  bool large;        ///< samples of varying, possibly large size (dynamic payload memory)
+};
+
+/// MES -> dispatcher. Reliable; transient-local so a request written before the dispatcher has
+/// matched still arrives (the dispatcher is idempotent on the job id, so a repeat is harmless).
+inline constexpr TopicSpec kJobRequestTopic{"crane/job_request", true, true, 1, 16, false};
+/// dispatcher -> MES. Reliable, transient-local: an MES that starts late reads the current state
+/// of every job. Every state change is kept (depth 8 per job), so none is lost to a slow reader.
+inline constexpr TopicSpec kJobStatusTopic{"crane/job_status", true, true, 8, 8, false};
+/// MES -> dispatcher and controller: cancel a job or emergency-stop a crane. Reliable, volatile
+/// (an old stop must not hit a later job).
+inline constexpr TopicSpec kStopCommandTopic{"crane/stop_command", true, false, 16, 16, false};
+/// dispatcher -> planner. Reliable, volatile.
+inline constexpr TopicSpec kPlanRequestTopic{"crane/plan_request", true, false, 4, 4, false};
+/// planner -> dispatcher. Reliable, volatile; carries the sampled reference (large).
+inline constexpr TopicSpec kPlanTopic{"crane/plan", true, false, 4, 4, true};
+/// dispatcher -> controller: the plan to execute now. Reliable, volatile.
+inline constexpr TopicSpec kExecuteTopic{"crane/execute", true, false, 4, 4, true};
+/// controller -> dispatcher: progress and completion. Reliable, volatile.
+inline constexpr TopicSpec kControllerStatusTopic{"crane/controller_status", true, false, 32, 64, false};
+/// simulator (crane) -> everyone. Best-effort, volatile, writer keeps only the newest: a slow
+/// subscriber never slows the simulator or the control loop. Readers buffer a few samples.
+inline constexpr TopicSpec kTelemetryTopic{"crane/telemetry", false, false, 1, 64, false};
+/// controller -> simulator (crane drives). Best-effort, newest only: the next command follows
+/// within one control period, a stale one is worthless.
+inline constexpr TopicSpec kActuatorCommandTopic{"crane/actuator_command", false, false, 1, 4, false};
+
+eprosima::fastdds::dds::DataWriterQos writer_qos(const TopicSpec& spec);
+eprosima::fastdds::dds::DataReaderQos reader_qos(const TopicSpec& spec);
+
+}  // namespace crane::dds

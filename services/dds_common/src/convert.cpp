@@ -1,0 +1,161 @@
+#include "crane_dds/convert.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace crane::dds {
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+double mono_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+crane_dds::RampParameters to_idl(const plan::RampShape& s) {
+  crane_dds::RampParameters r;
+  r.duration_s(s.duration_s);
+  r.k(s.k);
+  r.direction(s.direction);
+  r.cable_from_m(s.cable_from_m);
+  r.cable_to_m(s.cable_to_m);
+  r.gravity_mps2(s.gravity_mps2);
+  return r;
+}
+
+plan::RampShape from_idl(const crane_dds::RampParameters& r) {
+  plan::RampShape s;
+  s.duration_s = r.duration_s();
+  s.k = r.k();
+  s.direction = r.direction();
+  s.cable_from_m = r.cable_from_m();
+  s.cable_to_m = r.cable_to_m();
+  s.gravity_mps2 = r.gravity_mps2();
+  return s;
+}
+
+crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& s) {
+  crane_dds::TrajectoryPoint p;
+  p.time_s(s.time_s);
+  p.x_m(s.x_m);
+  p.xd_mps(s.xd_mps);
+  p.xdd_mps2(s.xdd_mps2);
+  p.theta_rad(s.theta_rad);
+  p.thetad_radps(s.thetad_radps);
+  p.cable_m(s.cable_m);
+  p.cabled_mps(s.cabled_mps);
+  p.cabledd_mps2(s.cabledd_mps2);
+  return p;
+}
+
+plan::Task task_of(const crane_dds::Plan& p) {
+  plan::Task t;
+  t.start_m = p.start_position_m();
+  t.target_m = p.target_position_m();
+  t.cable_start_m = p.cable_start_m();
+  t.cable_travel_m = p.cable_travel_m();
+  t.cable_end_m = p.cable_end_m();
+  return t;
+}
+
+plan::Task task_of(const crane_dds::PlanRequest& r) {
+  plan::Task t;
+  t.start_m = r.start_position_m();
+  t.target_m = r.target_position_m();
+  t.cable_start_m = r.cable_start_m();
+  t.cable_travel_m = r.cable_travel_m();
+  t.cable_end_m = r.cable_end_m();
+  return t;
+}
+
+void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan, double period_s,
+               int max_samples) {
+  out.feasible(true);
+  out.start_position_m(task.start_m);
+  out.target_position_m(task.target_m);
+  out.cable_start_m(task.cable_start_m);
+  out.cable_travel_m(task.cable_travel_m);
+  out.cable_end_m(task.cable_end_m);
+  out.accel(to_idl(plan.accel));
+  out.decel(to_idl(plan.decel));
+  out.objective(plan.objective);
+  out.duration_s(plan.duration_s);
+  out.peak_swing_rad(plan.peak_swing_rad);
+  out.cruise_speed_mps(plan.cruise_speed_mps);
+  out.evaluations(plan.evaluations);
+  const plan::Trajectory trajectory = plan::make_trajectory(task, plan);
+  out.tf1_s(trajectory.tf1_s());
+  out.tf2_s(trajectory.tf2_s());
+  const double duration = trajectory.duration_s();
+  double period = period_s;
+  if (duration / period + 1 > max_samples) period = duration / (max_samples - 1);
+  const int n = static_cast<int>(std::floor(duration / period + 1e-9)) + 1;
+  out.sample_period_s(period);
+  auto& samples = out.samples();
+  samples.clear();
+  samples.reserve(n + 1);
+  for (int i = 0; i < n; ++i) samples.push_back(to_idl(trajectory.at(i * period)));
+  if (samples.empty() || samples.back().time_s() < duration)
+    samples.push_back(to_idl(trajectory.at(duration)));
+}
+
+plan::Plan core_plan(const crane_dds::Plan& p) {
+  plan::Plan plan;
+  plan.accel = from_idl(p.accel());
+  plan.decel = from_idl(p.decel());
+  plan.objective = p.objective();
+  plan.duration_s = p.duration_s();
+  plan.peak_swing_rad = p.peak_swing_rad();
+  plan.cruise_speed_mps = p.cruise_speed_mps();
+  plan.evaluations = p.evaluations();
+  return plan;
+}
+
+const char* to_string(crane_dds::JobState s) {
+  switch (s) {
+    case crane_dds::JOB_QUEUED:
+      return "queued";
+    case crane_dds::JOB_PLANNING:
+      return "planning";
+    case crane_dds::JOB_EXECUTING:
+      return "executing";
+    case crane_dds::JOB_SUCCEEDED:
+      return "succeeded";
+    case crane_dds::JOB_FAILED:
+      return "failed";
+    case crane_dds::JOB_REJECTED:
+      return "rejected";
+    case crane_dds::JOB_CANCELLED:
+      return "cancelled";
+  }
+  return "unknown";
+}
+
+const char* to_string(crane_dds::ControllerState s) {
+  switch (s) {
+    case crane_dds::CONTROLLER_IDLE:
+      return "idle";
+    case crane_dds::CONTROLLER_TRACKING:
+      return "tracking";
+    case crane_dds::CONTROLLER_SETTLING:
+      return "settling";
+    case crane_dds::CONTROLLER_DONE:
+      return "done";
+    case crane_dds::CONTROLLER_STOPPING:
+      return "stopping";
+    case crane_dds::CONTROLLER_STOPPED:
+      return "stopped";
+  }
+  return "unknown";
+}
+
+bool is_final(crane_dds::JobState s) {
+  return s == crane_dds::JOB_SUCCEEDED || s == crane_dds::JOB_FAILED || s == crane_dds::JOB_REJECTED ||
+         s == crane_dds::JOB_CANCELLED;
+}
+
+}  // namespace crane::dds

@@ -1,0 +1,45 @@
+#include "crane_dds/topics.h"
+
+namespace crane::dds {
+namespace {
+
+namespace fd = eprosima::fastdds::dds;
+
+constexpr int kMaxInstances = 20000;  // jobs remembered per topic (job status is kept for all)
+
+template <typename Qos>
+void apply(Qos& qos, const TopicSpec& spec, int depth) {
+  qos.reliability().kind = spec.reliable ? fd::RELIABLE_RELIABILITY_QOS : fd::BEST_EFFORT_RELIABILITY_QOS;
+  qos.durability().kind = spec.transient ? fd::TRANSIENT_LOCAL_DURABILITY_QOS : fd::VOLATILE_DURABILITY_QOS;
+  qos.history().kind = fd::KEEP_LAST_HISTORY_QOS;
+  qos.history().depth = depth;
+  // Keyed topics: one instance per job or crane, without the default cap of 10 instances.
+  // (Explicit numbers: Fast DDS 2.9 writers do not take LENGTH_UNLIMITED here.)
+  qos.resource_limits().max_instances = kMaxInstances;
+  qos.resource_limits().max_samples_per_instance = depth;
+  qos.resource_limits().max_samples = kMaxInstances * depth;
+  qos.resource_limits().allocated_samples = std::min(depth * 4, 64);
+  if (spec.large) {
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+  }
+}
+
+}  // namespace
+
+fd::DataWriterQos writer_qos(const TopicSpec& spec) {
+  fd::DataWriterQos qos = fd::DATAWRITER_QOS_DEFAULT;
+  apply(qos, spec, spec.writer_depth);
+  if (spec.reliable) {
+    // Resend quickly on loss; the default heartbeat period is 3 s.
+    qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
+  }
+  return qos;
+}
+
+fd::DataReaderQos reader_qos(const TopicSpec& spec) {
+  fd::DataReaderQos qos = fd::DATAREADER_QOS_DEFAULT;
+  apply(qos, spec, spec.reader_depth);
+  return qos;
+}
+
+}  // namespace crane::dds

@@ -1,0 +1,4 @@
+add_executable(crane_simulator main.cpp simulator_node.cpp)
+target_link_libraries(crane_simulator PRIVATE crane_dds_common)
+set_target_properties(crane_simulator PROPERTIES OUTPUT_NAME crane-simulator)
+install(TARGETS crane_simulator RUNTIME DESTINATION bin)

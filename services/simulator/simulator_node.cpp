@@ -1,0 +1,122 @@
+#include "simulator_node.h"
+
+#include <algorithm>
+#include <iostream>
+
+#include "crane_dds/convert.h"
+
+namespace crane::services {
+
+Expected<std::unique_ptr<dds::Node>> SimulatorNode::create(asio::io_context& io,
+                                                           const config::PlantConfig& config) {
+  auto participant = dds::Participant::create(config, "crane-simulator");
+  if (!participant) return participant.error();
+  std::cerr << "crane-simulator: crane '" << config.crane.id << "', " << (*participant)->describe()
+            << ", telemetry " << config.simulator.telemetry_rate_hz << " Hz\n";
+  return std::unique_ptr<dds::Node>(new SimulatorNode(io, config, std::move(participant).value()));
+}
+
+namespace {
+sim::CraneState initial_state(const config::PlantConfig& config) {
+  sim::CraneState s;
+  s.x_m = config.crane.park_position_m;
+  s.cable_m = config.crane.park_cable_m;
+  return s;
+}
+}  // namespace
+
+SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
+                             std::unique_ptr<dds::Participant> participant)
+    : io_(io),
+      config_(config),
+      participant_(std::move(participant)),
+      timer_(io),
+      period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
+      sim_(config.simulator.crane, initial_state(config)) {
+  telemetry_ =
+      std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(*participant_, dds::kTelemetryTopic);
+  commands_ = std::make_unique<dds::Reader<crane_dds::ActuatorCommandPubSubType>>(
+      *participant_, dds::kActuatorCommandTopic,
+      [this](const crane_dds::ActuatorCommand& c) { on_command(c); });
+  // Start braked: nothing drives the crane until a controller commands it.
+  sim_.apply_brake();
+  braked_ = true;
+  last_tick_s_ = dds::mono_s();
+  next_tick_ = std::chrono::steady_clock::now();
+  schedule();
+}
+
+void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
+  if (command.crane_id() != config_.crane.id) return;
+  std::lock_guard lock(command_mutex_);
+  command_ = Command{command, dds::mono_s()};
+}
+
+void SimulatorNode::schedule() {
+  next_tick_ += period_;
+  const auto now = std::chrono::steady_clock::now();
+  if (next_tick_ < now - 10 * period_) next_tick_ = now;  // fell far behind: do not burst
+  timer_.expires_at(next_tick_);
+  timer_.async_wait([this](const std::error_code& ec) {
+    if (!ec) tick();
+  });
+}
+
+void SimulatorNode::tick() {
+  const double now = dds::mono_s();
+  // A late tick (the process was not scheduled) advances at most kMaxTickS: the simulated crane
+  // then runs slower than the wall clock instead of integrating a long interval on a stale
+  // force, which would look like a long feedback delay to the controller and destabilise it.
+  const double dt = std::clamp(now - last_tick_s_, 0.0, kMaxTickS);
+  last_tick_s_ = now;
+
+  std::optional<Command> command;
+  {
+    std::lock_guard lock(command_mutex_);
+    command = command_;
+  }
+  const bool fresh = command && now - command->received_s <= config_.simulator.command_timeout_s;
+  if (!fresh) {
+    if (!braked_) {
+      sim_.apply_brake();
+      braked_ = true;
+    }
+    applied_force_n_ = 0.0;
+    sim_.advance(0.0, sim::HoistSetpoint{sim_.state().cable_m, 0.0, 0.0}, dt, config_.simulator.step_s);
+  } else {
+    if (braked_) {
+      sim_.release_brake();
+      braked_ = false;
+    }
+    // The hoist set-point, carried forward from when the command arrived.
+    const auto& c = command->sample;
+    const double tau = now - dt - command->received_s;
+    sim::HoistSetpoint hoist;
+    hoist.cable_m =
+        c.hoist_cable_m() + c.hoist_cable_speed_mps() * tau + 0.5 * c.hoist_cable_accel_mps2() * tau * tau;
+    hoist.cabled_mps = c.hoist_cable_speed_mps() + c.hoist_cable_accel_mps2() * tau;
+    hoist.cabledd_mps2 = c.hoist_cable_accel_mps2();
+    applied_force_n_ = c.trolley_force_n();
+    sim_.advance(applied_force_n_, hoist, dt, config_.simulator.step_s);
+  }
+
+  const sim::CraneState& s = sim_.state();
+  crane_dds::Telemetry t;
+  t.crane_id(config_.crane.id);
+  t.sample_number(++sample_number_);
+  t.stamp_ns(dds::wall_ns());
+  t.time_s(sim_.time_s());
+  t.trolley_position_m(s.x_m);
+  t.trolley_speed_mps(s.xd_mps);
+  t.cable_length_m(s.cable_m);
+  t.cable_speed_mps(s.cabled_mps);
+  t.swing_rad(s.theta_rad);
+  t.swing_rate_radps(s.thetad_radps);
+  t.applied_force_n(applied_force_n_);
+  t.braked(braked_);
+  telemetry_->write(t);
+  schedule();
+}
+
+}  // namespace crane::services

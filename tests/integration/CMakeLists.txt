@@ -1,0 +1,48 @@
+# Integration tests: the real service executables as child processes, real DDS over loopback.
+add_executable(crane_integration_tests system_test.cpp system_fixture.cpp)
+target_link_libraries(crane_integration_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
+target_compile_definitions(crane_integration_tests PRIVATE
+  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+# The tests start these executables.
+add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator)
+
+# One CTest test per case, each on its own DDS domain so that they can run in parallel
+# (ports 7400 + 250·domain; domains 70–79 are the integration tests').
+set(CRANE_IT_CASES
+  CraneSystemTest.PaperExperimentSucceedsWithinTolerances
+  CraneSystemTest.QueuedJobsStartWhereThePreviousOneEnded
+  CraneSystemTest.InvalidJobsAreRejectedWithoutDisturbingTheRunningJob
+  CraneSystemTest.CancelMidMoveStopsTheTrolley
+  CraneSystemTest.EmergencyStopCancelsRunningAndQueuedJobs
+  CraneSystemTest.LateMesReadsFinalStatus
+  InfeasiblePlanTest.InfeasibleJobIsRejectedWithThePlannersReason
+  ServiceStartup.BadConfigStopsWithFileLineKeyReason
+  LoopbackDefault.ParticipantUsesOnlyLoopbackTransports)
+set(domain 70)
+foreach(case IN LISTS CRANE_IT_CASES)
+  add_test(NAME integration.${case} COMMAND crane_integration_tests --gtest_filter=${case})
+  set_tests_properties(integration.${case} PROPERTIES
+    ENVIRONMENT "CRANE_DOMAIN_ID=${domain};SKIP_DEFAULT_XML_FILE=1"
+    TIMEOUT 90
+    LABELS "integration;dds")
+  math(EXPR domain "${domain} + 1")
+endforeach()
+
+# Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
+add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)
+target_link_libraries(crane_dds_bench PRIVATE crane_client GTest::gtest)
+target_compile_definitions(crane_dds_bench PRIVATE
+  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
+
+# README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
+# paper's experiment, clean shutdown. Passes only when the job succeeds.
+add_test(NAME integration.DemoJobThroughCranectl
+  COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/demo-job.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(integration.DemoJobThroughCranectl PROPERTIES
+  ENVIRONMENT "CRANE_DOMAIN_ID=79;SKIP_DEFAULT_XML_FILE=1"
+  TIMEOUT 120
+  LABELS "integration;dds")

@@ -1,0 +1,40 @@
+# Plant file of the integration tests: the lab crane of the paper's experiment with the paper's
+# PD gains (kp 700 N/m, kd 200 N·s/m) plus the model feedforward, as in configs/lab-crane.yaml
+# (PD alone leaves about 0.8° of residual swing on the simulated crane). The domain id is set
+# per test through CRANE_DOMAIN_ID (see CMakeLists.txt), so tests can run in parallel.
+crane:
+  id: lab-crane
+  rail_min_m: 0.0
+  rail_max_m: 1.0
+  cable_min_m: 0.2
+  cable_max_m: 0.8
+  trolley_speed_max_mps: 0.3
+  hoist_speed_max_mps: 0.3
+  swing_limit_rad: 0.2
+  park_position_m: 0.0
+  park_cable_m: 0.4
+
+simulator:
+  trolley_mass_kg: 7.0
+  payload_mass_kg: 1.025
+  friction_static_n: 4.4
+  friction_epsilon_mps: 0.01
+  friction_kr_ns2pm2: -0.5
+  gravity_mps2: 9.81
+  step_s: 0.00025
+  telemetry_rate_hz: 500
+  command_timeout_s: 0.1
+
+controller:
+  kp_npm: 700
+  kd_nspm: 200
+  feedforward: true
+  rate_hz: 1000
+  settle_s: 2.0
+
+planner:
+  alpha: 5
+
+dds:
+  domain_id: 0
+  profile_file: ../../configs/loopback-profile.xml

@@ -1,0 +1,72 @@
+#pragma once
+// Integration-test fixture: the four real service executables as child processes on one DDS
+// domain (CRANE_DOMAIN_ID, set per test by CTest), and an in-process MES client.
+// Children are started with fork/exec, logged to <build>/tests/integration/logs/<test>/<name>.log,
+// stopped with SIGTERM, and must exit 0 (clean shutdown is part of every test).
+
+#include <gtest/gtest.h>
+#include <sys/types.h>
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "crane_client/client.h"
+
+namespace crane::it {
+
+/// One child process.
+class ServiceProcess {
+ public:
+  ServiceProcess(std::string name, std::string executable, std::vector<std::string> args,
+                 std::string log_file);
+  ~ServiceProcess();
+  /// SIGTERM, then wait up to `timeout_s`; returns the exit code (-1: killed / crashed).
+  int stop(double timeout_s = 10.0);
+  bool running() const;
+  const std::string& name() const { return name_; }
+  const std::string& log_file() const { return log_file_; }
+
+ private:
+  std::string name_;
+  std::string log_file_;
+  pid_t pid_ = -1;
+  int exit_code_ = -1;
+};
+
+/// Runs a program to completion; returns its exit code and fills `output` (stdout + stderr).
+int run_to_completion(const std::string& executable, const std::vector<std::string>& args,
+                      std::string& output, double timeout_s = 20.0);
+
+std::string config_path();                           ///< tests/integration/lab-crane-it.yaml
+std::string executable(const std::string& service);  ///< path of crane-<service>
+
+class CraneSystemTest : public ::testing::Test {
+ protected:
+  void SetUp() override;
+  void TearDown() override;
+
+  /// A new MES client on the test's domain, connected to the dispatcher.
+  std::unique_ptr<client::CraneClient> connect();
+  /// A job request for the plant's crane.
+  crane_dds::JobRequest job(const std::string& id, double target_m, double cable_m = 0.4,
+                            double vmax_mps = 0.3, double alpha = 5.0) const;
+  /// Stops every service and expects a clean exit.
+  void stop_services();
+  std::string log_dir() const { return log_dir_; }
+
+  config::PlantConfig config_;
+  /// Plant file per service, when a test gives one service a different plant (set before SetUp).
+  std::map<std::string, std::string> service_config_;
+  std::vector<std::unique_ptr<ServiceProcess>> services_;
+  std::unique_ptr<client::CraneClient> mes_;
+
+ private:
+  std::string log_dir_;
+};
+
+/// Polls `condition` every 10 ms until true or `timeout_s`. Returns the last value.
+bool eventually(const std::function<bool()>& condition, double timeout_s);
+
+}  // namespace crane::it
