@@ -80,7 +80,7 @@ void ControllerNode::on_execute(const crane_dds::Plan& p) {
     return;
   }
   const double now = dds::mono_s();
-  move_ = Move{p.job_id(), plan::make_trajectory(dds::task_of(p), dds::core_plan(p)), now};
+  move_ = Move{p.job_id(), plan::make_trajectory(dds::task_of(p), dds::core_plan(p)), crane_clock(now)};
   stop_.reset();
   job_id_ = p.job_id();
   move_time_s_ = 0.0;
@@ -98,7 +98,22 @@ void ControllerNode::on_stop(const crane_dds::StopCommand& s) {
   if (s.kind() == crane_dds::STOP_CANCEL_JOB && s.job_id() != job_id_) return;
   std::cerr << "crane-controller: job '" << job_id_
             << "': " << (s.kind() == crane_dds::STOP_EMERGENCY ? "emergency stop" : "cancel") << "\n";
-  begin_stop(dds::mono_s(), s.kind() == crane_dds::STOP_EMERGENCY);
+  begin_stop(crane_clock(dds::mono_s()), s.kind() == crane_dds::STOP_EMERGENCY);
+}
+
+double ControllerNode::crane_clock(double now) {
+  // The crane's own time (telemetry time_s), carried forward by the age of the newest sample.
+  // The reference follows the crane, not this process's clock: when the crane (or its
+  // simulator) runs late, the plan waits for it instead of running away from it.
+  std::lock_guard lock(telemetry_mutex_);
+  if (!latest_) return crane_now_s_;  // no crane yet: its clock stands still
+  const double sample_s = latest_->time_s();
+  const double estimate = sample_s + (now - latest_received_s_);
+  // A crane clock that went back (a restarted simulator) is taken as it is.
+  if (sample_s < last_sample_time_s_) crane_now_s_ = estimate;
+  last_sample_time_s_ = sample_s;
+  crane_now_s_ = std::max(crane_now_s_, estimate);
+  return crane_now_s_;
 }
 
 void ControllerNode::begin_stop(double now, bool emergency) {
@@ -182,11 +197,12 @@ void ControllerNode::tick() {
   plan::TrajectorySample ref;
   ref.x_m = hold_x_m_;
   ref.cable_m = hold_cable_m_;
+  const double clock = crane_clock(now);
   switch (state_) {
     case crane_dds::CONTROLLER_TRACKING:
     case crane_dds::CONTROLLER_SETTLING: {
       const plan::Trajectory& trajectory = move_->trajectory;
-      move_time_s_ = now - move_->start_s;
+      move_time_s_ = clock - move_->start_s;
       ref = trajectory.at(move_time_s_);
       if (state_ == crane_dds::CONTROLLER_TRACKING && move_time_s_ >= trajectory.duration_s()) {
         set_state(crane_dds::CONTROLLER_SETTLING, now);
@@ -202,10 +218,10 @@ void ControllerNode::tick() {
       break;
     }
     case crane_dds::CONTROLLER_STOPPING: {
-      ref = stop_->at(now);
-      move_time_s_ = now - stop_->start_s;
+      ref = stop_->at(clock);
+      move_time_s_ = clock - stop_->start_s;
       const bool still = t && std::abs(t->trolley_speed_mps()) < 0.005;
-      if (now >= stop_->end_s + kStopHoldS && still) {
+      if (clock >= stop_->end_s + kStopHoldS && still) {
         hold_x_m_ = ref.x_m;
         hold_cable_m_ = ref.cable_m;
         stop_.reset();

@@ -48,7 +48,7 @@ class ControllerNode : public dds::Node {
   struct Move {
     std::string job_id;
     plan::Trajectory trajectory;
-    double start_s = 0.0;  // monotonic
+    double start_s = 0.0;  // crane clock
   };
   /// The reference after a stop. A cancel stops swing-free: the plan runs on to the end of its
   /// acceleration (if still accelerating) and then goes straight into its own deceleration, its
@@ -56,11 +56,11 @@ class ControllerNode : public dds::Node {
   /// decelerates at once from the current reference speed, the speed falling as a half cosine
   /// (peak deceleration kStopDecelMps2); the payload may swing.
   struct Stop {
-    double start_s = 0.0;  // monotonic time of the stop command
-    double end_s = 0.0;    // monotonic time the reference is at rest
+    double start_s = 0.0;  // crane-clock time of the stop command
+    double end_s = 0.0;    // crane-clock time the reference is at rest
     // swing-free cancel
     std::optional<plan::Trajectory> trajectory;
-    double move_start_s = 0.0;  // monotonic time of the move's t = 0
+    double move_start_s = 0.0;  // crane-clock time of the move's t = 0
     double cut_s = 0.0;         // move time where the deceleration starts
     double shift_m = 0.0;       // cruise distance skipped
     // emergency ramp
@@ -98,6 +98,11 @@ class ControllerNode : public dds::Node {
   std::optional<Move> move_;
   std::optional<Stop> stop_;
   std::set<std::string> finished_jobs_;  // never run a job twice
+  /// Crane time [s]: the newest telemetry time_s extrapolated by the sample's age (now is
+  /// mono_s()), never going backwards. Move and stop times are on this clock.
+  double crane_clock(double now);
+  double crane_now_s_ = 0.0;
+  double last_sample_time_s_ = 0.0;  // guarded by telemetry_mutex_
   bool holding_ = false;                 // hold point known (first telemetry seen)
   double hold_x_m_ = 0.0, hold_cable_m_ = 0.0;
   double move_time_s_ = 0.0, tracking_error_m_ = 0.0, max_tracking_error_m_ = 0.0;

@@ -41,7 +41,7 @@ TEST(Config, EmptyFileGivesTheDefaults) {
 
 TEST(Config, UnknownKeyIsNamedWithItsLine) {
   EXPECT_EQ(error_of("crane:\n  id: a\n  rail_maxx_m: 3\n"), "plant.yaml:3: crane.rail_maxx_m: unknown key");
-  EXPECT_EQ(error_of("cranes: {}\n"), "plant.yaml:1: cranes: unknown key");
+  EXPECT_EQ(error_of("plants: {}\n"), "plant.yaml:1: plants: unknown key");
   EXPECT_EQ(error_of("planner:\n  pso:\n    swarm: 3\n"), "plant.yaml:3: planner.pso.swarm: unknown key");
 }
 
@@ -75,6 +75,42 @@ TEST(Config, CrossFieldChecksNameTheSecondKey) {
             "plant.yaml:4: crane.park_position_m: must lie on the rail [0, 1], got 3");
   EXPECT_EQ(error_of("planner:\n  tf1_min_s: 2\n  tf1_max_s: 1\n"),
             "plant.yaml:3: planner.tf1_max_s: must be greater than tf1_min_s (2), got 1");
+}
+
+TEST(Config, SeveralCranes) {
+  auto c = parse_plant_config(
+      "cranes:\n  - id: a\n    rail_max_m: 5\n  - id: b\n    rail_max_m: 7\n  - id: c\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_EQ(c->cranes.size(), 3u);
+  EXPECT_EQ(c->crane.id, "a");
+  ASSERT_NE(c->find_crane("b"), nullptr);
+  EXPECT_EQ(c->find_crane("b")->limits.rail_max_m, 7.0);
+  EXPECT_EQ(c->find_crane("c")->limits.trolley_speed_max_mps, 0.3);  // per-crane defaults
+  EXPECT_EQ(c->find_crane("zz"), nullptr);
+  auto b = select_crane(c.value(), "b");
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(b->crane.id, "b");
+  EXPECT_EQ(select_crane(c.value(), "zz").error().code, "unknown_crane");
+
+  EXPECT_EQ(error_of("cranes:\n  - id: a\n  - id: a\n"), "plant.yaml:3: cranes[1].id: crane id 'a' is used twice");
+  EXPECT_EQ(error_of("crane:\n  id: a\ncranes:\n  - id: b\n"),
+            "plant.yaml:3: cranes: give either crane (one) or cranes (a list), not both");
+  EXPECT_EQ(error_of("cranes: []\n"), "plant.yaml:1: cranes: must be a non-empty list");
+  EXPECT_EQ(error_of("cranes:\n  - id: a\n    speed: 3\n"), "plant.yaml:3: cranes[0].speed: unknown key");
+}
+
+TEST(Config, DispatcherAndSupervisionSettings) {
+  auto c = parse_plant_config(
+      "dispatcher:\n  queue_limit: 50\n  component_timeout_s: 0.5\ncontroller:\n  on_supervision_loss: stop\n",
+      "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->dispatcher.queue_limit, 50);
+  EXPECT_EQ(c->dispatcher.component_timeout_s, 0.5);
+  EXPECT_EQ(c->controller.on_supervision_loss, SupervisionLossPolicy::kSwingFreeStop);
+  EXPECT_EQ(error_of("controller:\n  on_supervision_loss: panic\n"),
+            "plant.yaml:2: controller.on_supervision_loss: must be one of finish, stop, got 'panic'");
+  EXPECT_EQ(error_of("dispatcher:\n  queue_limit: 0\n"),
+            "plant.yaml:2: dispatcher.queue_limit: must be in [1, 1000000], got 0");
 }
 
 TEST(Config, SyntaxErrorsAndMissingFilesAreReported) {

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -100,7 +101,35 @@ class Section {
     out = value.Scalar();
     if (!allow_empty && out.empty()) fail(value, name(key), "must not be empty");
   }
+  /// A string that must be one of `allowed`.
+  void choice(const char* key, std::string& out, std::initializer_list<const char*> allowed) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    const std::string v = value.IsScalar() ? value.Scalar() : "<not a scalar>";
+    std::string list;
+    for (const char* a : allowed) {
+      if (v == a) {
+        out = v;
+        return;
+      }
+      list += std::string(list.empty() ? "" : ", ") + a;
+    }
+    fail(value, name(key), "must be one of " + list + ", got '" + v + "'");
+  }
   Section child(const char* key) { return Section(take(key), name(key), source_); }
+  /// The entries of a sequence under `key` (empty when absent); fails if it is not a list.
+  std::vector<Section> list(const char* key) {
+    const YAML::Node value = take(key);
+    std::vector<Section> out;
+    if (!value) return out;
+    if (!value.IsSequence() || value.size() == 0) fail(value, name(key), "must be a non-empty list");
+    for (std::size_t i = 0; i < value.size(); ++i) {
+      out.emplace_back(value[i], name(key) + "[" + std::to_string(i) + "]", source_);
+    }
+    return out;
+  }
+  /// Line of `key` (or of the section) for messages about the section as a whole.
+  void fail_at(const char* key, const std::string& reason) const { fail(key_node(key), name(key), reason); }
 
   /// Fails on the first key that no one asked for.
   void finish() const {
@@ -190,6 +219,22 @@ void read_controller(Section s, ControllerConfig& c) {
   s.boolean("feedforward", c.feedforward);
   s.positive("rate_hz", c.rate_hz, 10000.0);
   s.number("settle_s", c.settle_s, 0.0, 3600.0);
+  s.positive("telemetry_timeout_s", c.telemetry_timeout_s, 60.0);
+  s.positive("supervision_timeout_s", c.supervision_timeout_s, 3600.0);
+  std::string policy = c.on_supervision_loss == SupervisionLossPolicy::kFinishMove ? "finish" : "stop";
+  s.choice("on_supervision_loss", policy, {"finish", "stop"});
+  c.on_supervision_loss = policy == "finish" ? SupervisionLossPolicy::kFinishMove : SupervisionLossPolicy::kSwingFreeStop;
+  s.finish();
+}
+
+void read_dispatcher(Section s, DispatcherConfig& d) {
+  s.text("journal_file", d.journal_file, true);
+  s.integer("queue_limit", d.queue_limit, 1, 1000000);
+  s.positive("component_timeout_s", d.component_timeout_s, 3600.0);
+  s.positive("position_tolerance_m", d.position_tolerance_m, 1e6);
+  s.positive("rest_speed_mps", d.rest_speed_mps, 1e6);
+  s.positive("rest_swing_rad", d.rest_swing_rad, 1.5);
+  s.number("limit_slack_m", d.limit_slack_m, 0.0, 1e6);
   s.finish();
 }
 
@@ -232,6 +277,7 @@ PlantConfig default_config() {
   c.crane.limits.hoist_speed_max_mps = 2.0;
   c.controller.gains = {700.0, 200.0};
   c.planner.alpha = 5.0;
+  c.cranes = {c.crane};
   return c;
 }
 
@@ -242,10 +288,27 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
     const YAML::Node root = YAML::Load(yaml_text);
     if (!root || root.IsNull()) return config;
     Section top(root, "", source);
-    read_crane(top.child("crane"), config.crane);
+    const bool single = top.has("crane"), several = top.has("cranes");
+    if (single && several) top.fail_at("cranes", "give either crane (one) or cranes (a list), not both");
+    if (several) {
+      config.cranes.clear();
+      for (Section entry : top.list("cranes")) {
+        CraneConfig c = default_config().crane;
+        read_crane(entry, c);
+        for (const auto& other : config.cranes) {
+          entry.require(other.id != c.id, "id", "crane id '" + c.id + "' is used twice");
+        }
+        config.cranes.push_back(c);
+      }
+    } else {
+      read_crane(top.child("crane"), config.crane);
+      config.cranes = {config.crane};
+    }
+    config.crane = config.cranes.front();
     read_simulator(top.child("simulator"), config.simulator);
     read_controller(top.child("controller"), config.controller);
     read_planner(top.child("planner"), config.planner);
+    read_dispatcher(top.child("dispatcher"), config.dispatcher);
     read_dds(top.child("dds"), config.dds);
     top.finish();
   } catch (const ConfigError& e) {
@@ -253,7 +316,26 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
   } catch (const YAML::Exception& e) {
     return Error{"config", source + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg};
   }
+  for (auto& c : config.cranes) c.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
   config.crane.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
+  return config;
+}
+
+const CraneConfig* PlantConfig::find_crane(const std::string& id) const {
+  for (const auto& c : cranes) {
+    if (c.id == id) return &c;
+  }
+  return nullptr;
+}
+
+Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id) {
+  const CraneConfig* c = config.find_crane(id);
+  if (!c) {
+    std::string known;
+    for (const auto& k : config.cranes) known += (known.empty() ? "" : ", ") + k.id;
+    return Error{"unknown_crane", config.source + ": no crane '" + id + "' (cranes: " + known + ")"};
+  }
+  config.crane = *c;
   return config;
 }
 
@@ -262,7 +344,15 @@ Expected<PlantConfig> load_plant_config(const std::string& path) {
   if (!in) return Error{"config", path + ":0: cannot open file"};
   std::stringstream buffer;
   buffer << in.rdbuf();
-  return parse_plant_config(buffer.str(), path);
+  auto config = parse_plant_config(buffer.str(), path);
+  if (config.ok()) {
+    // Paths in the file are relative to the file.
+    auto& journal = config.value().dispatcher.journal_file;
+    if (!journal.empty() && std::filesystem::path(journal).is_relative()) {
+      journal = (std::filesystem::path(path).parent_path() / journal).lexically_normal().string();
+    }
+  }
+  return config;
 }
 
 }  // namespace crane::config

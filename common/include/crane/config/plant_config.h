@@ -7,6 +7,7 @@
 // `key` the full dotted path (e.g. `configs/lab.yaml:12: controller.kp_npm: must be > 0, got -3`).
 
 #include <string>
+#include <vector>
 
 #include "crane/control/closed_loop.h"
 #include "crane/control/pd_controller.h"
@@ -31,11 +32,30 @@ struct SimulatorConfig {
   double command_timeout_s = 0.1;     ///< brake when actuator commands stop for this long
 };
 
+/// What the controller does with a running move when it loses its supervisor (the dispatcher).
+enum class SupervisionLossPolicy {
+  kFinishMove,  ///< "finish": complete the planned move, then hold
+  kSwingFreeStop,  ///< "stop": cut the cruise short and decelerate along a swing-free ramp
+};
+
 struct ControllerConfig {
   control::PdGains gains;
   bool feedforward = false;
   double rate_hz = 1000.0;            ///< control loop rate
   double settle_s = 3.0;              ///< time held at the target after the planned end
+  double telemetry_timeout_s = 0.1;   ///< stale telemetry: command zero force, report a fault
+  double supervision_timeout_s = 1.0; ///< dispatcher silent this long: supervision is lost
+  SupervisionLossPolicy on_supervision_loss = SupervisionLossPolicy::kFinishMove;
+};
+
+struct DispatcherConfig {
+  std::string journal_file;           ///< append-only job journal; empty: none (relative to YAML)
+  int queue_limit = 1000;             ///< queued jobs per crane before "queue full" rejections
+  double component_timeout_s = 1.0;   ///< a planner/controller/simulator silent this long is lost
+  double position_tolerance_m = 0.005;///< final position error a job may end with and succeed
+  double rest_speed_mps = 0.01;       ///< trolley and cable speed below which a crane is at rest
+  double rest_swing_rad = 0.0175;     ///< swing amplitude below which a crane is at rest
+  double limit_slack_m = 0.005;       ///< a crane this close beyond a rail end counts as on it
 };
 
 struct DdsConfig {
@@ -45,12 +65,23 @@ struct DdsConfig {
 
 struct PlantConfig {
   std::string source;                 ///< file the config came from ("<built-in>" for defaults)
+  /// Every crane of the plant (YAML `crane:` for one, `cranes:` for a list), ids unique.
+  std::vector<CraneConfig> cranes;
+  /// The crane this program serves: the first of `cranes` unless select_crane() chose another.
   CraneConfig crane;
   SimulatorConfig simulator;
   ControllerConfig controller;
   plan::PlannerSettings planner;
+  DispatcherConfig dispatcher;
   DdsConfig dds;
+
+  /// The crane with this id, or nullptr.
+  const CraneConfig* find_crane(const std::string& id) const;
 };
+
+/// Makes the crane `id` the one `config.crane` names (for a simulator or controller serving one
+/// crane of a multi-crane plant). Error "unknown_crane" when the plant has no such crane.
+Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id);
 
 /// Built-in defaults: the lab crane of the paper's experiment, the paper's PD gains, the
 /// default PSO settings, and no rail or cable limits.
