@@ -14,5 +14,7 @@ add_library(crane_dds_common STATIC
   src/service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/loopback_profile.cpp)
 target_include_directories(crane_dds_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(crane_dds_common PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED)
+target_compile_definitions(crane_dds_common PUBLIC ASIO_STANDALONE ASIO_NO_DEPRECATED
+  # aligned_new/aligned_delete via operator new/delete: matching pairs for AddressSanitizer
+  ASIO_DISABLE_STD_ALIGNED_ALLOC)
 target_link_libraries(crane_dds_common PUBLIC crane_idl crane_common CLI11::CLI11 Threads::Threads)
