@@ -15,6 +15,11 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
+  # sanitizer build and libFuzzer targets
+  clang libclang-rt-14-dev
+  # container deployment test (tests/deploy): Podman with runc, the Docker-API compose client,
+  # debootstrap for the local base image, jq for cranectl's JSON
+  podman runc docker-compose debootstrap jq
 )
 
 missing=()

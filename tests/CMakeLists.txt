@@ -8,3 +8,8 @@ endif()
 if(CRANE_FUZZ)
   add_subdirectory(fuzz)
 endif()
+# Deployment: the container stack (label deploy) and the Discovery Server set-up (label dds);
+# tests/deploy/CMakeLists.txt registers each only where its tools are installed.
+if(TARGET crane_client AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/deploy/CMakeLists.txt)
+  add_subdirectory(deploy)
+endif()

@@ -40,7 +40,7 @@ class SimulatorNode : public dds::Node {
   void schedule();
   void tick();
 
-  asio::io_context& io_;
+  [[maybe_unused]] asio::io_context& io_;  // the loop this node runs on (timer_ is bound to it)
   config::PlantConfig config_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<crane_dds::TelemetryPubSubType>> telemetry_;

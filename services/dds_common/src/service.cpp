@@ -2,7 +2,11 @@
 
 #include <CLI/CLI.hpp>
 #include <asio/signal_set.hpp>
+#include <asio/steady_timer.hpp>
+#include <chrono>
 #include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "crane_dds/participant.h"
@@ -13,6 +17,9 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   CLI::App app{"crane " + service_name + " service"};
   std::string config_path;
   app.add_option("--config", config_path, "plant configuration (YAML)")->required()->check(CLI::ExistingFile);
+  std::string health_file;
+  app.add_option("--health-file", health_file,
+                 "rewrite this file every second while running (container health checks test its age)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -45,11 +52,28 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     return 1;
   }
 
+  // Liveness for health checks: rewritten once a second from the io_context thread once the node
+  // is up, so the file goes stale when the service stops or its event loop hangs; removed on stop.
+  asio::steady_timer health_timer(io);
+  std::function<bool()> touch_health = [&] {
+    const bool written = static_cast<bool>(std::ofstream(health_file, std::ios::trunc) << "ok\n");
+    health_timer.expires_after(std::chrono::seconds(1));
+    health_timer.async_wait([&](const std::error_code& ec) {
+      if (!ec) touch_health();
+    });
+    return written;
+  };
+  if (!health_file.empty() && !touch_health()) {
+    std::cerr << "crane-" << service_name << ": --health-file: cannot write '" << health_file << "'\n";
+    return 2;
+  }
+
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](const std::error_code& ec, int signal) {
     if (ec) return;
     std::cerr << "crane-" << service_name << ": signal " << signal << ", stopping\n";
     node->shutdown();
+    health_timer.cancel();
     io.stop();
   });
   std::cerr << "crane-" << service_name << ": running (config " << config_path << ")\n";
@@ -61,6 +85,7 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     return 1;
   }
   node.reset();
+  if (std::error_code ignored; !health_file.empty()) std::filesystem::remove(health_file, ignored);
   std::cerr << "crane-" << service_name << ": stopped\n";
   return 0;
 }

@@ -3,6 +3,8 @@
 // (a bad file stops here with `file:line: key: reason`), build the node on an Asio io_context,
 // run it until SIGINT or SIGTERM, then tear the node down (DDS entities in reverse order) and
 // return 0. Exit codes: 0 clean stop, 1 start-up failure, 2 bad arguments or configuration.
+// With `--health-file PATH` the service rewrites PATH once a second from its event loop once the
+// node is up (and removes it on a clean stop): a health check tests that the file is fresh.
 
 #include <asio/io_context.hpp>
 #include <functional>

@@ -1,0 +1,198 @@
+#!/usr/bin/env bash
+# Container deployment test: builds the image with Podman from deploy/Dockerfile, runs
+# deploy/docker-compose.yml through docker-compose against `podman system service`, waits until
+# the four services are healthy, submits the paper's experiment from the host with the built
+# cranectl and checks the outcome; then tears everything down (also on failure).
+#
+#   tests/deploy/container_test.sh CRANECTL [SOURCE_DIR]
+#
+# Needs root, podman, runc, docker-compose (1.29), debootstrap and jq (deploy/install-deps.sh
+# installs them). No registry is used: the base image is built locally with debootstrap from the
+# Debian mirror in /etc/apt/sources.list* (skipped when localhost/bookworm-base exists); the image
+# build apt-gets from the same mirror. DDS traffic stays on 127.0.0.1 and shared memory (host
+# network and IPC, the shipped loopback profile).
+#
+# Environment: CRANE_DOMAIN_ID (DDS domain of the stack and cranectl; default 61),
+# CRANE_TEST_IMAGE (default localhost/crane-automation:ctest), CRANE_BASE_IMAGE (default
+# localhost/bookworm-base), CRANE_DEBIAN_MIRROR (default: from the apt sources),
+# CRANE_TEST_KEEP=1 keeps the work folder (logs).
+set -euo pipefail
+exec 3>&2  # log and fail write here, also from inside redirected wait conditions
+
+cranectl="$(realpath "${1:?usage: container_test.sh CRANECTL [SOURCE_DIR]}")"
+src="$(cd "${2:-$(dirname "${BASH_SOURCE[0]}")/../..}" && pwd)"
+domain="${CRANE_DOMAIN_ID:-61}"
+image="${CRANE_TEST_IMAGE:-localhost/crane-automation:ctest}"
+base_image="${CRANE_BASE_IMAGE:-localhost/bookworm-base}"
+t0=$SECONDS
+
+log() { printf '[container-test %4ds] %s\n' "$((SECONDS - t0))" "$*" >&3; }
+fail() { log "FAIL: $*"; exit 1; }
+
+# ---- prerequisites: fail clearly ----
+missing=()
+for tool in podman runc docker-compose debootstrap jq setpriv; do
+  command -v "$tool" >/dev/null 2>&1 || missing+=("$tool")
+done
+[ ${#missing[@]} -eq 0 ] || fail "missing tools: ${missing[*]} (run deploy/install-deps.sh)"
+[ "$(id -u)" -eq 0 ] || fail "needs root (rootful podman, debootstrap)"
+[ -x "$cranectl" ] || fail "cranectl not executable: $cranectl"
+
+work="$(mktemp -d -t crane-container-test.XXXXXX)"
+sock="$work/podman.sock"
+project="cranetest$$"
+service_pid=""
+compose() {
+  DOCKER_HOST="unix://$sock" CRANE_IMAGE="$image" CRANE_DOMAIN_ID="$domain" \
+    COMPOSE_HTTP_TIMEOUT=120 docker-compose -p "$project" -f "$src/deploy/docker-compose.yml" "$@"
+}
+
+# Podman settings for this machine kind: runc (crun fails on hybrid cgroups), no default
+# ulimits (refused here). Image storage is the system's, so images persist between runs.
+cat >"$work/containers.conf" <<'CONF'
+[containers]
+default_ulimits = []
+[engine]
+runtime = "runc"
+CONF
+export CONTAINERS_CONF="$work/containers.conf"
+
+teardown() {
+  local status=$?
+  trap - EXIT INT TERM
+  set +e
+  if [ -n "$service_pid" ]; then
+    if [ "$status" -ne 0 ]; then
+      for c in $(compose ps -q 2>/dev/null); do
+        log "--- $(podman inspect --format '{{.Name}}' "$c" 2>/dev/null)"
+        podman logs --tail 20 "$c" >&2 2>&1
+      done
+    fi
+    log "tearing down: compose down -v"
+    compose down -v --timeout 10 >"$work/down.log" 2>&1 || { log "compose down failed:"; cat "$work/down.log" >&2; }
+    kill -TERM "$service_pid" 2>/dev/null
+    wait "$service_pid" 2>/dev/null
+  fi
+  # Anything compose could not remove (e.g. the API service died): by label, this project only.
+  podman ps -aq --filter "label=com.docker.compose.project=$project" | xargs -r podman rm -f >/dev/null 2>&1
+  podman volume ls -q --filter "label=com.docker.compose.project=$project" | xargs -r podman volume rm -f >/dev/null 2>&1
+  command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1
+  # A debootstrap that failed half-way can leave proc/sys mounted in the root file system.
+  grep -oE " $work/rootfs/[^ ]*" /proc/mounts | sort -r | xargs -r umount -l 2>/dev/null
+  if [ "${CRANE_TEST_KEEP:-0}" = 1 ] || [ "$status" -ne 0 ]; then
+    log "logs kept in $work"
+    rm -rf "$work/rootfs"
+  else
+    rm -rf "$work"
+  fi
+  log "done (exit $status, ${SECONDS}s)"
+  exit "$status"
+}
+trap teardown EXIT
+trap 'exit 130' INT TERM
+
+# Polls `$@` every 0.5 s until it succeeds or `timeout_s` passes.
+wait_until() {
+  local timeout_s=$1 what=$2
+  shift 2
+  local deadline=$((SECONDS + timeout_s))
+  until "$@" >/dev/null 2>&1; do
+    [ "$SECONDS" -lt "$deadline" ] || fail "timed out after ${timeout_s}s waiting for $what"
+    sleep 0.5
+  done
+}
+
+# ---- 1. base image (debootstrap, once per machine) ----
+if podman image exists "$base_image"; then
+  log "base image $base_image present"
+else
+  mirror="${CRANE_DEBIAN_MIRROR:-}"
+  if [ -z "$mirror" ]; then
+    mirror="$(cat /etc/apt/sources.list.d/*.sources /etc/apt/sources.list 2>/dev/null |
+      grep -oE 'https?://[^ ]+/debian/?( |$)' | grep -v security | head -n1 | tr -d ' ')" || true
+  fi
+  mirror="${mirror:-http://deb.debian.org/debian}"
+  log "building $base_image with debootstrap from $mirror (1-2 min)"
+  debootstrap --variant=minbase bookworm "$work/rootfs" "$mirror" >"$work/debootstrap.log" 2>&1 ||
+    { tail -n 20 "$work/debootstrap.log" >&2; fail "debootstrap failed"; }
+  # Same apt sources as debian:bookworm-slim (updates and security too), no caches.
+  security="${mirror%/debian}/debian-security"
+  printf 'deb %s bookworm main\ndeb %s bookworm-updates main\ndeb %s bookworm-security main\n' \
+    "$mirror" "$mirror" "$security" >"$work/rootfs/etc/apt/sources.list"
+  rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
+  tar -C "$work/rootfs" -c . | podman import - "$base_image" >"$work/import.log" 2>&1 ||
+    { cat "$work/import.log" >&2; fail "podman import failed"; }
+  rm -rf "$work/rootfs"
+fi
+
+# ---- 2. the project image ----
+log "building $image (podman build; cached layers are reused)"
+podman build --network host --build-arg BASE_IMAGE="$base_image" --build-arg BUILD_JOBS=2 \
+  -f "$src/deploy/Dockerfile" -t "$image" "$src" >"$work/build.log" 2>&1 ||
+  { tail -n 40 "$work/build.log" >&2; fail "podman build failed (log: $work/build.log)"; }
+log "image built: $(podman image inspect --format '{{.Size}}' "$image" | awk '{printf "%.0f MB", $1/1e6}')"
+podman run --rm --network none "$image" sh -c 'id -un; command -v crane-dispatcher crane-planner crane-controller crane-simulator cranectl' \
+  >"$work/image-check.log" 2>&1 || { cat "$work/image-check.log" >&2; fail "image lacks the binaries"; }
+[ "$(head -n1 "$work/image-check.log")" = crane ] || fail "image does not run as the crane user"
+
+# ---- 3. Docker-compatible API, compose stack ----
+# Unused shared-memory segments of earlier runs (possibly of another uid) out of the way.
+if command -v fastdds >/dev/null 2>&1; then fastdds shm clean >/dev/null 2>&1 || true; fi
+podman system service --time=0 "unix://$sock" >"$work/podman-service.log" 2>&1 &
+service_pid=$!
+wait_until 30 "the podman API socket" podman --remote --url "unix://$sock" version
+log "podman API up on $sock; compose up (domain $domain)"
+compose up -d --no-build >"$work/up.log" 2>&1 || { cat "$work/up.log" >&2; fail "compose up failed"; }
+
+# Health: Podman without systemd runs no health-check timers, so run each service's own
+# compose health check (`podman healthcheck run`) until it passes.
+services=(simulator controller planner dispatcher)
+declare -A container
+for s in "${services[@]}"; do
+  container[$s]="$(compose ps -q "$s")"
+  [ -n "${container[$s]}" ] || fail "no container for $s"
+done
+for s in "${services[@]}"; do
+  wait_until 60 "$s to become healthy" podman healthcheck run "${container[$s]}"
+  [ "$(podman inspect --format '{{.State.Health.Status}}' "${container[$s]}")" = healthy ] ||
+    fail "$s not reported healthy"
+done
+log "all four services healthy"
+
+# The journal volume is mounted and writable by the unprivileged service user.
+podman exec "${container[dispatcher]}" sh -c 'touch /var/lib/crane/.probe && rm /var/lib/crane/.probe' ||
+  fail "/var/lib/crane (journal volume) not writable in the dispatcher container"
+
+# ---- 4. the paper's experiment from the host ----
+# As the containers' uid: Fast DDS's shared-memory segments are writable by their owner only, so
+# a host client of another uid (root included) and the containers cannot reach each other.
+uid="$(podman run --rm --network none "$image" id -u)"
+gid="$(podman run --rm --network none "$image" id -g)"
+log "submitting the paper's experiment with $cranectl (as uid $uid)"
+set +e
+CRANE_DOMAIN_ID="$domain" SKIP_DEFAULT_XML_FILE=1 setpriv --reuid="$uid" --regid="$gid" --clear-groups \
+  "$cranectl" submit --config "$src/configs/lab-crane.yaml" \
+  --job "container-test-$$" --to 0.6 --cable-travel 0.4 --cable-end 0.4 --vmax 0.3 --alpha 5 \
+  --wait --timeout 90 >"$work/result.json" 2>"$work/cranectl.log"
+rc=$?
+set -e
+cat "$work/result.json" >&2
+[ "$rc" -eq 0 ] || { cat "$work/cranectl.log" >&2; fail "cranectl submit exited $rc"; }
+jq -e '
+  .state == "succeeded"
+  and .outcome.final_position_error_mm < 2
+  and .outcome.residual_swing_deg < 0.5
+  and .outcome.max_swing_rad <= 1.1 * .plan.peak_swing_rad
+  and .outcome.telemetry_samples > 0' "$work/result.json" >/dev/null ||
+  fail "outcome out of tolerance: $(jq -c '{state, reason_code, plan: .plan.peak_swing_deg, outcome}' "$work/result.json")"
+log "job succeeded: $(jq -c '{error_mm: .outcome.final_position_error_mm, residual_deg: .outcome.residual_swing_deg, max_deg: .outcome.max_swing_deg, planned_deg: .plan.peak_swing_deg}' "$work/result.json")"
+
+# ---- 5. restart policy: a service that exits comes back and is healthy again ----
+restarts_before="$(podman inspect --format '{{.RestartCount}}' "${container[planner]}")"
+podman exec "${container[planner]}" sh -c 'kill -TERM 1'
+restarted() { [ "$(podman inspect --format '{{.RestartCount}}' "${container[planner]}")" -gt "$restarts_before" ]; }
+wait_until 60 "the planner container to restart" restarted
+wait_until 60 "the restarted planner to become healthy" podman healthcheck run "${container[planner]}"
+log "planner restarted by its restart policy and healthy again"
+
+log "PASS"
