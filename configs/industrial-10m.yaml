@@ -32,6 +32,7 @@ controller:
   feedforward: true
   rate_hz: 500
   settle_s: 5.0
+  telemetry_timeout_s: 0.25
 
 planner:
   alpha: 25

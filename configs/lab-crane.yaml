@@ -31,6 +31,7 @@ controller:
   feedforward: true              # add the model-based force along the plan (masses, swing, friction)
   rate_hz: 1000                  # control loop rate
   settle_s: 3.0                  # time held at the target after the planned end
+  telemetry_timeout_s: 0.25      # stale telemetry: zero force and a fault (DDS deadline too)
 
 planner:
   alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]

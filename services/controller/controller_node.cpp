@@ -19,8 +19,6 @@ control::ControllerSettings controller_settings(const config::PlantConfig& confi
   return s;
 }
 
-constexpr double kTelemetryStaleS = 0.25;  // no command is sent on older telemetry
-
 }  // namespace
 
 Expected<std::unique_ptr<dds::Node>> ControllerNode::create(asio::io_context& io,
@@ -43,17 +41,26 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
       timer_(io),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.controller.rate_hz))) {
-  commands_ = std::make_unique<dds::Writer<crane_dds::ActuatorCommandPubSubType>>(*participant_,
-                                                                                  dds::kActuatorCommandTopic);
-  status_ = std::make_unique<dds::Writer<crane_dds::ControllerStatusPubSubType>>(*participant_,
-                                                                                 dds::kControllerStatusTopic);
+  // The crane's drives expect a command at least every simulator.command_timeout_s.
+  commands_ = std::make_unique<dds::Writer<crane_dds::ActuatorCommandPubSubType>>(
+      *participant_, dds::kActuatorCommandTopic, dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
+  status_ = std::make_unique<dds::Writer<crane_dds::ControllerStatusPubSubType>>(
+      *participant_, dds::kControllerStatusTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
   telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
-      *participant_, dds::kTelemetryTopic, [this](const crane_dds::Telemetry& t) {
+      *participant_, dds::kTelemetryTopic,
+      [this](const crane_dds::Telemetry& t) {
         if (t.crane_id() != config_.crane.id) return;
         std::lock_guard lock(telemetry_mutex_);
         latest_ = t;
         latest_received_s_ = dds::mono_s();
-      });
+      },
+      dds::EndpointTiming{config.controller.telemetry_timeout_s, 0.0});
+  telemetry_->on_deadline_missed([this](const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+    crane_dds::Telemetry key;
+    key.crane_id(config_.crane.id);
+    if (telemetry_->raw()->lookup_instance(&key) != handle) return;  // another crane's
+    asio::post(io_, [this] { enter_fault(dds::mono_s()); });
+  });
   execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
       *participant_, dds::kExecuteTopic,
       [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); });
@@ -71,8 +78,45 @@ ControllerNode::~ControllerNode() {
   telemetry_.reset();
 }
 
+void ControllerNode::shutdown() {
+  shutting_down_ = true;
+  if (state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING) {
+    std::cerr << "crane-controller: job '" << job_id_ << "': stopping, bringing the trolley to rest\n";
+    begin_stop(crane_clock(dds::mono_s()), false);
+  }
+}
+
+bool ControllerNode::shutdown_complete() const {
+  return state_ != crane_dds::CONTROLLER_TRACKING && state_ != crane_dds::CONTROLLER_SETTLING &&
+         state_ != crane_dds::CONTROLLER_STOPPING;
+}
+
+void ControllerNode::enter_fault(double now) {
+  if (state_ == crane_dds::CONTROLLER_FAULT || !holding_) return;  // no crane seen yet: nothing to fault
+  {
+    std::lock_guard lock(telemetry_mutex_);
+    if (latest_ && now - latest_received_s_ < config_.controller.telemetry_timeout_s) return;  // fresh again
+  }
+  std::cerr << "crane-controller: telemetry stale for " << config_.controller.telemetry_timeout_s
+            << " s: fault, zero trolley force"
+            << (move_ || stop_ ? ", job '" + job_id_ + "' abandoned" : std::string()) << "\n";
+  fault_cable_m_ = hold_cable_m_;
+  if (move_) {
+    fault_cable_m_ = move_->trajectory.at(move_time_s_).cable_m;
+    finished_jobs_.insert(move_->job_id);
+  }
+  move_.reset();
+  stop_.reset();
+  set_state(crane_dds::CONTROLLER_FAULT, now);
+}
+
 void ControllerNode::on_execute(const crane_dds::Plan& p) {
   if (p.crane_id() != config_.crane.id || !p.feasible()) return;
+  if (shutting_down_ || state_ == crane_dds::CONTROLLER_FAULT) {
+    std::cerr << "crane-controller: " << (shutting_down_ ? "stopping" : "fault") << ", ignoring job '"
+              << p.job_id() << "'\n";
+    return;
+  }
   if (finished_jobs_.count(p.job_id()) || (move_ && move_->job_id == p.job_id())) return;  // repeat
   if (state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING ||
       state_ == crane_dds::CONTROLLER_STOPPING) {
@@ -187,7 +231,14 @@ void ControllerNode::tick() {
     t = latest_;
     received = latest_received_s_;
   }
-  const bool fresh = t && now - received <= kTelemetryStaleS;
+  const bool fresh = t && now - received <= config_.controller.telemetry_timeout_s;
+  if (!fresh && holding_ && state_ != crane_dds::CONTROLLER_FAULT) enter_fault(now);
+  if (fresh && state_ == crane_dds::CONTROLLER_FAULT) {
+    std::cerr << "crane-controller: telemetry back, holding the trolley where it is\n";
+    holding_ = false;  // hold where the crane is now
+    set_state(crane_dds::CONTROLLER_IDLE, now);
+    publish_status(now);
+  }
   if (t && !holding_) {
     holding_ = true;
     hold_x_m_ = t->trolley_position_m();
@@ -221,7 +272,8 @@ void ControllerNode::tick() {
       ref = stop_->at(clock);
       move_time_s_ = clock - stop_->start_s;
       const bool still = t && std::abs(t->trolley_speed_mps()) < 0.005;
-      if (clock >= stop_->end_s + kStopHoldS && still) {
+      const double hold_s = shutting_down_ ? 0.0 : kStopHoldS;
+      if (clock >= stop_->end_s + hold_s && still) {
         hold_x_m_ = ref.x_m;
         hold_cable_m_ = ref.cable_m;
         stop_.reset();
@@ -234,7 +286,16 @@ void ControllerNode::tick() {
       break;
   }
 
-  if (fresh && holding_) {
+  if (state_ == crane_dds::CONTROLLER_FAULT) {
+    // No (fresh) telemetry: no feedback to act on. Zero trolley force, hoist held.
+    crane_dds::ActuatorCommand c;
+    c.crane_id(config_.crane.id);
+    c.command_number(++command_number_);
+    c.stamp_ns(dds::wall_ns());
+    c.trolley_force_n(0.0);
+    c.hoist_cable_m(fault_cable_m_);
+    commands_->write(c);
+  } else if (fresh && holding_) {
     const double x = t->trolley_position_m(), xd = t->trolley_speed_mps();
     tracking_error_m_ = ref.x_m - x;
     if (state_ != crane_dds::CONTROLLER_IDLE) {
@@ -251,7 +312,8 @@ void ControllerNode::tick() {
     commands_->write(c);
   }
 
-  const double status_period = state_ == crane_dds::CONTROLLER_IDLE ? 0.5 : 0.05;
+  const double status_period =
+      state_ == crane_dds::CONTROLLER_IDLE || state_ == crane_dds::CONTROLLER_FAULT ? 0.2 : 0.05;
   if (now - last_status_s_ >= status_period) publish_status(now);
   schedule();
 }

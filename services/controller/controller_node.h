@@ -7,13 +7,14 @@
 //      rebuilt exactly from its parameters with crane::plan::make_trajectory),
 //      crane/telemetry (own crane), crane/stop_command (cancel of the running job, or emergency
 //      stop of this crane).
-// Out: crane/actuator_command every tick (none while telemetry is missing or stale, so the
-//      crane's brake takes over), crane/controller_status on every state change, at 20 Hz
+// Out: crane/actuator_command every tick (zero trolley force while telemetry is stale: FAULT), crane/controller_status on every state change, at 20 Hz
 //      while busy and at 2 Hz while idle.
 // States: IDLE (hold the trolley where the last move ended) -> TRACKING (t < planned end) ->
 //      SETTLING (hold the target for controller.settle_s) -> DONE -> IDLE; on a stop:
 //      STOPPING (a swing-free deceleration on cancel, an immediate one on emergency stop; see
-//      Stop) -> STOPPED -> IDLE.
+//      Stop) -> STOPPED -> IDLE; telemetry stale for controller.telemetry_timeout_s (DDS
+//      requested deadline on crane/telemetry, and the age of the newest sample): FAULT (zero
+//      force, move abandoned) -> IDLE when telemetry returns.
 
 #include <asio/steady_timer.hpp>
 #include <deque>
@@ -38,6 +39,11 @@ class ControllerNode : public dds::Node {
   ControllerNode(asio::io_context& io, const config::PlantConfig& config,
                  std::unique_ptr<dds::Participant> participant);
   ~ControllerNode() override;
+
+  /// SIGTERM / SIGINT: a running move is stopped swing-free (as for a cancel, without the hold),
+  /// and the service exits once the trolley is at rest (bounded by dds::kShutdownBoundS).
+  void shutdown() override;
+  bool shutdown_complete() const override;
 
   /// Peak trolley deceleration of an emergency stop [m/s²].
   static constexpr double kStopDecelMps2 = 0.5;
@@ -73,6 +79,8 @@ class ControllerNode : public dds::Node {
   void schedule();
   void tick();
   void begin_stop(double now, bool emergency);
+  /// Telemetry went stale (deadline missed or no sample for controller.telemetry_timeout_s).
+  void enter_fault(double now);
   void set_state(crane_dds::ControllerState state, double now);
   void publish_status(double now);
 
@@ -108,6 +116,8 @@ class ControllerNode : public dds::Node {
   double move_time_s_ = 0.0, tracking_error_m_ = 0.0, max_tracking_error_m_ = 0.0;
   double last_status_s_ = 0.0;
   std::uint64_t command_number_ = 0;
+  bool shutting_down_ = false;
+  double fault_cable_m_ = 0.0;  // hoist set-point held while in FAULT
   std::uint32_t late_ticks_ = 0;
 };
 

@@ -1,4 +1,4 @@
 add_executable(crane_dispatcher main.cpp dispatcher_node.cpp)
-target_link_libraries(crane_dispatcher PRIVATE crane_dds_common)
+target_link_libraries(crane_dispatcher PRIVATE crane_dds_common nlohmann_json::nlohmann_json)
 set_target_properties(crane_dispatcher PROPERTIES OUTPUT_NAME crane-dispatcher)
 install(TARGETS crane_dispatcher RUNTIME DESTINATION bin)

@@ -6,6 +6,9 @@
 #include <iostream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
 #include "crane/plan/task.h"
 #include "crane_dds/convert.h"
 
@@ -24,20 +27,46 @@ std::string num(double v) {
 /// The measured trolley position / cable length as a planning start: a crane that stopped a
 /// hair beyond a rail end or cable limit (the controller settles to µm, not exactly) starts from
 /// the limit itself. Further out than kLimitSlackM the value is kept and validation rejects it.
-double onto_range(double value, double lo, double hi) {
-  if (value < lo && value > lo - DispatcherNode::kLimitSlackM) return lo;
-  if (value > hi && value < hi + DispatcherNode::kLimitSlackM) return hi;
+double onto_range(double value, double lo, double hi, double slack_m) {
+  if (value < lo && value > lo - slack_m) return lo;
+  if (value > hi && value < hi + slack_m) return hi;
   return value;
 }
 
 /// At rest: trolley and hoist still, and the swing amplitude (from angle and rate, with the
 /// pendulum frequency sqrt(g / L)) small, so that a payload swinging through zero is not.
-bool at_rest(const crane_dds::Telemetry& t, double gravity_mps2) {
+bool at_rest(const crane_dds::Telemetry& t, double gravity_mps2, const config::DispatcherConfig& d) {
   const double omega = std::sqrt(gravity_mps2 / std::max(t.cable_length_m(), 1e-3));
   const double amplitude = std::hypot(t.swing_rad(), t.swing_rate_radps() / omega);
-  return std::abs(t.trolley_speed_mps()) < DispatcherNode::kRestSpeedMps &&
-         std::abs(t.cable_speed_mps()) < DispatcherNode::kRestSpeedMps &&
-         amplitude < DispatcherNode::kRestSwingRad;
+  return std::abs(t.trolley_speed_mps()) < d.rest_speed_mps && std::abs(t.cable_speed_mps()) < d.rest_speed_mps &&
+         amplitude < d.rest_swing_rad;
+}
+
+bool controller_free(crane_dds::ControllerState s) {
+  return s == crane_dds::CONTROLLER_IDLE || s == crane_dds::CONTROLLER_DONE || s == crane_dds::CONTROLLER_STOPPED;
+}
+
+// Journal records: one JSON object each, "e" the event.
+nlohmann::json request_json(const crane_dds::JobRequest& r) {
+  return {{"job_id", r.job_id()},           {"crane_id", r.crane_id()},
+          {"target_m", r.target_position_m()}, {"cable_travel_m", r.cable_travel_m()},
+          {"cable_drop_m", r.cable_drop_m()},  {"vmax_mps", r.max_speed_mps()},
+          {"alpha", r.alpha_s_per_rad()},      {"priority", r.priority()},
+          {"submitter", r.submitter()}};
+}
+
+crane_dds::JobRequest request_of(const nlohmann::json& j) {
+  crane_dds::JobRequest r;
+  r.job_id(j.at("job_id").get<std::string>());
+  r.crane_id(j.at("crane_id").get<std::string>());
+  r.target_position_m(j.at("target_m").get<double>());
+  r.cable_travel_m(j.at("cable_travel_m").get<double>());
+  r.cable_drop_m(j.at("cable_drop_m").get<double>());
+  r.max_speed_mps(j.at("vmax_mps").get<double>());
+  r.alpha_s_per_rad(j.at("alpha").get<double>());
+  r.priority(j.at("priority").get<std::int32_t>());
+  r.submitter(j.at("submitter").get<std::string>());
+  return r;
 }
 
 }  // namespace
@@ -46,14 +75,20 @@ Expected<std::unique_ptr<dds::Node>> DispatcherNode::create(asio::io_context& io
                                                             const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-dispatcher");
   if (!participant) return participant.error();
-  std::cerr << "crane-dispatcher: crane '" << config.crane.id << "', " << (*participant)->describe() << "\n";
+  std::string cranes;
+  for (const auto& c : config.cranes) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
+  std::cerr << "crane-dispatcher: cranes " << cranes << ", " << (*participant)->describe() << "\n";
   return std::unique_ptr<dds::Node>(new DispatcherNode(io, config, std::move(participant).value()));
 }
 
 DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& config,
                                std::unique_ptr<dds::Participant> participant)
     : io_(io), config_(config), participant_(std::move(participant)), timer_(io) {
-  lanes_[config_.crane.id].crane_id = config_.crane.id;
+  for (const auto& crane : config_.cranes) {
+    Lane& lane = lanes_[crane.id];
+    lane.crane_id = crane.id;
+    lane.crane = crane;
+  }
   status_ =
       std::make_unique<dds::Writer<crane_dds::JobStatusPubSubType>>(*participant_, dds::kJobStatusTopic);
   plan_requests_ =
@@ -67,20 +102,39 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
   stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
       *participant_, dds::kStopCommandTopic,
       [this](const crane_dds::StopCommand& s) { asio::post(io_, [this, s] { on_stop(s); }); });
+  // The component topics: liveliness tells within dds::kComponentLivelinessS that a writer's
+  // process is gone (the writers offer that lease).
+  auto lost = [this](const WriterHandle& w) { asio::post(io_, [this, w] { on_writer_lost(w); }); };
+  const dds::EndpointTiming live{0.0, std::max(config_.dispatcher.component_timeout_s, dds::kComponentLivelinessS)};
   plans_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
       *participant_, dds::kPlanTopic,
-      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_plan(p); }); });
+      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_plan(p); }); }, live);
+  plans_->on_liveliness_lost(lost);
   controller_ = std::make_unique<dds::Reader<crane_dds::ControllerStatusPubSubType>>(
-      *participant_, dds::kControllerStatusTopic, [this](const crane_dds::ControllerStatus& s) {
-        asio::post(io_, [this, s] { on_controller_status(s); });
-      });
+      *participant_, dds::kControllerStatusTopic,
+      dds::Reader<crane_dds::ControllerStatusPubSubType>::SourcedCallback(
+          [this](const crane_dds::ControllerStatus& s, const WriterHandle& w) {
+            asio::post(io_, [this, s, w] { on_controller_status(s, w); });
+          }),
+      live);
+  controller_->on_liveliness_lost(lost);
   telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
       *participant_, dds::kTelemetryTopic,
-      [this](const crane_dds::Telemetry& t) { asio::post(io_, [this, t] { on_telemetry(t); }); });
+      dds::Reader<crane_dds::TelemetryPubSubType>::SourcedCallback(
+          [this](const crane_dds::Telemetry& t, const WriterHandle& w) {
+            asio::post(io_, [this, t, w] { on_telemetry(t, w); });
+          }),
+      live);
+  telemetry_->on_liveliness_lost(lost);
+  planner_status_ = std::make_unique<dds::Reader<crane_dds::PlannerStatusPubSubType>>(
+      *participant_, dds::kPlannerStatusTopic,
+      [this](const crane_dds::PlannerStatus& p) { asio::post(io_, [this, p] { on_planner_status(p); }); });
+  if (!config_.dispatcher.journal_file.empty()) replay_journal();
   schedule_tick();
 }
 
 DispatcherNode::~DispatcherNode() {
+  planner_status_.reset();
   telemetry_.reset();
   controller_.reset();
   plans_.reset();
@@ -116,12 +170,25 @@ void DispatcherNode::on_request(const crane_dds::JobRequest& request) {
     stored.status.reason_code(error->code);
     stored.status.reason_text(error->message);
     stored.status.finished_ns(dds::wall_ns());
+    journal_final(stored);
     publish(stored);
     retain_final(stored);
     return;
   }
   Lane& lane = *lane_of(request.crane_id());
+  if (static_cast<int>(lane.queue.size()) >= config_.dispatcher.queue_limit) {
+    stored.status.state(crane_dds::JOB_REJECTED);
+    stored.status.reason_code("queue_full");
+    stored.status.reason_text("crane '" + lane.crane_id + "' has " + std::to_string(lane.queue.size()) +
+                              " jobs queued (dispatcher.queue_limit)");
+    stored.status.finished_ns(dds::wall_ns());
+    journal_final(stored);
+    publish(stored);
+    retain_final(stored);
+    return;
+  }
   stored.status.state(crane_dds::JOB_QUEUED);
+  journal_accept(stored);
   lane.queue.push_back(request.job_id());
   sort_queue(lane);
   std::cerr << "crane-dispatcher: job '" << request.job_id() << "' queued (target "
@@ -134,8 +201,9 @@ std::optional<Error> DispatcherNode::validate(const crane_dds::JobRequest& r, Jo
   if (r.job_id().empty()) return Error{"bad_job_id", "job_id must not be empty"};
   auto lane = lanes_.find(r.crane_id());
   if (lane == lanes_.end()) {
-    return Error{"unknown_crane", "crane '" + r.crane_id() + "' is not a crane of this plant (known: '" +
-                                      config_.crane.id + "')"};
+    std::string known;
+    for (const auto& [id, l] : lanes_) known += (known.empty() ? "'" : ", '") + id + "'";
+    return Error{"unknown_crane", "crane '" + r.crane_id() + "' is not a crane of this plant (known: " + known + ")"};
   }
   const std::pair<const char*, double> numbers[] = {{"target_position_m", r.target_position_m()},
                                                     {"cable_travel_m", r.cable_travel_m()},
@@ -146,7 +214,9 @@ std::optional<Error> DispatcherNode::validate(const crane_dds::JobRequest& r, Jo
     if (!std::isfinite(value))
       return Error{"not_finite", std::string(name) + " must be a finite number, got " + num(value)};
   }
-  const plan::CraneLimits& limits = config_.crane.limits;
+  const config::CraneConfig& crane = lane->second.crane;
+  const plan::CraneLimits& limits = crane.limits;
+  const double slack = config_.dispatcher.limit_slack_m;
   if (r.max_speed_mps() < 0.0 || r.max_speed_mps() > limits.trolley_speed_max_mps) {
     return Error{"bad_speed_limit", "max_speed_mps must be in (0, " + num(limits.trolley_speed_max_mps) +
                                         "] (0 = plant limit), got " + num(r.max_speed_mps())};
@@ -161,10 +231,10 @@ std::optional<Error> DispatcherNode::validate(const crane_dds::JobRequest& r, Jo
   // Rail and cable checks of the core, from where the crane is now (or is parked).
   plan::Task task;
   const auto& latest = lane->second.latest;
-  task.start_m = onto_range(latest ? latest->trolley_position_m() : config_.crane.park_position_m,
-                            limits.rail_min_m, limits.rail_max_m);
-  task.cable_start_m = onto_range(latest ? latest->cable_length_m() : config_.crane.park_cable_m,
-                                  limits.cable_min_m, limits.cable_max_m);
+  task.start_m = onto_range(latest ? latest->trolley_position_m() : crane.park_position_m, limits.rail_min_m,
+                            limits.rail_max_m, slack);
+  task.cable_start_m = onto_range(latest ? latest->cable_length_m() : crane.park_cable_m, limits.cable_min_m,
+                                  limits.cable_max_m, slack);
   task.target_m = r.target_position_m();
   task.cable_travel_m = r.cable_travel_m();
   task.cable_end_m = r.cable_drop_m();
@@ -196,8 +266,41 @@ void DispatcherNode::publish_queue_positions(Lane& lane) {
 
 // ------------------------------------------------------------------------------ scheduling
 
+std::string DispatcherNode::missing_component(const Lane& lane, bool need_planner) const {
+  const double now = dds::mono_s();
+  // The simulator (telemetry_rate_hz), the controller (5 Hz idle, 20 Hz busy) and the planner
+  // (5 Hz) report often: silence for half the timeout is several periods, and keeps the
+  // detection within dispatcher.component_timeout_s.
+  const double timeout = config_.dispatcher.component_timeout_s * 0.5;
+  if (!lane.latest || lane.simulator_lost || now - lane.latest_s > timeout) return "simulator";
+  if (!lane.controller_seen || lane.controller_lost || now - lane.controller_s > timeout ||
+      lane.controller_state == crane_dds::CONTROLLER_FAULT) {
+    return "controller";
+  }
+  if (need_planner) {
+    bool planner = false;
+    for (const auto& [id, beat_s] : planner_beats_) planner = planner || now - beat_s <= timeout;
+    if (!planner) return "planner";
+  }
+  return "";
+}
+
 void DispatcherNode::pump(Lane& lane) {
   if (!lane.active.empty() || lane.queue.empty()) return;
+  // Queued jobs wait (they do not fail) until every component of the crane is up and the
+  // controller is free.
+  std::string waiting = missing_component(lane, true);
+  if (waiting.empty() && !controller_free(lane.controller_state)) waiting = "controller to be idle";
+  if (waiting != lane.waiting_for) {
+    if (!waiting.empty()) {
+      std::cerr << "crane-dispatcher: crane '" << lane.crane_id << "': " << lane.queue.size()
+                << " queued job(s) wait for the " << waiting << "\n";
+    } else {
+      std::cerr << "crane-dispatcher: crane '" << lane.crane_id << "': components up\n";
+    }
+    lane.waiting_for = waiting;
+  }
+  if (!waiting.empty()) return;
   lane.active = lane.queue.front();
   lane.queue.erase(lane.queue.begin());
   Job& job = jobs_.at(lane.active);
@@ -221,15 +324,9 @@ void DispatcherNode::advance_planning(Lane& lane, Job& job) {
     job.plan_sent = false;  // ask again
   }
   const double waited = now - job.phase_start_s;
-  if (!lane.latest || now - lane.latest_s > 1.0) {
-    if (waited > kTelemetryWaitS) {
-      finish(lane, job, crane_dds::JOB_REJECTED, "no_telemetry",
-             "no telemetry from crane '" + lane.crane_id + "' for " + num(kTelemetryWaitS) + " s");
-    }
-    return;
-  }
+  if (!lane.latest) return;  // cannot happen: checked by check_components()
   const crane_dds::Telemetry& t = *lane.latest;
-  if (!at_rest(t, config_.simulator.crane.gravity_mps2)) {
+  if (!at_rest(t, config_.simulator.crane.gravity_mps2, config_.dispatcher)) {
     if (waited > kRestWaitS) {
       finish(lane, job, crane_dds::JOB_REJECTED, "crane_not_at_rest",
              "crane not at rest within " + num(kRestWaitS) + " s (speed " + num(t.trolley_speed_mps()) +
@@ -238,26 +335,22 @@ void DispatcherNode::advance_planning(Lane& lane, Job& job) {
     }
     return;
   }
-  if (plan_requests_->matched() == 0) {
-    if (waited > kPeerWaitS) {
-      finish(lane, job, crane_dds::JOB_FAILED, "planner_unavailable", "no planner on the bus");
-    }
-    return;
-  }
+  if (plan_requests_->matched() == 0) return;  // the planner is alive: its reader matches soon
   crane_dds::PlanRequest request;
   request.job_id(job.request.job_id());
   request.crane_id(lane.crane_id);
-  const plan::CraneLimits& crane = config_.crane.limits;
-  request.start_position_m(onto_range(t.trolley_position_m(), crane.rail_min_m, crane.rail_max_m));
+  const plan::CraneLimits& crane = lane.crane.limits;
+  const double slack = config_.dispatcher.limit_slack_m;
+  request.start_position_m(onto_range(t.trolley_position_m(), crane.rail_min_m, crane.rail_max_m, slack));
   request.target_position_m(job.request.target_position_m());
-  request.cable_start_m(onto_range(t.cable_length_m(), crane.cable_min_m, crane.cable_max_m));
+  request.cable_start_m(onto_range(t.cable_length_m(), crane.cable_min_m, crane.cable_max_m, slack));
   request.cable_travel_m(job.request.cable_travel_m());
   request.cable_end_m(job.request.cable_drop_m());
   request.max_speed_mps(job.max_speed_mps);
   request.alpha_s_per_rad(job.alpha);
   request.attempt(++job.plan_attempts);
   // The crane may have moved since the job was accepted: check the task as it is now.
-  plan::CraneLimits limits = config_.crane.limits;
+  plan::CraneLimits limits = lane.crane.limits;
   limits.trolley_speed_max_mps = job.max_speed_mps;
   if (auto error = plan::validate_task(dds::task_of(request), limits)) {
     finish(lane, job, crane_dds::JOB_REJECTED, error->code, error->message);
@@ -293,18 +386,14 @@ void DispatcherNode::on_plan(const crane_dds::Plan& plan) {
 }
 
 void DispatcherNode::start_execution(Lane& lane, Job& job) {
-  if (execute_->matched() == 0) {
-    if (dds::mono_s() - job.phase_start_s > kPeerWaitS) {
-      finish(lane, job, crane_dds::JOB_FAILED, "controller_unavailable", "no controller on the bus");
-    }
-    return;  // retried from tick()
-  }
+  if (execute_->matched() == 0) return;  // the controller is alive: its reader matches soon (tick)
   lane.metrics = Metrics{};
   job.execute_sent = true;
   job.phase_start_s = dds::mono_s();
   job.status.state(crane_dds::JOB_EXECUTING);
   job.status.started_ns(dds::wall_ns());
   job.status.progress(0.0);
+  journal_start(job);  // on disk before the controller can move the crane
   execute_->write(*job.plan);
   std::cerr << "crane-dispatcher: job '" << job.request.job_id() << "' executing (" << job.plan->duration_s()
             << " s, theta_max " << job.plan->peak_swing_rad() << " rad)\n";
@@ -313,12 +402,21 @@ void DispatcherNode::start_execution(Lane& lane, Job& job) {
 
 // ------------------------------------------------------------------------------- execution
 
-void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s) {
+void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s, const WriterHandle& writer) {
   Lane* lane = lane_of(s.crane_id());
-  if (lane == nullptr || lane->active.empty() || lane->active != s.job_id()) return;
+  if (lane == nullptr) return;
+  const double now = dds::mono_s();
+  if (!lane->controller_seen || lane->controller_lost) {
+    std::cerr << "crane-dispatcher: crane '" << lane->crane_id << "': controller up\n";
+  }
+  lane->controller_seen = true;
+  lane->controller_lost = false;
+  lane->controller_s = now;
+  lane->controller_writer = writer;
+  lane->controller_state = s.state();
+  if (lane->active.empty() || lane->active != s.job_id()) return;
   Job& job = jobs_.at(lane->active);
   if (job.status.state() != crane_dds::JOB_EXECUTING) return;
-  const double now = dds::mono_s();
   job.controller_seen = true;
   job.last_controller_s = now;
   switch (s.state()) {
@@ -345,17 +443,22 @@ void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s) 
       if (job.cancel_requested) {
         finish(*lane, job, crane_dds::JOB_CANCELLED, job.cancel_code,
                job.cancel_text + " (the move had ended)");
-      } else if (o.telemetry_samples() == 0) {
+      } else if (o.telemetry_samples() == 0 && (!lane->latest || now - lane->latest_s > 0.1)) {
+        // (A move over within one telemetry period has no sample of its own: the newest one,
+        // fresh, measures it.)
         finish(*lane, job, crane_dds::JOB_FAILED, "no_telemetry", "no telemetry received during the move");
-      } else if (o.final_position_error_m() > kPositionToleranceM) {
+      } else if (o.final_position_error_m() > config_.dispatcher.position_tolerance_m) {
         finish(*lane, job, crane_dds::JOB_FAILED, "tolerance",
                "final position error " + num(o.final_position_error_m()) + " m exceeds " +
-                   num(kPositionToleranceM) + " m");
+                   num(config_.dispatcher.position_tolerance_m) + " m");
       } else {
         finish(*lane, job, crane_dds::JOB_SUCCEEDED, "", "");
       }
       break;
     }
+    case crane_dds::CONTROLLER_FAULT:
+      check_components(*lane, job);
+      break;
     case crane_dds::CONTROLLER_STOPPED:
       fill_outcome(*lane, job);
       finish(*lane, job, crane_dds::JOB_CANCELLED, job.cancel_requested ? job.cancel_code : "stopped",
@@ -366,10 +469,15 @@ void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s) 
   }
 }
 
-void DispatcherNode::on_telemetry(const crane_dds::Telemetry& t) {
+void DispatcherNode::on_telemetry(const crane_dds::Telemetry& t, const WriterHandle& writer) {
   Lane* lane = lane_of(t.crane_id());
   if (lane == nullptr) return;
   const double now = dds::mono_s();
+  if (!lane->latest || lane->simulator_lost || now - lane->latest_s > config_.dispatcher.component_timeout_s) {
+    std::cerr << "crane-dispatcher: crane '" << lane->crane_id << "': telemetry up\n";
+  }
+  lane->simulator_lost = false;
+  lane->telemetry_writer = writer;
   lane->latest = t;
   lane->latest_s = now;
   if (lane->active.empty()) return;
@@ -405,10 +513,11 @@ void DispatcherNode::advance_executing(Lane& lane, Job& job) {
     return;
   }
   const double since = job.controller_seen ? now - job.last_controller_s : now - job.phase_start_s;
-  if (since > kControllerSilenceS) {
+  if (since > 2.0 * config_.dispatcher.component_timeout_s + 1.0) {
+    // The controller is alive (check_components) but does not report on this job.
     fill_outcome(lane, job);
     finish(lane, job, crane_dds::JOB_FAILED, "controller_timeout",
-           "no progress from the controller for " + num(kControllerSilenceS) + " s");
+           "no progress from the controller on this job for " + num(since) + " s");
     return;
   }
   if (job.cancel_requested && now - job.cancel_s > kStopConfirmS) {
@@ -430,6 +539,7 @@ void DispatcherNode::finish(Lane& lane, Job& job, JobState state, const std::str
   job.status.reason_text(text);
   job.status.finished_ns(dds::wall_ns());
   if (state == crane_dds::JOB_SUCCEEDED) job.status.progress(1.0);
+  journal_final(job);
   const auto& o = job.status.outcome();
   std::cerr << "crane-dispatcher: job '" << job.request.job_id() << "' " << dds::to_string(state)
             << (code.empty() ? "" : ": " + code + ": " + text);
@@ -510,6 +620,7 @@ void DispatcherNode::tick() {
       continue;
     }
     Job& job = jobs_.at(lane.active);
+    if (!check_components(lane, job)) continue;
     if (job.status.state() == crane_dds::JOB_PLANNING && !job.plan) {
       advance_planning(lane, job);
     } else if (job.status.state() == crane_dds::JOB_PLANNING ||
@@ -530,5 +641,227 @@ void DispatcherNode::retain_final(Job& job) {
 }
 
 void DispatcherNode::publish(Job& job) { status_->write(job.status); }
+
+}  // namespace crane::services
+
+namespace crane::services {
+
+// ------------------------------------------------------------------------------ components
+
+void DispatcherNode::on_planner_status(const crane_dds::PlannerStatus& status) {
+  auto [it, fresh] = planner_beats_.try_emplace(status.planner_id(), 0.0);
+  if (fresh || dds::mono_s() - it->second > config_.dispatcher.component_timeout_s) {
+    std::cerr << "crane-dispatcher: planner '" << status.planner_id() << "' up\n";
+  }
+  it->second = dds::mono_s();
+}
+
+void DispatcherNode::on_writer_lost(const WriterHandle& writer) {
+  // The writer is named by its handle; should a Fast DDS version not fill it in, a lane whose
+  // stream stopped (beyond a few periods of a busy component) is taken as the one lost.
+  const double now = dds::mono_s();
+  constexpr double kQuietS = 0.15;
+  for (auto& [id, lane] : lanes_) {
+    if (lane.latest && !lane.simulator_lost && (writer == lane.telemetry_writer || now - lane.latest_s > kQuietS)) {
+      std::cerr << "crane-dispatcher: crane '" << id << "': simulator lost (liveliness)\n";
+      lane.simulator_lost = true;
+    }
+    if (lane.controller_seen && !lane.controller_lost &&
+        (writer == lane.controller_writer || (!lane.active.empty() && now - lane.controller_s > kQuietS))) {
+      std::cerr << "crane-dispatcher: crane '" << id << "': controller lost (liveliness)\n";
+      lane.controller_lost = true;
+    }
+    if (!lane.active.empty()) check_components(lane, jobs_.at(lane.active));
+  }
+}
+
+bool DispatcherNode::check_components(Lane& lane, Job& job) {
+  const bool planning = job.status.state() == crane_dds::JOB_PLANNING && !job.plan;
+  const std::string lost = missing_component(lane, planning);
+  if (lost.empty()) return true;
+  std::string text = "the " + lost + " of crane '" + lane.crane_id + "' was lost ";
+  if (lost == "planner") {
+    text = "the planner was lost (no heartbeat for " + num(config_.dispatcher.component_timeout_s / 2) +
+           " s) while planning the job";
+  } else if (lost == "controller" && lane.controller_state == crane_dds::CONTROLLER_FAULT) {
+    // The controller stopped driving because the crane's telemetry went stale: the simulator
+    // (the crane) is what is lost, whether or not the dispatcher has noticed yet.
+    fill_outcome(lane, job);
+    finish(lane, job, crane_dds::JOB_FAILED, "simulator_lost",
+           "the controller of crane '" + lane.crane_id + "' lost the crane's telemetry (fault)");
+    return false;
+  } else {
+    text += "(" + std::string((lost == "simulator" ? lane.simulator_lost : lane.controller_lost)
+                                  ? "liveliness lost"
+                                  : "silent for " + num(config_.dispatcher.component_timeout_s / 2) + " s") +
+            ")";
+  }
+  if (job.status.state() == crane_dds::JOB_EXECUTING) fill_outcome(lane, job);
+  finish(lane, job, crane_dds::JOB_FAILED, lost + "_lost", text);
+  return false;
+}
+
+// --------------------------------------------------------------------------------- journal
+
+void DispatcherNode::journal_write(const std::string& record) {
+  if (!journal_) return;
+  if (auto error = journal_->append(record)) {
+    // Without the journal a restart could lose this job: say so loudly, keep serving.
+    std::cerr << "crane-dispatcher: journal: " << error->code << ": " << error->message << "\n";
+  }
+}
+
+void DispatcherNode::journal_accept(const Job& job) {
+  if (!journal_) return;
+  nlohmann::json j = {{"e", "accept"}, {"request", request_json(job.request)},
+                      {"submitted_ns", job.status.submitted_ns()}};
+  journal_write(j.dump());
+}
+
+void DispatcherNode::journal_start(const Job& job) {
+  if (!journal_) return;
+  nlohmann::json j = {{"e", "start"}, {"job_id", job.request.job_id()}, {"started_ns", job.status.started_ns()}};
+  journal_write(j.dump());
+}
+
+void DispatcherNode::journal_final(const Job& job) {
+  if (!journal_) return;
+  const auto& st = job.status;
+  const auto& o = st.outcome();
+  const auto& p = st.plan();
+  nlohmann::json j = {{"e", "final"},
+                      {"request", request_json(job.request)},
+                      {"state", static_cast<int>(st.state())},
+                      {"reason_code", st.reason_code()},
+                      {"reason_text", st.reason_text()},
+                      {"submitted_ns", st.submitted_ns()},
+                      {"started_ns", st.started_ns()},
+                      {"finished_ns", st.finished_ns()},
+                      {"start_m", st.start_position_m()},
+                      {"progress", st.progress()}};
+  if (p.valid()) {
+    j["plan"] = {p.duration_s(), p.peak_swing_rad(), p.cruise_speed_mps(), p.objective(), p.tf1_s(), p.tf2_s()};
+  }
+  if (o.valid()) {
+    j["outcome"] = {o.final_position_m(), o.final_position_error_m(), o.max_swing_rad(),
+                    o.residual_swing_rad(), o.max_speed_mps(), o.telemetry_samples(), o.telemetry_gap_max_s()};
+  }
+  journal_write(j.dump());
+}
+
+void DispatcherNode::replay_journal() {
+  journal::Replay replay;
+  auto opened = journal::Journal::open(config_.dispatcher.journal_file, &replay);
+  if (!opened) {
+    throw std::runtime_error("journal '" + config_.dispatcher.journal_file + "': " + opened.error().message);
+  }
+  journal_.emplace(std::move(opened).value());
+  for (const auto& w : replay.warnings) std::cerr << "crane-dispatcher: journal: warning: " << w << "\n";
+
+  // Rebuild every job in journal order.
+  std::vector<std::string> order;
+  std::map<std::string, bool> started;
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < replay.records.size(); ++i) {
+    try {
+      const nlohmann::json j = nlohmann::json::parse(replay.records[i]);
+      const std::string e = j.at("e").get<std::string>();
+      if (e == "start") {
+        const std::string id = j.at("job_id").get<std::string>();
+        auto it = jobs_.find(id);
+        if (it == jobs_.end()) continue;
+        started[id] = true;
+        it->second.status.started_ns(j.at("started_ns").get<std::int64_t>());
+        continue;
+      }
+      const crane_dds::JobRequest request = request_of(j.at("request"));
+      auto [it, fresh] = jobs_.try_emplace(request.job_id());
+      Job& job = it->second;
+      if (fresh) {
+        job.request = request;
+        job.order = next_order_++;
+        job.status.job_id(request.job_id());
+        job.status.crane_id(request.crane_id());
+        job.status.target_position_m(request.target_position_m());
+        order.push_back(request.job_id());
+      }
+      job.status.submitted_ns(j.at("submitted_ns").get<std::int64_t>());
+      if (e == "accept") {
+        job.status.state(crane_dds::JOB_QUEUED);
+      } else if (e == "final") {
+        job.status.state(static_cast<JobState>(j.at("state").get<int>()));
+        job.status.reason_code(j.at("reason_code").get<std::string>());
+        job.status.reason_text(j.at("reason_text").get<std::string>());
+        job.status.started_ns(j.at("started_ns").get<std::int64_t>());
+        job.status.finished_ns(j.at("finished_ns").get<std::int64_t>());
+        job.status.start_position_m(j.at("start_m").get<double>());
+        job.status.progress(j.at("progress").get<double>());
+        if (j.contains("plan")) {
+          const auto& a = j["plan"];
+          auto& p = job.status.plan();
+          p.valid(true);
+          p.duration_s(a[0]);
+          p.peak_swing_rad(a[1]);
+          p.cruise_speed_mps(a[2]);
+          p.objective(a[3]);
+          p.tf1_s(a[4]);
+          p.tf2_s(a[5]);
+        }
+        if (j.contains("outcome")) {
+          const auto& a = j["outcome"];
+          auto& o = job.status.outcome();
+          o.valid(true);
+          o.final_position_m(a[0]);
+          o.final_position_error_m(a[1]);
+          o.max_swing_rad(a[2]);
+          o.residual_swing_rad(a[3]);
+          o.max_speed_mps(a[4]);
+          o.telemetry_samples(a[5]);
+          o.telemetry_gap_max_s(a[6]);
+        }
+      }
+    } catch (const std::exception& ex) {
+      ++bad;
+      std::cerr << "crane-dispatcher: journal: warning: record " << i << " unreadable, skipped (" << ex.what()
+                << ")\n";
+    }
+  }
+
+  std::size_t finals = 0, requeued = 0, aborted = 0;
+  for (const auto& id : order) {
+    Job& job = jobs_.at(id);
+    Lane* lane = lane_of(job.request.crane_id());
+    if (dds::is_final(job.status.state())) {
+      ++finals;
+    } else if (started.count(id) || lane == nullptr) {
+      // Its move may have run (all or part): never run it again.
+      ++aborted;
+      job.status.state(crane_dds::JOB_FAILED);
+      job.status.reason_code("dispatcher_restarted");
+      job.status.reason_text(lane == nullptr ? "crane '" + job.request.crane_id() + "' is no longer in the plant"
+                                             : "the dispatcher restarted while the job was executing; "
+                                               "it is not run again");
+      job.status.finished_ns(dds::wall_ns());
+      journal_final(job);
+      std::cerr << "crane-dispatcher: job '" << id << "' failed: dispatcher_restarted\n";
+    } else {
+      ++requeued;
+      const plan::CraneLimits& limits = lane->crane.limits;
+      job.max_speed_mps = job.request.max_speed_mps() > 0.0 ? job.request.max_speed_mps() : limits.trolley_speed_max_mps;
+      job.alpha = job.request.alpha_s_per_rad() > 0.0 ? job.request.alpha_s_per_rad() : config_.planner.alpha;
+      lane->queue.push_back(id);
+    }
+    publish(job);
+    if (dds::is_final(job.status.state())) retain_final(job);
+  }
+  for (auto& [id, lane] : lanes_) {
+    sort_queue(lane);
+    publish_queue_positions(lane);
+  }
+  std::cerr << "crane-dispatcher: journal '" << config_.dispatcher.journal_file << "': " << replay.records.size()
+            << " records, " << order.size() << " jobs (" << finals << " final, " << requeued << " queued again, "
+            << aborted << " failed dispatcher_restarted)" << (bad ? ", " + std::to_string(bad) + " unreadable" : "")
+            << (replay.warnings.empty() ? "" : ", damaged tail skipped") << "\n";
+}
 
 }  // namespace crane::services

@@ -13,12 +13,23 @@
 // with the plan summary and the measured outcome. A repeated job id gets its current status
 // back and is never run twice.
 //
-// In:  crane/job_request, crane/stop_command, crane/plan, crane/controller_status,
-//      crane/telemetry.
-// Out: crane/job_status, crane/plan_request, crane/execute, crane/stop_command (a cancel is
-//      repeated to the controller if it starts the move after the cancel arrived).
-// All handling runs on the io_context thread (DDS callbacks post to it).
-
+// Several cranes: one lane per crane of the plant (config.cranes), each with its own queue
+// (bounded by dispatcher.queue_limit: beyond it a job is rejected "queue_full") and its own
+// components. A lane starts its next job only while its simulator (telemetry), its controller
+// (status, not in FAULT, idle) and the planner are up; otherwise queued jobs wait. A component
+// lost while a job is planning or executing fails that job ("simulator_lost",
+// "controller_lost", "planner_lost"): by silence (telemetry, controller status, planner
+// heartbeat) for half of dispatcher.component_timeout_s (they report at 5 Hz or more), by DDS
+// liveliness where Fast DDS reports it, or by a
+// controller FAULT (its telemetry went stale).
+//
+// Journal (dispatcher.journal_file, empty: none): an fsync'ed record of every accepted job, of
+// the start of every execution (written before the controller is told) and of every final
+// state. On start the journal is replayed: final jobs keep their status, queued jobs are queued
+// again, and a job whose execution had started but not ended is failed "dispatcher_restarted"
+// (it is never run again: the move may have happened). Every known status is re-published.
+// A torn or corrupt tail record is skipped with a warning.
+//
 #include <asio/steady_timer.hpp>
 #include <cstdint>
 #include <deque>
@@ -29,6 +40,7 @@
 #include <vector>
 
 #include "crane/config/plant_config.h"
+#include "crane/journal/journal.h"
 #include "crane_dds/cranePubSubTypes.h"
 #include "crane_dds/participant.h"
 #include "crane_dds/service.h"
@@ -37,18 +49,11 @@ namespace crane::services {
 
 class DispatcherNode : public dds::Node {
  public:
-  // Timeouts and thresholds of the job life cycle.
-  static constexpr double kTelemetryWaitS = 5.0;   ///< no telemetry from the crane: reject
+  // Timeouts of the job life cycle (the thresholds are in config.dispatcher).
   static constexpr double kRestWaitS = 10.0;       ///< crane not at rest within: reject
-  static constexpr double kRestSpeedMps = 0.01;    ///< |trolley speed| and |cable speed| at rest
-  static constexpr double kRestSwingRad = 0.0175;  ///< swing amplitude at rest (1°)
-  static constexpr double kPeerWaitS = 10.0;       ///< planner / controller not matched: fail
   static constexpr double kPlanTimeoutS = 10.0;    ///< per plan request attempt
   static constexpr int kPlanAttempts = 2;
-  static constexpr double kControllerSilenceS = 3.0;    ///< no controller status for the job: fail
-  static constexpr double kStopConfirmS = 15.0;         ///< cancel not confirmed by the controller
-  static constexpr double kPositionToleranceM = 0.005;  ///< final position error for success
-  static constexpr double kLimitSlackM = 0.005;         ///< a start this close beyond a limit is on it
+  static constexpr double kStopConfirmS = 15.0;    ///< cancel not confirmed by the controller
   /// Final statuses kept on the (transient-local) status topic for late readers; older ones are
   /// unregistered there (the dispatcher still remembers them, so a repeated id stays idempotent).
   static constexpr std::size_t kRetainedFinalStatuses = 5000;
@@ -83,8 +88,17 @@ class DispatcherNode : public dds::Node {
     double max_swing = 0.0, residual_swing = 0.0, max_speed = 0.0;
     bool settling = false;
   };
+  using WriterHandle = eprosima::fastrtps::rtps::InstanceHandle_t;
   struct Lane {
     std::string crane_id;
+    config::CraneConfig crane;
+    // component health
+    WriterHandle telemetry_writer, controller_writer;
+    bool simulator_lost = false, controller_lost = false;  // liveliness lost, until the next sample
+    bool controller_seen = false;
+    double controller_s = 0.0;  // monotonic, newest controller status of this crane
+    crane_dds::ControllerState controller_state = crane_dds::CONTROLLER_IDLE;
+    std::string waiting_for;    // component the queue waits for (logged on change)
     std::vector<std::string> queue;  // waiting jobs, in run order
     std::string active;              // planning or executing job, "" when free
     std::optional<crane_dds::Telemetry> latest;
@@ -95,8 +109,21 @@ class DispatcherNode : public dds::Node {
   void on_request(const crane_dds::JobRequest& request);
   void on_stop(const crane_dds::StopCommand& stop);
   void on_plan(const crane_dds::Plan& plan);
-  void on_controller_status(const crane_dds::ControllerStatus& status);
-  void on_telemetry(const crane_dds::Telemetry& telemetry);
+  void on_controller_status(const crane_dds::ControllerStatus& status, const WriterHandle& writer);
+  void on_telemetry(const crane_dds::Telemetry& telemetry, const WriterHandle& writer);
+  void on_writer_lost(const WriterHandle& writer);
+  void on_planner_status(const crane_dds::PlannerStatus& status);
+  /// The component of `lane` that is down ("simulator", "controller", "planner"), or "".
+  std::string missing_component(const Lane& lane, bool need_planner) const;
+  /// Fails the lane's active job when one of its components is lost.
+  bool check_components(Lane& lane, Job& job);
+
+  // journal
+  void replay_journal();
+  void journal_accept(const Job& job);
+  void journal_start(const Job& job);
+  void journal_final(const Job& job);
+  void journal_write(const std::string& record);
   void schedule_tick();
   void tick();
 
@@ -128,11 +155,14 @@ class DispatcherNode : public dds::Node {
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> plans_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
+  std::unique_ptr<dds::Reader<crane_dds::PlannerStatusPubSubType>> planner_status_;
+  std::map<std::string, double> planner_beats_;  // planner id -> monotonic time of its last heartbeat
   asio::steady_timer timer_;
   std::map<std::string, Job> jobs_;
   std::map<std::string, Lane> lanes_;
   std::uint64_t next_order_ = 0;
   std::deque<std::string> final_order_;  // final jobs, oldest first, still on the status topic
+  std::optional<journal::Journal> journal_;
 };
 
 }  // namespace crane::services

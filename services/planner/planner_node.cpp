@@ -1,6 +1,9 @@
 #include "planner_node.h"
 
 #include <asio/post.hpp>
+#include <unistd.h>
+
+#include <chrono>
 #include <iostream>
 
 #include "crane/plan/planner.h"
@@ -19,10 +22,39 @@ Expected<std::unique_ptr<dds::Node>> PlannerNode::create(asio::io_context& io,
 PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config,
                          std::unique_ptr<dds::Participant> participant)
     : io_(io), config_(config), participant_(std::move(participant)) {
-  plans_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(*participant_, dds::kPlanTopic);
+  // Liveliness: the dispatcher notices within dds::kComponentLivelinessS that the planner is gone.
+  plans_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(
+      *participant_, dds::kPlanTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
   requests_ = std::make_unique<dds::Reader<crane_dds::PlanRequestPubSubType>>(
       *participant_, dds::kPlanRequestTopic,
       [this](const crane_dds::PlanRequest& r) { asio::post(io_, [this, r] { on_request(r); }); });
+  heartbeat_ = std::make_unique<dds::Writer<crane_dds::PlannerStatusPubSubType>>(*participant_,
+                                                                                 dds::kPlannerStatusTopic);
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  const std::string id = std::string(host) + "-" + std::to_string(getpid());
+  heartbeat_thread_ = std::thread([this, id] {
+    crane_dds::PlannerStatus beat;
+    beat.planner_id(id);
+    std::unique_lock lock(heartbeat_mutex_);
+    while (!stopping_) {
+      beat.stamp_ns(dds::wall_ns());
+      beat.beat(beat.beat() + 1);
+      beat.job_id(planning_job_);
+      heartbeat_->write(beat);
+      heartbeat_stop_.wait_for(lock, std::chrono::milliseconds(200));
+    }
+  });
+}
+
+PlannerNode::~PlannerNode() {
+  {
+    std::lock_guard lock(heartbeat_mutex_);
+    stopping_ = true;
+  }
+  heartbeat_stop_.notify_all();
+  heartbeat_thread_.join();
+  requests_.reset();
 }
 
 crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
@@ -40,7 +72,8 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
   out.max_speed_mps(request.max_speed_mps());
   out.alpha_s_per_rad(request.alpha_s_per_rad());
 
-  plan::CraneLimits limits = config.crane.limits;
+  const config::CraneConfig* crane = config.find_crane(request.crane_id());
+  plan::CraneLimits limits = crane != nullptr ? crane->limits : config.crane.limits;
   limits.trolley_speed_max_mps = request.max_speed_mps();
   plan::PlannerSettings settings = config.planner;
   settings.alpha = request.alpha_s_per_rad();
@@ -57,7 +90,16 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
 }
 
 void PlannerNode::on_request(const crane_dds::PlanRequest& request) {
+  std::cerr << "crane-planner: job '" << request.job_id() << "': planning (attempt " << request.attempt() << ")\n";
+  {
+    std::lock_guard lock(heartbeat_mutex_);
+    planning_job_ = request.job_id();
+  }
   crane_dds::Plan plan = answer(request, config_);
+  {
+    std::lock_guard lock(heartbeat_mutex_);
+    planning_job_.clear();
+  }
   if (plan.feasible()) {
     std::cerr << "crane-planner: job '" << plan.job_id() << "': tf1 " << plan.tf1_s() << " s, k0 "
               << plan.accel().k() << ", duration " << plan.duration_s() << " s, theta_max "

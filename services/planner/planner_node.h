@@ -4,9 +4,15 @@
 // carries the optimised parameters and the reference sampled at kSamplePeriodS; an infeasible
 // one says why (the core planner's error code and message).
 //
-// In: crane/plan_request.  Out: crane/plan.  State: none besides the DDS entities.
+// In: crane/plan_request.  Out: crane/plan, crane/planner_status (a 5 Hz heartbeat from its own
+// thread, so that it goes on while a plan is computed).  State: none besides the DDS entities.
 
+#include <atomic>
+#include <condition_variable>
 #include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
 
 #include "crane/config/plant_config.h"
 #include "crane_dds/cranePubSubTypes.h"
@@ -22,7 +28,7 @@ class PlannerNode : public dds::Node {
   static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
   PlannerNode(asio::io_context& io, const config::PlantConfig& config,
               std::unique_ptr<dds::Participant> participant);
-  ~PlannerNode() override { requests_.reset(); }
+  ~PlannerNode() override;
 
   /// The answer to one request (pure: no DDS involved).
   static crane_dds::Plan answer(const crane_dds::PlanRequest& request, const config::PlantConfig& config);
@@ -35,6 +41,12 @@ class PlannerNode : public dds::Node {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<crane_dds::PlanPubSubType>> plans_;
   std::unique_ptr<dds::Reader<crane_dds::PlanRequestPubSubType>> requests_;
+  std::unique_ptr<dds::Writer<crane_dds::PlannerStatusPubSubType>> heartbeat_;
+  std::mutex heartbeat_mutex_;
+  std::condition_variable heartbeat_stop_;
+  bool stopping_ = false;        // guarded by heartbeat_mutex_
+  std::string planning_job_;     // guarded by heartbeat_mutex_
+  std::thread heartbeat_thread_;
 };
 
 }  // namespace crane::services

@@ -34,11 +34,19 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
       sim_(config.simulator.crane, initial_state(config)) {
-  telemetry_ =
-      std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(*participant_, dds::kTelemetryTopic);
+  // Telemetry offers the deadline the controller requests, and liveliness for the dispatcher.
+  telemetry_ = std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(
+      *participant_, dds::kTelemetryTopic,
+      dds::EndpointTiming{config.controller.telemetry_timeout_s, dds::kComponentLivelinessS});
   commands_ = std::make_unique<dds::Reader<crane_dds::ActuatorCommandPubSubType>>(
       *participant_, dds::kActuatorCommandTopic,
-      [this](const crane_dds::ActuatorCommand& c) { on_command(c); });
+      [this](const crane_dds::ActuatorCommand& c) { on_command(c); },
+      dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
+  commands_->on_deadline_missed([this](const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
+    crane_dds::ActuatorCommand key;
+    key.crane_id(config_.crane.id);
+    if (commands_->raw()->lookup_instance(&key) == handle) commands_lost_ = true;
+  });
   // Start braked: nothing drives the crane until a controller commands it.
   sim_.apply_brake();
   braked_ = true;
@@ -51,6 +59,7 @@ void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
   if (command.crane_id() != config_.crane.id) return;
   std::lock_guard lock(command_mutex_);
   command_ = Command{command, dds::mono_s()};
+  commands_lost_ = false;
 }
 
 void SimulatorNode::schedule() {
@@ -76,9 +85,14 @@ void SimulatorNode::tick() {
     std::lock_guard lock(command_mutex_);
     command = command_;
   }
-  const bool fresh = command && now - command->received_s <= config_.simulator.command_timeout_s;
+  const bool fresh =
+      command && !commands_lost_ && now - command->received_s <= config_.simulator.command_timeout_s;
   if (!fresh) {
     if (!braked_) {
+      if (command) {
+        std::cerr << "crane-simulator: no actuator command for " << config_.simulator.command_timeout_s
+                  << " s: trolley brake on, hoist held\n";
+      }
       sim_.apply_brake();
       braked_ = true;
     }

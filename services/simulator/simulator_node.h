@@ -3,12 +3,15 @@
 // ActuatorCommand (trolley force held, hoist set-point extrapolated to second order since it
 // arrived) on an Asio steady timer at simulator.telemetry_rate_hz, and publishes a Telemetry
 // sample every tick. When commands stop for simulator.command_timeout_s (or never came), the
-// drive brake holds the trolley and the hoist; a fresh command releases it.
+// drive brake holds the trolley and the hoist; a fresh command releases it. The command reader
+// requests that deadline from DDS (the controller's writer offers it), so a missed deadline
+// brakes at once; the age of the newest command is checked on every tick as well.
 //
 // In:  crane/actuator_command (own crane id only).  Out: crane/telemetry.
 // State: the simulated crane, the latest command and when it arrived.
 
 #include <asio/steady_timer.hpp>
+#include <atomic>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -51,6 +54,7 @@ class SimulatorNode : public dds::Node {
   sim::CraneSimulator sim_;
   std::mutex command_mutex_;
   std::optional<Command> command_;  // guarded by command_mutex_ (written on a DDS thread)
+  std::atomic<bool> commands_lost_{false};  // requested deadline missed since the last command
   double last_tick_s_ = 0.0;
   double applied_force_n_ = 0.0;
   bool braked_ = false;

@@ -31,6 +31,8 @@ controller:
   feedforward: true
   rate_hz: 1000
   settle_s: 2.0
+  # Stale telemetry faults the move: a little slack over the 0.1 s default for loaded CI machines.
+  telemetry_timeout_s: 0.25
 
 planner:
   alpha: 5

@@ -84,6 +84,27 @@ int ServiceProcess::stop(double timeout_s) {
   return exit_code_;
 }
 
+void ServiceProcess::kill_hard() {
+  if (pid_ <= 0) return;
+  kill(pid_, SIGKILL);
+  wait_exit(pid_, 5.0);
+  exit_code_ = -1;
+  pid_ = -1;
+}
+
+void ServiceProcess::signal(int sig) {
+  if (pid_ > 0) kill(pid_, sig);
+}
+
+int ServiceProcess::wait(double timeout_s) {
+  if (pid_ <= 0) return exit_code_;
+  const int code = wait_exit(pid_, timeout_s);
+  if (code == -2) return code;
+  exit_code_ = code;
+  pid_ = -1;
+  return code;
+}
+
 int run_to_completion(const std::string& exe, const std::vector<std::string>& args, std::string& output,
                       double timeout_s) {
   const std::string log =

@@ -25,6 +25,13 @@ class ServiceProcess {
   /// SIGTERM, then wait up to `timeout_s`; returns the exit code (-1: killed / crashed).
   int stop(double timeout_s = 10.0);
   bool running() const;
+  /// SIGKILL (no clean-up: a crash) and reap.
+  void kill_hard();
+  /// Sends `signal` without waiting.
+  void signal(int sig);
+  /// Waits up to `timeout_s` for an exit after signal(); exit code, -1 signal, -2 still running.
+  int wait(double timeout_s);
+  pid_t pid() const { return pid_; }
   const std::string& name() const { return name_; }
   const std::string& log_file() const { return log_file_; }
 

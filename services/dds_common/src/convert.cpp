@@ -149,6 +149,8 @@ const char* to_string(crane_dds::ControllerState s) {
       return "stopping";
     case crane_dds::CONTROLLER_STOPPED:
       return "stopped";
+    case crane_dds::CONTROLLER_FAULT:
+      return "fault";
   }
   return "unknown";
 }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 
 #include "crane_dds/participant.h"
 
@@ -20,6 +21,8 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   std::string health_file;
   app.add_option("--health-file", health_file,
                  "rewrite this file every second while running (container health checks test its age)");
+  std::string crane_id;
+  app.add_option("--crane", crane_id, "crane of the plant this service serves (default: the first)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -30,6 +33,14 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   if (!config) {
     std::cerr << "crane-" << service_name << ": " << config.error().message << "\n";
     return 2;
+  }
+
+  if (!crane_id.empty()) {
+    config = config::select_crane(std::move(config).value(), crane_id);
+    if (!config) {
+      std::cerr << "crane-" << service_name << ": --crane: " << config.error().message << "\n";
+      return 2;
+    }
   }
 
   // The DDS settings are configuration too ($CRANE_DOMAIN_ID, dds.profile_file): exit 2.
@@ -68,13 +79,33 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     return 2;
   }
 
+  // Stop: let the node wind down (bounded), then leave the event loop.
+  asio::steady_timer stop_timer(io);
+  const auto stop_deadline = std::make_shared<std::chrono::steady_clock::time_point>();
+  std::function<void()> poll_stop = [&] {
+    if (node->shutdown_complete() || std::chrono::steady_clock::now() >= *stop_deadline) {
+      if (!node->shutdown_complete()) {
+        std::cerr << "crane-" << service_name << ": shutdown not complete after " << kShutdownBoundS
+                  << " s, stopping anyway\n";
+      }
+      health_timer.cancel();
+      io.stop();
+      return;
+    }
+    stop_timer.expires_after(std::chrono::milliseconds(10));
+    stop_timer.async_wait([&](const std::error_code& ec) {
+      if (!ec) poll_stop();
+    });
+  };
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](const std::error_code& ec, int signal) {
     if (ec) return;
     std::cerr << "crane-" << service_name << ": signal " << signal << ", stopping\n";
+    *stop_deadline = std::chrono::steady_clock::now() +
+                     std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                         std::chrono::duration<double>(kShutdownBoundS));
     node->shutdown();
-    health_timer.cancel();
-    io.stop();
+    poll_stop();
   });
   std::cerr << "crane-" << service_name << ": running (config " << config_path << ")\n";
   try {

@@ -1,5 +1,8 @@
 #include "crane_dds/topics.h"
 
+#include <algorithm>
+#include <cstdint>
+
 namespace crane::dds {
 namespace {
 
@@ -24,11 +27,27 @@ void apply(Qos& qos, const TopicSpec& spec, int depth) {
   }
 }
 
+eprosima::fastrtps::Duration_t duration(double s) {
+  const auto sec = static_cast<std::int32_t>(s);
+  return eprosima::fastrtps::Duration_t(sec, static_cast<std::uint32_t>((s - sec) * 1e9));
+}
+
+template <typename Qos>
+void apply_timing(Qos& qos, const EndpointTiming& timing, bool writer) {
+  if (timing.deadline_s > 0.0) qos.deadline().period = duration(timing.deadline_s);
+  if (timing.liveliness_s > 0.0) {
+    qos.liveliness().kind = fd::AUTOMATIC_LIVELINESS_QOS;
+    qos.liveliness().lease_duration = duration(timing.liveliness_s);
+    if (writer) qos.liveliness().announcement_period = duration(timing.liveliness_s / 4.0);
+  }
+}
+
 }  // namespace
 
-fd::DataWriterQos writer_qos(const TopicSpec& spec) {
+fd::DataWriterQos writer_qos(const TopicSpec& spec, const EndpointTiming& timing) {
   fd::DataWriterQos qos = fd::DATAWRITER_QOS_DEFAULT;
   apply(qos, spec, spec.writer_depth);
+  apply_timing(qos, timing, true);
   if (spec.reliable) {
     // Resend quickly on loss; the default heartbeat period is 3 s.
     qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
@@ -36,9 +55,10 @@ fd::DataWriterQos writer_qos(const TopicSpec& spec) {
   return qos;
 }
 
-fd::DataReaderQos reader_qos(const TopicSpec& spec) {
+fd::DataReaderQos reader_qos(const TopicSpec& spec, const EndpointTiming& timing) {
   fd::DataReaderQos qos = fd::DATAREADER_QOS_DEFAULT;
   apply(qos, spec, spec.reader_depth);
+  apply_timing(qos, timing, false);
   return qos;
 }
 

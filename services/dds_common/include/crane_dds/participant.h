@@ -119,9 +119,10 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
  public:
   using Sample = typename PubSubType::type;
 
-  Writer(Participant& participant, const TopicSpec& spec) : participant_(participant) {
+  Writer(Participant& participant, const TopicSpec& spec, const EndpointTiming& timing = {})
+      : participant_(participant) {
     auto* topic = participant.topic<PubSubType>(spec.name);
-    writer_ = participant.publisher()->create_datawriter(topic, writer_qos(spec), this,
+    writer_ = participant.publisher()->create_datawriter(topic, writer_qos(spec, timing), this,
                                                          eprosima::fastdds::dds::StatusMask::all());
     if (writer_ == nullptr) throw std::runtime_error(std::string("cannot create writer on ") + spec.name);
   }
@@ -159,11 +160,23 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Sample = typename PubSubType::type;
   using Callback = std::function<void(const Sample&)>;
+  /// The sample with the handle of the writer that sent it (SampleInfo::publication_handle).
+  using SourcedCallback = std::function<void(const Sample&, const eprosima::fastrtps::rtps::InstanceHandle_t&)>;
+  /// A requested deadline was missed for the instance with this handle, or a writer lost its
+  /// liveliness (its handle). Called on a Fast DDS thread.
+  using HandleCallback = std::function<void(const eprosima::fastrtps::rtps::InstanceHandle_t&)>;
 
-  Reader(Participant& participant, const TopicSpec& spec, Callback on_sample)
+  Reader(Participant& participant, const TopicSpec& spec, Callback on_sample, const EndpointTiming& timing = {})
+      : Reader(participant, spec,
+               SourcedCallback([cb = std::move(on_sample)](const Sample& s, const auto&) {
+                 if (cb) cb(s);
+               }),
+               timing) {}
+  Reader(Participant& participant, const TopicSpec& spec, SourcedCallback on_sample,
+         const EndpointTiming& timing = {})
       : participant_(participant), on_sample_(std::move(on_sample)) {
     auto* topic = participant.topic<PubSubType>(spec.name);
-    reader_ = participant.subscriber()->create_datareader(topic, reader_qos(spec), this,
+    reader_ = participant.subscriber()->create_datareader(topic, reader_qos(spec, timing), this,
                                                           eprosima::fastdds::dds::StatusMask::all());
     if (reader_ == nullptr) throw std::runtime_error(std::string("cannot create reader on ") + spec.name);
   }
@@ -178,12 +191,27 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
+  /// Set before samples flow (not thread-safe against the callbacks themselves).
+  void on_deadline_missed(HandleCallback callback) { deadline_missed_ = std::move(callback); }
+  void on_liveliness_lost(HandleCallback callback) { liveliness_lost_ = std::move(callback); }
+  /// Writers of this topic currently alive (liveliness QoS), as Fast DDS reports them.
+  int alive_writers() const { return alive_.load(); }
+
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     Sample sample;
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data && on_sample_) on_sample_(sample);
+      if (info.valid_data && on_sample_) on_sample_(sample, info.publication_handle);
     }
+  }
+  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override {
+    if (deadline_missed_) deadline_missed_(status.last_instance_handle);
+  }
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
+    alive_.store(status.alive_count);
+    if (status.not_alive_count_change > 0 && liveliness_lost_) liveliness_lost_(status.last_publication_handle);
   }
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
@@ -192,7 +220,9 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   Participant& participant_;
-  Callback on_sample_;
+  SourcedCallback on_sample_;
+  HandleCallback deadline_missed_, liveliness_lost_;
+  std::atomic<int> alive_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   MatchCounter matched_;
 };

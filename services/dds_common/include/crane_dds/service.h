@@ -3,6 +3,10 @@
 // (a bad file stops here with `file:line: key: reason`), build the node on an Asio io_context,
 // run it until SIGINT or SIGTERM, then tear the node down (DDS entities in reverse order) and
 // return 0. Exit codes: 0 clean stop, 1 start-up failure, 2 bad arguments or configuration.
+// With `--crane ID` a simulator or controller serves that crane of a multi-crane plant (the
+// plant's `cranes:` list; config::select_crane), otherwise the first one.
+// On SIGINT/SIGTERM the node's shutdown() runs first and the service keeps its event loop going
+// until shutdown_complete() (a controller brings the trolley to rest), at most kShutdownBoundS.
 // With `--health-file PATH` the service rewrites PATH once a second from its event loop once the
 // node is up (and removes it on a clean stop): a health check tests that the file is fresh.
 
@@ -23,7 +27,12 @@ class Node {
   /// Called once, on the io_context thread, when a stop signal arrives (before the io_context
   /// stops): a chance to publish a last sample.
   virtual void shutdown() {}
+  /// After shutdown(): true once the node may be torn down (polled every 10 ms).
+  virtual bool shutdown_complete() const { return true; }
 };
+
+/// Longest a node's shutdown() may keep the service running after a stop signal [s].
+inline constexpr double kShutdownBoundS = 1.5;
 
 using NodeFactory =
     std::function<Expected<std::unique_ptr<Node>>(asio::io_context&, const config::PlantConfig&)>;

@@ -35,6 +35,8 @@ inline constexpr TopicSpec kPlanTopic{"crane/plan", true, false, 4, 4, true};
 inline constexpr TopicSpec kExecuteTopic{"crane/execute", true, false, 4, 4, true};
 /// controller -> dispatcher: progress and completion. Reliable, volatile.
 inline constexpr TopicSpec kControllerStatusTopic{"crane/controller_status", true, false, 32, 64, false};
+/// planner -> dispatcher: heartbeat (5 Hz). Best-effort, volatile, newest only.
+inline constexpr TopicSpec kPlannerStatusTopic{"crane/planner_status", false, false, 1, 4, false};
 /// simulator (crane) -> everyone. Best-effort, volatile, writer keeps only the newest: a slow
 /// subscriber never slows the simulator or the control loop. Readers buffer a few samples.
 inline constexpr TopicSpec kTelemetryTopic{"crane/telemetry", false, false, 1, 64, false};
@@ -42,7 +44,23 @@ inline constexpr TopicSpec kTelemetryTopic{"crane/telemetry", false, false, 1, 6
 /// within one control period, a stale one is worthless.
 inline constexpr TopicSpec kActuatorCommandTopic{"crane/actuator_command", false, false, 1, 4, false};
 
-eprosima::fastdds::dds::DataWriterQos writer_qos(const TopicSpec& spec);
-eprosima::fastdds::dds::DataReaderQos reader_qos(const TopicSpec& spec);
+/// Per-endpoint timing QoS on top of a topic's table entry (0 = none / Fast DDS default).
+///  - deadline_s: a writer offers to write each instance at least this often; a reader requests
+///    it and is told (on_requested_deadline_missed) when an instance goes quiet longer. A reader's
+///    request must not be shorter than the writer's offer, or they do not match.
+///  - liveliness_s: AUTOMATIC liveliness lease of a writer (asserted by its participant every
+///    liveliness_s / 4): a reader learns within about this long that a writer's process is gone,
+///    instead of after the participant lease (20 s).
+struct EndpointTiming {
+  double deadline_s = 0.0;
+  double liveliness_s = 0.0;
+};
+
+/// Liveliness lease of the writers whose loss the dispatcher must notice fast (planner,
+/// controller status, telemetry) [s]. Below dispatcher.component_timeout_s (default 1 s).
+inline constexpr double kComponentLivelinessS = 0.3;
+
+eprosima::fastdds::dds::DataWriterQos writer_qos(const TopicSpec& spec, const EndpointTiming& timing = {});
+eprosima::fastdds::dds::DataReaderQos reader_qos(const TopicSpec& spec, const EndpointTiming& timing = {});
 
 }  // namespace crane::dds
