@@ -14,4 +14,6 @@ cd "$build"
 # StatisticsReaderImpl through a base pointer of another size; nothing of ours is involved.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:new_delete_type_mismatch=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-ctest --output-on-failure --timeout 300 -j "$(nproc)" -LE deploy "$@"
+# One test at a time: instrumented services run several times slower, and the real-time loops
+# (1 kHz control, 500 Hz telemetry) of two tests at once overload two cores.
+ctest --output-on-failure --timeout 300 -j 1 -LE deploy "$@"

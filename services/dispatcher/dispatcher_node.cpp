@@ -114,7 +114,8 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
       *participant_, dds::kControllerStatusTopic,
       dds::Reader<crane_dds::ControllerStatusPubSubType>::SourcedCallback(
           [this](const crane_dds::ControllerStatus& s, const WriterHandle& w) {
-            asio::post(io_, [this, s, w] { on_controller_status(s, w); });
+            // Stamped on arrival: a backlog on the event loop must not look like a silent peer.
+            asio::post(io_, [this, s, w, at = dds::mono_s()] { on_controller_status(s, w, at); });
           }),
       live);
   controller_->on_liveliness_lost(lost);
@@ -122,13 +123,15 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
       *participant_, dds::kTelemetryTopic,
       dds::Reader<crane_dds::TelemetryPubSubType>::SourcedCallback(
           [this](const crane_dds::Telemetry& t, const WriterHandle& w) {
-            asio::post(io_, [this, t, w] { on_telemetry(t, w); });
+            asio::post(io_, [this, t, w, at = dds::mono_s()] { on_telemetry(t, w, at); });
           }),
       live);
   telemetry_->on_liveliness_lost(lost);
   planner_status_ = std::make_unique<dds::Reader<crane_dds::PlannerStatusPubSubType>>(
       *participant_, dds::kPlannerStatusTopic,
-      [this](const crane_dds::PlannerStatus& p) { asio::post(io_, [this, p] { on_planner_status(p); }); });
+      [this](const crane_dds::PlannerStatus& p) {
+        asio::post(io_, [this, p, at = dds::mono_s()] { on_planner_status(p, at); });
+      });
   if (!config_.dispatcher.journal_file.empty()) replay_journal();
   schedule_tick();
 }
@@ -402,10 +405,11 @@ void DispatcherNode::start_execution(Lane& lane, Job& job) {
 
 // ------------------------------------------------------------------------------- execution
 
-void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s, const WriterHandle& writer) {
+void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s, const WriterHandle& writer,
+                                          double arrived_s) {
   Lane* lane = lane_of(s.crane_id());
   if (lane == nullptr) return;
-  const double now = dds::mono_s();
+  const double now = arrived_s;
   if (!lane->controller_seen || lane->controller_lost) {
     std::cerr << "crane-dispatcher: crane '" << lane->crane_id << "': controller up\n";
   }
@@ -469,10 +473,10 @@ void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s, 
   }
 }
 
-void DispatcherNode::on_telemetry(const crane_dds::Telemetry& t, const WriterHandle& writer) {
+void DispatcherNode::on_telemetry(const crane_dds::Telemetry& t, const WriterHandle& writer, double arrived_s) {
   Lane* lane = lane_of(t.crane_id());
   if (lane == nullptr) return;
-  const double now = dds::mono_s();
+  const double now = arrived_s;
   if (!lane->latest || lane->simulator_lost || now - lane->latest_s > config_.dispatcher.component_timeout_s) {
     std::cerr << "crane-dispatcher: crane '" << lane->crane_id << "': telemetry up\n";
   }
@@ -648,12 +652,12 @@ namespace crane::services {
 
 // ------------------------------------------------------------------------------ components
 
-void DispatcherNode::on_planner_status(const crane_dds::PlannerStatus& status) {
+void DispatcherNode::on_planner_status(const crane_dds::PlannerStatus& status, double arrived_s) {
   auto [it, fresh] = planner_beats_.try_emplace(status.planner_id(), 0.0);
-  if (fresh || dds::mono_s() - it->second > config_.dispatcher.component_timeout_s) {
+  if (fresh || arrived_s - it->second > config_.dispatcher.component_timeout_s) {
     std::cerr << "crane-dispatcher: planner '" << status.planner_id() << "' up\n";
   }
-  it->second = dds::mono_s();
+  it->second = std::max(it->second, arrived_s);
 }
 
 void DispatcherNode::on_writer_lost(const WriterHandle& writer) {

@@ -109,10 +109,12 @@ class DispatcherNode : public dds::Node {
   void on_request(const crane_dds::JobRequest& request);
   void on_stop(const crane_dds::StopCommand& stop);
   void on_plan(const crane_dds::Plan& plan);
-  void on_controller_status(const crane_dds::ControllerStatus& status, const WriterHandle& writer);
-  void on_telemetry(const crane_dds::Telemetry& telemetry, const WriterHandle& writer);
+  // `arrived_s`: mono_s() when the sample arrived (not when the event loop got to it).
+  void on_controller_status(const crane_dds::ControllerStatus& status, const WriterHandle& writer,
+                            double arrived_s);
+  void on_telemetry(const crane_dds::Telemetry& telemetry, const WriterHandle& writer, double arrived_s);
   void on_writer_lost(const WriterHandle& writer);
-  void on_planner_status(const crane_dds::PlannerStatus& status);
+  void on_planner_status(const crane_dds::PlannerStatus& status, double arrived_s);
   /// The component of `lane` that is down ("simulator", "controller", "planner"), or "".
   std::string missing_component(const Lane& lane, bool need_planner) const;
   /// Fails the lane's active job when one of its components is lost.
