@@ -33,6 +33,8 @@ controller:
   rate_hz: 500
   settle_s: 5.0
   telemetry_timeout_s: 0.25
+  supervision_timeout_s: 1.0     # no dispatcher (its crane/execute liveliness) this long: supervision lost
+  on_supervision_loss: finish    # then: finish the planned move, or stop it swing-free ("stop")
 
 planner:
   alpha: 25

@@ -32,6 +32,8 @@ controller:
   rate_hz: 1000                  # control loop rate
   settle_s: 3.0                  # time held at the target after the planned end
   telemetry_timeout_s: 0.25      # stale telemetry: zero force and a fault (DDS deadline too)
+  supervision_timeout_s: 1.0     # no dispatcher (its crane/execute liveliness) this long: supervision lost
+  on_supervision_loss: finish    # then: finish the planned move, or stop it swing-free ("stop")
 
 planner:
   alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]

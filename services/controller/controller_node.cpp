@@ -61,9 +61,12 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
     if (telemetry_->raw()->lookup_instance(&key) != handle) return;  // another crane's
     asio::post(io_, [this] { enter_fault(dds::mono_s()); });
   });
+  // The dispatcher's execute writer offers liveliness with this lease: its loss is the loss of
+  // supervision (check_supervision).
   execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
       *participant_, dds::kExecuteTopic,
-      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); });
+      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); },
+      dds::EndpointTiming{0.0, config.controller.supervision_timeout_s});
   stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
       *participant_, dds::kStopCommandTopic,
       [this](const crane_dds::StopCommand& s) { asio::post(io_, [this, s] { on_stop(s); }); });
@@ -93,6 +96,7 @@ bool ControllerNode::shutdown_complete() const {
 
 void ControllerNode::enter_fault(double now) {
   if (state_ == crane_dds::CONTROLLER_FAULT || !holding_) return;  // no crane seen yet: nothing to fault
+  if (now - last_tick_s_ > late_gap_s()) return;  // this loop was starved: the next on-time tick decides
   {
     std::lock_guard lock(telemetry_mutex_);
     if (latest_ && now - latest_received_s_ < config_.controller.telemetry_timeout_s) return;  // fresh again
@@ -104,6 +108,10 @@ void ControllerNode::enter_fault(double now) {
   if (move_) {
     fault_cable_m_ = move_->trajectory.at(move_time_s_).cable_m;
     finished_jobs_.insert(move_->job_id);
+  }
+  if (move_ || stop_) {
+    std::lock_guard lock(telemetry_mutex_);
+    end_move(crane_dds::MOVE_END_ABANDONED, latest_ ? latest_->trolley_position_m() : hold_x_m_);
   }
   move_.reset();
   stop_.reset();
@@ -130,6 +138,8 @@ void ControllerNode::on_execute(const crane_dds::Plan& p) {
   move_time_s_ = 0.0;
   tracking_error_m_ = 0.0;
   max_tracking_error_m_ = 0.0;
+  max_swing_rad_ = 0.0;
+  residual_swing_rad_ = 0.0;
   std::cerr << "crane-controller: job '" << job_id_ << "': tracking " << move_->trajectory.duration_s()
             << " s move " << p.start_position_m() << " -> " << p.target_position_m() << " m\n";
   set_state(crane_dds::CONTROLLER_TRACKING, now);
@@ -232,7 +242,9 @@ void ControllerNode::tick() {
     received = latest_received_s_;
   }
   const bool fresh = t && now - received <= config_.controller.telemetry_timeout_s;
-  if (!fresh && holding_ && state_ != crane_dds::CONTROLLER_FAULT) enter_fault(now);
+  const bool on_time = now - last_tick_s_ <= late_gap_s();
+  last_tick_s_ = now;
+  if (!fresh && on_time && holding_ && state_ != crane_dds::CONTROLLER_FAULT) enter_fault(now);
   if (fresh && state_ == crane_dds::CONTROLLER_FAULT) {
     std::cerr << "crane-controller: telemetry back, holding the trolley where it is\n";
     holding_ = false;  // hold where the crane is now
@@ -244,6 +256,15 @@ void ControllerNode::tick() {
     hold_x_m_ = t->trolley_position_m();
     hold_cable_m_ = t->cable_length_m();
   }
+
+  if (fresh && (state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING ||
+                state_ == crane_dds::CONTROLLER_STOPPING)) {
+    max_swing_rad_ = std::max(max_swing_rad_, std::abs(t->swing_rad()));
+    if (state_ == crane_dds::CONTROLLER_SETTLING) {
+      residual_swing_rad_ = std::max(residual_swing_rad_, std::abs(t->swing_rad()));
+    }
+  }
+  check_supervision(now);
 
   plan::TrajectorySample ref;
   ref.x_m = hold_x_m_;
@@ -263,6 +284,7 @@ void ControllerNode::tick() {
         hold_cable_m_ = ref.cable_m;
         finished_jobs_.insert(move_->job_id);
         move_.reset();
+        end_move(crane_dds::MOVE_END_COMPLETED, t ? t->trolley_position_m() : ref.x_m);
         set_state(crane_dds::CONTROLLER_DONE, now);
         set_state(crane_dds::CONTROLLER_IDLE, now);
       }
@@ -277,6 +299,7 @@ void ControllerNode::tick() {
         hold_x_m_ = ref.x_m;
         hold_cable_m_ = ref.cable_m;
         stop_.reset();
+        end_move(crane_dds::MOVE_END_STOPPED, t ? t->trolley_position_m() : ref.x_m);
         set_state(crane_dds::CONTROLLER_STOPPED, now);
         set_state(crane_dds::CONTROLLER_IDLE, now);
       }
@@ -318,6 +341,33 @@ void ControllerNode::tick() {
   schedule();
 }
 
+void ControllerNode::end_move(crane_dds::MoveEnd end, double x_m) {
+  last_job_id_ = job_id_;
+  last_job_end_ = end;
+  last_job_end_position_m_ = x_m;
+}
+
+void ControllerNode::check_supervision(double now) {
+  const bool supervised = execute_->alive_writers() > 0;
+  if (supervised == supervised_) return;
+  supervised_ = supervised;
+  if (supervised) {
+    std::cerr << "crane-controller: supervised (dispatcher alive)\n";
+  } else {
+    const bool moving = state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING;
+    const bool finish = config_.controller.on_supervision_loss == config::SupervisionLossPolicy::kFinishMove;
+    std::cerr << "crane-controller: supervision lost (no dispatcher for "
+              << config_.controller.supervision_timeout_s << " s)";
+    if (moving) {
+      std::cerr << ": job '" << job_id_ << "': " << (finish ? "finishing the move" : "swing-free stop")
+                << " (controller.on_supervision_loss: " << (finish ? "finish" : "stop") << ")";
+    }
+    std::cerr << "\n";
+    if (moving && !finish && state_ == crane_dds::CONTROLLER_TRACKING) begin_stop(crane_clock(now), false);
+  }
+  publish_status(now);
+}
+
 void ControllerNode::set_state(crane_dds::ControllerState state, double now) {
   state_ = state;
   if (state == crane_dds::CONTROLLER_IDLE) {
@@ -341,6 +391,12 @@ void ControllerNode::publish_status(double now) {
   s.max_tracking_error_m(max_tracking_error_m_);
   s.rate_hz(config_.controller.rate_hz);
   s.late_ticks(late_ticks_);
+  s.supervised(supervised_);
+  s.max_swing_rad(max_swing_rad_);
+  s.residual_swing_rad(residual_swing_rad_);
+  s.last_job_id(last_job_id_);
+  s.last_job_end(last_job_end_);
+  s.last_job_end_position_m(last_job_end_position_m_);
   status_->write(s);
 }
 

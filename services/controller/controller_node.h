@@ -15,6 +15,12 @@
 //      Stop) -> STOPPED -> IDLE; telemetry stale for controller.telemetry_timeout_s (DDS
 //      requested deadline on crane/telemetry, and the age of the newest sample): FAULT (zero
 //      force, move abandoned) -> IDLE when telemetry returns.
+// Supervision: the dispatcher's crane/execute writer offers AUTOMATIC liveliness with lease
+//      controller.supervision_timeout_s. When it is lost during a move (dispatcher gone, or the
+//      link to the control host cut), controller.on_supervision_loss decides: "finish" runs the
+//      planned move to its end (it is swing-free and was validated), "stop" stops it swing-free
+//      as for a cancel. Either way the status's last_job_* fields tell the dispatcher, once in
+//      contact again, what became of the move.
 
 #include <asio/steady_timer.hpp>
 #include <deque>
@@ -82,6 +88,10 @@ class ControllerNode : public dds::Node {
   /// Telemetry went stale (deadline missed or no sample for controller.telemetry_timeout_s).
   void enter_fault(double now);
   void set_state(crane_dds::ControllerState state, double now);
+  /// The move of job_id_ ended (DONE, STOPPED or abandoned in FAULT) at trolley position x_m.
+  void end_move(crane_dds::MoveEnd end, double x_m);
+  /// Follows the liveliness of the dispatcher's crane/execute writer (called every tick).
+  void check_supervision(double now);
   void publish_status(double now);
 
   asio::io_context& io_;
@@ -119,6 +129,16 @@ class ControllerNode : public dds::Node {
   bool shutting_down_ = false;
   double fault_cable_m_ = 0.0;  // hoist set-point held while in FAULT
   std::uint32_t late_ticks_ = 0;
+  /// Start of the last control tick (mono_s()). A gap longer than late_gap_s() means this
+  /// process was not scheduled: stale telemetry then says nothing about the link.
+  double last_tick_s_ = 0.0;
+  double late_gap_s() const { return config_.controller.telemetry_timeout_s / 4.0; }
+
+  bool supervised_ = false;  // a dispatcher's crane/execute writer is alive
+  double max_swing_rad_ = 0.0, residual_swing_rad_ = 0.0;  // of the current / last move
+  std::string last_job_id_;
+  crane_dds::MoveEnd last_job_end_ = crane_dds::MOVE_END_NONE;
+  double last_job_end_position_m_ = 0.0;
 };
 
 }  // namespace crane::services

@@ -93,7 +93,9 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
       std::make_unique<dds::Writer<crane_dds::JobStatusPubSubType>>(*participant_, dds::kJobStatusTopic);
   plan_requests_ =
       std::make_unique<dds::Writer<crane_dds::PlanRequestPubSubType>>(*participant_, dds::kPlanRequestTopic);
-  execute_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(*participant_, dds::kExecuteTopic);
+  // Its liveliness is the controllers' supervision (controller.on_supervision_loss).
+  execute_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(
+      *participant_, dds::kExecuteTopic, dds::EndpointTiming{0.0, config_.controller.supervision_timeout_s});
   stop_writer_ =
       std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(*participant_, dds::kStopCommandTopic);
   requests_ = std::make_unique<dds::Reader<crane_dds::JobRequestPubSubType>>(
@@ -418,8 +420,14 @@ void DispatcherNode::on_controller_status(const crane_dds::ControllerStatus& s, 
   lane->controller_s = now;
   lane->controller_writer = writer;
   lane->controller_state = s.state();
-  if (lane->active.empty() || lane->active != s.job_id()) return;
+  lane->controller_status = s;
+  if (lane->active.empty()) return;
   Job& job = jobs_.at(lane->active);
+  if (job.out_of_contact) {
+    job.last_controller_s = now;
+    return;  // reconcile_contact() reads the newest status once the backlog is in
+  }
+  if (lane->active != s.job_id()) return;
   if (job.status.state() != crane_dds::JOB_EXECUTING) return;
   job.controller_seen = true;
   job.last_controller_s = now;
@@ -503,8 +511,16 @@ void DispatcherNode::fill_outcome(Lane& lane, Job& job) {
   const double x = lane.latest ? lane.latest->trolley_position_m() : std::nan("");
   o.final_position_m(x);
   o.final_position_error_m(std::abs(x - job.request.target_position_m()));
-  o.max_swing_rad(m.max_swing);
-  o.residual_swing_rad(m.residual_swing);
+  // The controller saw every sample the crane sent it (also while the dispatcher was out of
+  // contact): its figures for this move count too.
+  double max_swing = m.max_swing, residual_swing = m.residual_swing;
+  const crane_dds::ControllerStatus& c = lane.controller_status;
+  if (c.job_id() == job.request.job_id() || c.last_job_id() == job.request.job_id()) {
+    max_swing = std::max(max_swing, c.max_swing_rad());
+    residual_swing = std::max(residual_swing, c.residual_swing_rad());
+  }
+  o.max_swing_rad(max_swing);
+  o.residual_swing_rad(residual_swing);
   o.max_speed_mps(m.max_speed);
   o.telemetry_samples(m.samples);
   o.telemetry_gap_max_s(m.max_gap_s);
@@ -514,6 +530,10 @@ void DispatcherNode::advance_executing(Lane& lane, Job& job) {
   const double now = dds::mono_s();
   if (!job.execute_sent) {
     start_execution(lane, job);
+    return;
+  }
+  if (job.out_of_contact) {
+    reconcile_contact(lane, job);
     return;
   }
   const double since = job.controller_seen ? now - job.last_controller_s : now - job.phase_start_s;
@@ -679,15 +699,46 @@ void DispatcherNode::on_writer_lost(const WriterHandle& writer) {
   }
 }
 
+bool DispatcherNode::crane_unreachable(const Lane& lane, double now) const {
+  // A dead simulator leaves the controller reporting (it faults), a dead controller leaves the
+  // telemetry flowing: only a lost host or link silences both at once.
+  constexpr double kQuietS = 0.15;
+  const bool telemetry_quiet = !lane.latest || lane.simulator_lost || now - lane.latest_s > kQuietS;
+  const bool controller_quiet = lane.controller_lost || now - lane.controller_s > kQuietS;
+  return telemetry_quiet && controller_quiet;
+}
+
 bool DispatcherNode::check_components(Lane& lane, Job& job) {
   const bool planning = job.status.state() == crane_dds::JOB_PLANNING && !job.plan;
   const std::string lost = missing_component(lane, planning);
   if (lost.empty()) return true;
+  const double now = dds::mono_s();
+  const bool moving = job.status.state() == crane_dds::JOB_EXECUTING && job.execute_sent;
+  const bool fault = lost == "controller" && lane.controller_state == crane_dds::CONTROLLER_FAULT;
+  if (moving && lost != "planner" && !fault && (job.out_of_contact || crane_unreachable(lane, now))) {
+    // The crane may still be moving (the controller's loss-of-supervision policy decides):
+    // the job's end is what the controller reports once contact is back.
+    job.contact_back_s = 0.0;
+    if (job.out_of_contact) return false;
+    job.out_of_contact = true;
+    job.out_of_contact_s = now;
+    const std::string policy =
+        config_.controller.on_supervision_loss == config::SupervisionLossPolicy::kFinishMove ? "finish" : "stop";
+    job.status.reason_code("link_lost");
+    job.status.reason_text("no contact with crane '" + lane.crane_id + "' (controller and telemetry silent for " +
+                           num(now - std::min(lane.latest_s, lane.controller_s)) +
+                           " s); its controller's policy on loss of supervision is '" + policy +
+                           "'; the job's final state follows when contact is back");
+    std::cerr << "crane-dispatcher: job '" << job.request.job_id() << "': link_lost: " << job.status.reason_text()
+              << "\n";
+    publish(job);
+    return false;
+  }
   std::string text = "the " + lost + " of crane '" + lane.crane_id + "' was lost ";
   if (lost == "planner") {
     text = "the planner was lost (no heartbeat for " + num(config_.dispatcher.component_timeout_s / 2) +
            " s) while planning the job";
-  } else if (lost == "controller" && lane.controller_state == crane_dds::CONTROLLER_FAULT) {
+  } else if (fault) {
     // The controller stopped driving because the crane's telemetry went stale: the simulator
     // (the crane) is what is lost, whether or not the dispatcher has noticed yet.
     fill_outcome(lane, job);
@@ -703,6 +754,70 @@ bool DispatcherNode::check_components(Lane& lane, Job& job) {
   if (job.status.state() == crane_dds::JOB_EXECUTING) fill_outcome(lane, job);
   finish(lane, job, crane_dds::JOB_FAILED, lost + "_lost", text);
   return false;
+}
+
+void DispatcherNode::reconcile_contact(Lane& lane, Job& job) {
+  // Reliable samples written while out of contact (controller status) arrive first, in a burst:
+  // decide on the newest status once they are in, and on fresh telemetry.
+  constexpr double kBacklogS = 0.3;
+  const double now = dds::mono_s();
+  const std::string& id = job.request.job_id();
+  if (job.contact_back_s == 0.0) {
+    job.contact_back_s = now;
+    std::cerr << "crane-dispatcher: crane '" << lane.crane_id << "': contact back after "
+              << num(now - job.out_of_contact_s) << " s\n";
+  }
+  if (now - job.contact_back_s < kBacklogS || !lane.latest || now - lane.latest_s > 0.1) return;
+  const crane_dds::ControllerStatus& s = lane.controller_status;
+  const std::string lost_for = "contact with crane '" + lane.crane_id + "' was lost for " +
+                               num(now - job.out_of_contact_s) + " s";
+  job.out_of_contact = false;
+  job.last_controller_s = now;
+  const bool busy = s.state() == crane_dds::CONTROLLER_TRACKING || s.state() == crane_dds::CONTROLLER_SETTLING ||
+                    s.state() == crane_dds::CONTROLLER_STOPPING;
+  if (s.job_id() == id && busy) {
+    std::cerr << "crane-dispatcher: job '" << id << "': " << lost_for << "; the move goes on\n";
+    job.status.reason_code("");
+    job.status.reason_text("");
+    publish(job);
+    return;
+  }
+  fill_outcome(lane, job);
+  const auto& o = job.status.outcome();
+  if (s.last_job_id() != id) {
+    finish(lane, job, crane_dds::JOB_FAILED, "controller_lost",
+           lost_for + "; the controller does not know the job (restarted?), so how far it moved is unknown; "
+                      "the crane is at " + num(o.final_position_m()) + " m");
+    return;
+  }
+  switch (s.last_job_end()) {
+    case crane_dds::MOVE_END_COMPLETED:
+      if (o.final_position_error_m() > config_.dispatcher.position_tolerance_m) {
+        finish(lane, job, crane_dds::JOB_FAILED, "tolerance",
+               lost_for + "; final position error " + num(o.final_position_error_m()) + " m exceeds " +
+                   num(config_.dispatcher.position_tolerance_m) + " m");
+      } else if (job.cancel_requested) {
+        finish(lane, job, crane_dds::JOB_CANCELLED, job.cancel_code, job.cancel_text + " (the move had ended)");
+      } else {
+        finish(lane, job, crane_dds::JOB_SUCCEEDED, "",
+               lost_for + "; the controller completed the move (policy 'finish')");
+      }
+      break;
+    case crane_dds::MOVE_END_STOPPED:
+      if (job.cancel_requested) {
+        finish(lane, job, crane_dds::JOB_CANCELLED, job.cancel_code, job.cancel_text);
+      } else {
+        finish(lane, job, crane_dds::JOB_FAILED, "supervision_lost",
+               lost_for + "; the controller stopped the move swing-free at " + num(s.last_job_end_position_m()) +
+                   " m (policy 'stop'); the crane is at " + num(o.final_position_m()) + " m");
+      }
+      break;
+    default:
+      finish(lane, job, crane_dds::JOB_FAILED, "simulator_lost",
+             lost_for + "; the controller lost the crane's telemetry and abandoned the move at " +
+                 num(s.last_job_end_position_m()) + " m");
+      break;
+  }
 }
 
 // --------------------------------------------------------------------------------- journal

@@ -81,6 +81,11 @@ class DispatcherNode : public dds::Node {
     double last_progress_s = 0.0;  // last progress publication
     std::string cancel_code, cancel_text;
     std::optional<crane_dds::Plan> plan;
+    // Contact with the crane (its controller and telemetry both) lost during the move: the job
+    // waits, executing, until contact is back and the controller tells how the move ended.
+    bool out_of_contact = false;
+    double out_of_contact_s = 0.0;  // monotonic, when the loss was noticed
+    double contact_back_s = 0.0;    // monotonic, when both came back (0: not yet)
   };
   struct Metrics {
     std::uint32_t samples = 0;
@@ -98,6 +103,7 @@ class DispatcherNode : public dds::Node {
     bool controller_seen = false;
     double controller_s = 0.0;  // monotonic, newest controller status of this crane
     crane_dds::ControllerState controller_state = crane_dds::CONTROLLER_IDLE;
+    crane_dds::ControllerStatus controller_status;  // the newest one
     std::string waiting_for;    // component the queue waits for (logged on change)
     std::vector<std::string> queue;  // waiting jobs, in run order
     std::string active;              // planning or executing job, "" when free
@@ -117,8 +123,14 @@ class DispatcherNode : public dds::Node {
   void on_planner_status(const crane_dds::PlannerStatus& status, double arrived_s);
   /// The component of `lane` that is down ("simulator", "controller", "planner"), or "".
   std::string missing_component(const Lane& lane, bool need_planner) const;
-  /// Fails the lane's active job when one of its components is lost.
+  /// Fails the lane's active job when one of its components is lost; when the whole crane is
+  /// out of contact during a move, marks the job so and keeps it. False: do not advance the job.
   bool check_components(Lane& lane, Job& job);
+  /// Both the controller and the telemetry of `lane` silent: the crane (host) is unreachable.
+  bool crane_unreachable(const Lane& lane, double now) const;
+  /// Contact is back after out_of_contact: once the backlog is in, the controller's status says
+  /// whether the move still runs or how it ended, and the job continues or ends accordingly.
+  void reconcile_contact(Lane& lane, Job& job);
 
   // journal
   void replay_journal();

@@ -38,15 +38,12 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
   telemetry_ = std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(
       *participant_, dds::kTelemetryTopic,
       dds::EndpointTiming{config.controller.telemetry_timeout_s, dds::kComponentLivelinessS});
+  // The reader requests the deadline the controller offers (a mismatch shows in DDS tools);
+  // whether commands have stopped is judged in tick() on the crane's own clock.
   commands_ = std::make_unique<dds::Reader<crane_dds::ActuatorCommandPubSubType>>(
       *participant_, dds::kActuatorCommandTopic,
       [this](const crane_dds::ActuatorCommand& c) { on_command(c); },
       dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
-  commands_->on_deadline_missed([this](const eprosima::fastrtps::rtps::InstanceHandle_t& handle) {
-    crane_dds::ActuatorCommand key;
-    key.crane_id(config_.crane.id);
-    if (commands_->raw()->lookup_instance(&key) == handle) commands_lost_ = true;
-  });
   // Start braked: nothing drives the crane until a controller commands it.
   sim_.apply_brake();
   braked_ = true;
@@ -58,8 +55,7 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
 void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
   if (command.crane_id() != config_.crane.id) return;
   std::lock_guard lock(command_mutex_);
-  command_ = Command{command, dds::mono_s()};
-  commands_lost_ = false;
+  command_ = Command{command, dds::mono_s(), crane_time_s_};
 }
 
 void SimulatorNode::schedule() {
@@ -85,8 +81,11 @@ void SimulatorNode::tick() {
     std::lock_guard lock(command_mutex_);
     command = command_;
   }
+  // The age of the newest command on the crane's clock, this step included. A simulator that
+  // was itself not scheduled advances at most kMaxTickS, so its own lateness never reads as a
+  // lost controller; a controller that stopped sending ages its last command in real time.
   const bool fresh =
-      command && !commands_lost_ && now - command->received_s <= config_.simulator.command_timeout_s;
+      command && sim_.time_s() + dt - command->received_crane_s <= config_.simulator.command_timeout_s;
   if (!fresh) {
     if (!braked_) {
       if (command) {
@@ -130,6 +129,10 @@ void SimulatorNode::tick() {
   t.applied_force_n(applied_force_n_);
   t.braked(braked_);
   telemetry_->write(t);
+  {
+    std::lock_guard lock(command_mutex_);
+    crane_time_s_ = sim_.time_s();
+  }
   schedule();
 }
 

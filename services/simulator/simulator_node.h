@@ -11,7 +11,6 @@
 // State: the simulated crane, the latest command and when it arrived.
 
 #include <asio/steady_timer.hpp>
-#include <atomic>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -37,7 +36,8 @@ class SimulatorNode : public dds::Node {
  private:
   struct Command {
     crane_dds::ActuatorCommand sample;
-    double received_s = 0.0;  // monotonic
+    double received_s = 0.0;        // monotonic
+    double received_crane_s = 0.0;  // the simulated crane's clock at arrival
   };
   void on_command(const crane_dds::ActuatorCommand& command);
   void schedule();
@@ -54,7 +54,7 @@ class SimulatorNode : public dds::Node {
   sim::CraneSimulator sim_;
   std::mutex command_mutex_;
   std::optional<Command> command_;  // guarded by command_mutex_ (written on a DDS thread)
-  std::atomic<bool> commands_lost_{false};  // requested deadline missed since the last command
+  double crane_time_s_ = 0.0;       // sim_.time_s() after the last tick, guarded by command_mutex_
   double last_tick_s_ = 0.0;
   double applied_force_n_ = 0.0;
   bool braked_ = false;

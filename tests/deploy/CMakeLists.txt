@@ -33,3 +33,23 @@ if(CRANE_FASTDDS_EXECUTABLE)
 else()
   message(STATUS "dds.DiscoveryServerRunsThePaperExperiment not registered: fastdds (fastdds-tools) missing")
 endif()
+
+# Three hosts for real: network namespaces on a bridge, DDS over UDPv4 unicast between them
+# (configs/plant-network-profile.xml), the paper's experiment across the hosts, then the link
+# between the control and the crane host cut mid-move (controller.on_supervision_loss: finish,
+# and a second run with stop). Needs root, iproute2 and iptables (deploy/install-deps.sh).
+find_program(CRANE_IP_EXECUTABLE ip PATHS /usr/sbin /sbin)
+find_program(CRANE_IPTABLES_EXECUTABLE iptables PATHS /usr/sbin /sbin)
+if(CRANE_IP_EXECUTABLE AND CRANE_IPTABLES_EXECUTABLE)
+  foreach(policy finish stop)
+    add_test(NAME deploy.MultiHostLinkCut.${policy}
+      COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/multihost_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} ${policy})
+    # Own namespaces, so no domain clash with other tests; still distinct for readable logs.
+    set_tests_properties(deploy.MultiHostLinkCut.${policy} PROPERTIES
+      ENVIRONMENT "SKIP_DEFAULT_XML_FILE=1"
+      TIMEOUT 240
+      LABELS "deploy;multihost")
+  endforeach()
+else()
+  message(STATUS "deploy.MultiHostLinkCut not registered: ip or iptables missing (deploy/install-deps.sh)")
+endif()

@@ -85,6 +85,8 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
   if (s.state() == crane_dds::JOB_QUEUED) line << " #" << s.queue_position();
   if (s.state() == crane_dds::JOB_EXECUTING)
     line << " " << std::setw(3) << std::lround(s.progress() * 100) << "%";
+  // A job still running with a reason: something the operator must know (e.g. link_lost).
+  if (!dds::is_final(s.state()) && !s.reason_code().empty()) line << " [" << s.reason_code() << "]";
   if (t) {
     line << "  x " << std::setw(7) << t->trolley_position_m() << " m  v " << std::setw(6)
          << t->trolley_speed_mps() << " m/s  L " << t->cable_length_m() << " m  swing "
@@ -140,14 +142,19 @@ int cmd_submit(const SubmitOptions& o) {
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.timeout_s);
   const bool tty = isatty(fileno(stderr));
   std::optional<crane_dds::JobStatus> last;
+  std::string logged;  // without a terminal: one line per change of state or reason
   while (std::chrono::steady_clock::now() < deadline) {
     last = client.wait_status(
         r.job_id(), [](const crane_dds::JobStatus& s) { return dds::is_final(s.state()); }, 0.1);
     if (last) {
       const std::string line = progress_line(*last, client.latest_telemetry(r.crane_id()));
+      const std::string change = std::string(dds::to_string(last->state())) + " " + last->reason_code();
       if (tty) {
         err << "\r\033[K" << line << std::flush;
+      } else if (change != logged && !dds::is_final(last->state())) {
+        err << line << (last->reason_text().empty() ? "" : ": " + last->reason_text()) << "\n";
       }
+      logged = change;
       if (dds::is_final(last->state())) break;
     }
   }
