@@ -4,7 +4,8 @@
   instead of every participant announcing itself to every initial peer (traffic that grows with
   the square of the participant count), each participant is a CLIENT of one server (or several,
   for redundancy) that tells it only about the endpoints it matches. Data still flows directly
-  between the participants (shared memory on one host, UDPv4 between hosts).
+  between the participants, over UDPv4 (no shared memory, as in loopback-profile.xml: with Fast
+  DDS 2.9 a service restarted after a SIGKILL is cut off by the SHM ports the killed one left).
 
   Two profiles:
     crane_ds_client (is_default_profile="true")  every service and cranectl: point the plant YAML's
@@ -24,7 +25,7 @@
   The services refuse to start only when their built-in loopback profile fails to apply; a
   profile named by dds.profile_file is taken as it is, so it must keep is_default_profile="true"
   on the client profile (otherwise Fast DDS's defaults, multicast on every interface, apply).
-  Each service logs its transports at start-up ("SHM + UDPv4[127.0.0.1]"): check them.
+  Each service logs its transports at start-up ("UDPv4[127.0.0.1]"): check them.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -36,10 +37,6 @@
           <address>127.0.0.1</address>     <!-- the plant interface's address on this host -->
         </interfaceWhiteList>
       </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>crane_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
     </transport_descriptors>
 
     <!-- every crane service and cranectl -->
@@ -47,7 +44,6 @@
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>crane_shm</transport_id>
           <transport_id>crane_udp</transport_id>
         </userTransports>
         <builtin>

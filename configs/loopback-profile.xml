@@ -4,8 +4,15 @@
 
   Every participant stays on this machine: the built-in transports (which multicast on every
   interface) are switched off; discovery and data go over UDPv4 bound to 127.0.0.1 only, with
-  unicast initial peers on 127.0.0.1 (the loopback interface has no MULTICAST flag), and over
-  shared memory between processes. Nothing is sent to any address outside 127.0.0.0/8.
+  unicast initial peers on 127.0.0.1 (the loopback interface has no MULTICAST flag). Nothing is
+  sent to any address outside 127.0.0.0/8.
+
+  No shared-memory transport: with Fast DDS 2.9 a SIGKILLed participant's SHM ports (named by
+  its participant id) stay behind with a dead listener; the restarted service gets the same
+  participant id, finds its ports "not healthy", removes and re-creates them, while every peer
+  keeps writing into the unlinked old segment it has mapped. The restarted service then never
+  hears discovery or data from those peers (its heartbeats and status never reach the
+  dispatcher) until they restart. UDP on loopback recovers as soon as the new process binds.
 
   The services load this file when the plant YAML names it (dds.profile_file, relative to the
   YAML file); when the YAML names no profile and FASTRTPS_DEFAULT_PROFILES_FILE is unset, they
@@ -29,17 +36,12 @@
         <!-- initial peers probe this many participant ids per host (several services + clients) -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>crane_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="crane_loopback" is_default_profile="true">
       <rtps>
         <useBuiltinTransports>false</useBuiltinTransports>
         <userTransports>
-          <transport_id>crane_shm</transport_id>
           <transport_id>crane_udp_loopback</transport_id>
         </userTransports>
         <builtin>

@@ -34,9 +34,9 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 
 # ---- runtime stage: shared libraries, binaries, configs; runs as an unprivileged user ----
 FROM ${BASE_IMAGE} AS runtime
-# The services' user. Fast DDS creates its shared-memory segments writable by their owner only,
-# so a client on the host that talks to the containers over shared memory (ipc: host) must run
-# with this uid; pick the uid of the plant's client account here if it is not 10001.
+# The services' user. Should a plant profile add Fast DDS's shared-memory transport, its segments
+# are writable by their owner only, so a client on the host that talks to the containers over
+# shared memory (ipc: host) must run with this uid; pick the plant's client account's uid here.
 ARG CRANE_UID=10001
 ARG CRANE_GID=10001
 ENV DEBIAN_FRONTEND=noninteractive

@@ -8,10 +8,11 @@
 #   docker-compose -f deploy/docker-compose.yml down                         # add -v: drop the journal
 #
 # Host network and host IPC: the services talk DDS over the host's interfaces (which ones is the
-# Fast DDS profile's choice: the default loopback profile keeps everything on 127.0.0.1) and over
-# shared memory with each other and with clients on the host (/dev/shm is the host's). Fast DDS's
-# segments are writable by their owner only: a client on this host must run as the containers'
-# uid (10001, the image's `crane` user), else it finds no services.
+# Fast DDS profile's choice: the default loopback profile keeps everything on 127.0.0.1). Host IPC
+# is for a plant profile that adds Fast DDS's shared-memory transport (/dev/shm is then the
+# host's); the shipped profiles use UDPv4 only (see configs/loopback-profile.xml for why). With
+# shared memory, Fast DDS's segments are writable by their owner only: a client on this host must
+# then run as the containers' uid (10001, the image's `crane` user).
 #
 # Settings (environment of docker-compose, all optional):
 #   CRANE_IMAGE        image to run (default localhost/crane-automation:latest)

@@ -20,8 +20,8 @@ packages=(
   # container deployment test (tests/deploy): Podman with runc, the Docker-API compose client,
   # debootstrap for the local base image, jq for cranectl's JSON
   podman runc docker-compose debootstrap jq
-  # multi-host test (tests/deploy): network namespaces, packet counters, arithmetic in shell
-  iproute2 iptables iputils-ping bc
+  # multi-host test (tests/deploy): network namespaces, packet counters, ping
+  iproute2 iptables iputils-ping
 )
 
 missing=()

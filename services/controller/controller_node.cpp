@@ -61,12 +61,14 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
     if (telemetry_->raw()->lookup_instance(&key) != handle) return;  // another crane's
     asio::post(io_, [this] { enter_fault(dds::mono_s()); });
   });
-  // The dispatcher's execute writer offers liveliness with this lease: its loss is the loss of
-  // supervision (check_supervision).
   execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
       *participant_, dds::kExecuteTopic,
-      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); },
-      dds::EndpointTiming{0.0, config.controller.supervision_timeout_s});
+      [this](const crane_dds::Plan& p) { asio::post(io_, [this, p] { on_execute(p); }); });
+  // Supervision: the dispatcher's heartbeat (its age is judged in check_supervision()).
+  dispatcher_ = std::make_unique<dds::Reader<crane_dds::DispatcherStatusPubSubType>>(
+      *participant_, dds::kDispatcherStatusTopic,
+      [this](const crane_dds::DispatcherStatus&) { last_dispatcher_s_.store(dds::mono_s()); },
+      dds::EndpointTiming{config.controller.supervision_timeout_s, 0.0});
   stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
       *participant_, dds::kStopCommandTopic,
       [this](const crane_dds::StopCommand& s) { asio::post(io_, [this, s] { on_stop(s); }); });
@@ -77,6 +79,7 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
 ControllerNode::~ControllerNode() {
   // Readers first: their callbacks use the node.
   stops_.reset();
+  dispatcher_.reset();
   execute_.reset();
   telemetry_.reset();
 }
@@ -131,6 +134,17 @@ void ControllerNode::on_execute(const crane_dds::Plan& p) {
     std::cerr << "crane-controller: busy with job '" << job_id_ << "', ignoring job '" << p.job_id() << "'\n";
     return;
   }
+  if (!holding_) {
+    // No telemetry from the crane yet (a controller just (re)started, still discovering the
+    // simulator): the crane clock stands still until the first sample and then jumps to the
+    // crane's time, which would put a move started now at its end at once (DONE without moving,
+    // then a jump to the target). The move starts on the first tick that has seen the crane.
+    if (!deferred_ || deferred_->job_id() != p.job_id()) {
+      std::cerr << "crane-controller: job '" << p.job_id() << "': no telemetry from the crane yet, starting it then\n";
+    }
+    deferred_ = p;
+    return;
+  }
   const double now = dds::mono_s();
   move_ = Move{p.job_id(), plan::make_trajectory(dds::task_of(p), dds::core_plan(p)), crane_clock(now)};
   stop_.reset();
@@ -147,6 +161,9 @@ void ControllerNode::on_execute(const crane_dds::Plan& p) {
 
 void ControllerNode::on_stop(const crane_dds::StopCommand& s) {
   const bool for_us = s.crane_id().empty() || s.crane_id() == config_.crane.id;
+  if (for_us && deferred_ && (s.kind() == crane_dds::STOP_EMERGENCY || s.job_id() == deferred_->job_id())) {
+    deferred_.reset();  // not started yet: nothing to stop
+  }
   const bool busy = state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING;
   if (!for_us || !busy) return;
   if (s.kind() == crane_dds::STOP_CANCEL_JOB && s.job_id() != job_id_) return;
@@ -256,6 +273,11 @@ void ControllerNode::tick() {
     hold_x_m_ = t->trolley_position_m();
     hold_cable_m_ = t->cable_length_m();
   }
+  if (deferred_ && holding_) {
+    const crane_dds::Plan p = std::move(*deferred_);
+    deferred_.reset();
+    on_execute(p);
+  }
 
   if (fresh && (state_ == crane_dds::CONTROLLER_TRACKING || state_ == crane_dds::CONTROLLER_SETTLING ||
                 state_ == crane_dds::CONTROLLER_STOPPING)) {
@@ -264,7 +286,7 @@ void ControllerNode::tick() {
       residual_swing_rad_ = std::max(residual_swing_rad_, std::abs(t->swing_rad()));
     }
   }
-  check_supervision(now);
+  check_supervision(now, on_time);
 
   plan::TrajectorySample ref;
   ref.x_m = hold_x_m_;
@@ -342,14 +364,20 @@ void ControllerNode::tick() {
 }
 
 void ControllerNode::end_move(crane_dds::MoveEnd end, double x_m) {
+  const char* how = end == crane_dds::MOVE_END_COMPLETED ? "completed"
+                    : end == crane_dds::MOVE_END_STOPPED ? "stopped"
+                                                         : "abandoned";
+  std::cerr << "crane-controller: job '" << job_id_ << "': move " << how << " at " << x_m << " m (max swing "
+            << max_swing_rad_ << " rad, residual " << residual_swing_rad_ << " rad)\n";
   last_job_id_ = job_id_;
   last_job_end_ = end;
   last_job_end_position_m_ = x_m;
 }
 
-void ControllerNode::check_supervision(double now) {
-  const bool supervised = execute_->alive_writers() > 0;
-  if (supervised == supervised_) return;
+void ControllerNode::check_supervision(double now, bool on_time) {
+  const double heard_s = last_dispatcher_s_.load();
+  const bool supervised = heard_s > 0.0 && now - heard_s <= config_.controller.supervision_timeout_s;
+  if (supervised == supervised_ || (!supervised && !on_time)) return;  // a late tick of ours decides nothing
   supervised_ = supervised;
   if (supervised) {
     std::cerr << "crane-controller: supervised (dispatcher alive)\n";

@@ -15,14 +15,15 @@
 //      Stop) -> STOPPED -> IDLE; telemetry stale for controller.telemetry_timeout_s (DDS
 //      requested deadline on crane/telemetry, and the age of the newest sample): FAULT (zero
 //      force, move abandoned) -> IDLE when telemetry returns.
-// Supervision: the dispatcher's crane/execute writer offers AUTOMATIC liveliness with lease
-//      controller.supervision_timeout_s. When it is lost during a move (dispatcher gone, or the
-//      link to the control host cut), controller.on_supervision_loss decides: "finish" runs the
+// Supervision: the dispatcher's heartbeat (crane/dispatcher_status, 10 Hz). When none has come
+//      for controller.supervision_timeout_s during a move (dispatcher gone, or the link to the
+//      control host cut), controller.on_supervision_loss decides: "finish" runs the
 //      planned move to its end (it is swing-free and was validated), "stop" stops it swing-free
 //      as for a cancel. Either way the status's last_job_* fields tell the dispatcher, once in
 //      contact again, what became of the move.
 
 #include <asio/steady_timer.hpp>
+#include <atomic>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -90,8 +91,8 @@ class ControllerNode : public dds::Node {
   void set_state(crane_dds::ControllerState state, double now);
   /// The move of job_id_ ended (DONE, STOPPED or abandoned in FAULT) at trolley position x_m.
   void end_move(crane_dds::MoveEnd end, double x_m);
-  /// Follows the liveliness of the dispatcher's crane/execute writer (called every tick).
-  void check_supervision(double now);
+  /// Follows the dispatcher's heartbeat (called every tick; `on_time`: this tick was not late).
+  void check_supervision(double now, bool on_time);
   void publish_status(double now);
 
   asio::io_context& io_;
@@ -103,6 +104,8 @@ class ControllerNode : public dds::Node {
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> execute_;
   std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Reader<crane_dds::DispatcherStatusPubSubType>> dispatcher_;
+  std::atomic<double> last_dispatcher_s_{0.0};  // mono_s() of the newest dispatcher heartbeat
   asio::steady_timer timer_;
   std::chrono::steady_clock::time_point next_tick_;
   std::chrono::steady_clock::duration period_;
@@ -115,6 +118,7 @@ class ControllerNode : public dds::Node {
   std::string job_id_;  // job of the current or last move
   std::optional<Move> move_;
   std::optional<Stop> stop_;
+  std::optional<crane_dds::Plan> deferred_;  // plan received before the first telemetry
   std::set<std::string> finished_jobs_;  // never run a job twice
   /// Crane time [s]: the newest telemetry time_s extrapolated by the sample's age (now is
   /// mono_s()), never going backwards. Move and stop times are on this clock.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iostream>
 #include <sstream>
+#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -93,9 +94,17 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
       std::make_unique<dds::Writer<crane_dds::JobStatusPubSubType>>(*participant_, dds::kJobStatusTopic);
   plan_requests_ =
       std::make_unique<dds::Writer<crane_dds::PlanRequestPubSubType>>(*participant_, dds::kPlanRequestTopic);
-  // Its liveliness is the controllers' supervision (controller.on_supervision_loss).
-  execute_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(
-      *participant_, dds::kExecuteTopic, dds::EndpointTiming{0.0, config_.controller.supervision_timeout_s});
+  execute_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(*participant_, dds::kExecuteTopic);
+  // The controllers' supervision (controller.supervision_timeout_s, on_supervision_loss). Not
+  // DDS liveliness: in Fast DDS 2.9 any live AUTOMATIC writer of any participant (the crane's own
+  // simulator, say) keeps asserting a lost writer's liveliness at a reader (Fast DDS #4373).
+  heartbeat_ = std::make_unique<dds::Writer<crane_dds::DispatcherStatusPubSubType>>(
+      *participant_, dds::kDispatcherStatusTopic, dds::EndpointTiming{config_.controller.supervision_timeout_s, 0.0});
+  {
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    beat_.dispatcher_id(std::string(host) + "-" + std::to_string(getpid()));
+  }
   stop_writer_ =
       std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(*participant_, dds::kStopCommandTopic);
   requests_ = std::make_unique<dds::Reader<crane_dds::JobRequestPubSubType>>(
@@ -131,9 +140,10 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
   telemetry_->on_liveliness_lost(lost);
   planner_status_ = std::make_unique<dds::Reader<crane_dds::PlannerStatusPubSubType>>(
       *participant_, dds::kPlannerStatusTopic,
-      [this](const crane_dds::PlannerStatus& p) {
-        asio::post(io_, [this, p, at = dds::mono_s()] { on_planner_status(p, at); });
-      });
+      dds::Reader<crane_dds::PlannerStatusPubSubType>::SourcedCallback(
+          [this](const crane_dds::PlannerStatus& p, const WriterHandle& w) {
+            asio::post(io_, [this, p, w, at = dds::mono_s()] { on_planner_status(p, w, at); });
+          }));
   if (!config_.dispatcher.journal_file.empty()) replay_journal();
   schedule_tick();
 }
@@ -284,7 +294,7 @@ std::string DispatcherNode::missing_component(const Lane& lane, bool need_planne
   }
   if (need_planner) {
     bool planner = false;
-    for (const auto& [id, beat_s] : planner_beats_) planner = planner || now - beat_s <= timeout;
+    for (const auto& [id, beat] : planner_beats_) planner = planner || now - beat.beat_s <= timeout;
     if (!planner) return "planner";
   }
   return "";
@@ -340,7 +350,16 @@ void DispatcherNode::advance_planning(Lane& lane, Job& job) {
     }
     return;
   }
-  if (plan_requests_->matched() == 0) return;  // the planner is alive: its reader matches soon
+  // A planner that is alive (heartbeat) gets the request once its own reader is matched: a
+  // killed planner's reader stays matched until its participant lease ends, and a volatile
+  // request written to it alone is lost (a restarted planner would then wait for the retry).
+  const double timeout = config_.dispatcher.component_timeout_s * 0.5;
+  bool planner_reader = false;
+  for (const auto& [id, beat] : planner_beats_) {
+    planner_reader = planner_reader ||
+                     (now - beat.beat_s <= timeout && plan_requests_->matched_with_participant_of(beat.writer));
+  }
+  if (!planner_reader) return;  // matches soon (tick)
   crane_dds::PlanRequest request;
   request.job_id(job.request.job_id());
   request.crane_id(lane.crane_id);
@@ -391,7 +410,11 @@ void DispatcherNode::on_plan(const crane_dds::Plan& plan) {
 }
 
 void DispatcherNode::start_execution(Lane& lane, Job& job) {
-  if (execute_->matched() == 0) return;  // the controller is alive: its reader matches soon (tick)
+  // The plan goes to this crane's controller once the reader of the process that reports its
+  // status is matched (it matches soon: tick). execute_->matched() would also count a killed
+  // controller's reader, matched until its participant lease ends: the plan, volatile, would
+  // reach only the dead process and the restarted controller would never start the job.
+  if (!execute_->matched_with_participant_of(lane.controller_writer)) return;
   lane.metrics = Metrics{};
   job.execute_sent = true;
   job.phase_start_s = dds::mono_s();
@@ -638,6 +661,19 @@ void DispatcherNode::schedule_tick() {
 }
 
 void DispatcherNode::tick() {
+  if (const double now = dds::mono_s(); now - last_beat_s_ >= 0.1) {  // heartbeat, 10 Hz
+    last_beat_s_ = now;
+    std::uint32_t active = 0, queued = 0;
+    for (const auto& [id, lane] : lanes_) {
+      active += lane.active.empty() ? 0 : 1;
+      queued += static_cast<std::uint32_t>(lane.queue.size());
+    }
+    beat_.stamp_ns(dds::wall_ns());
+    beat_.beat(beat_.beat() + 1);
+    beat_.jobs_active(active);
+    beat_.jobs_queued(queued);
+    heartbeat_->write(beat_);
+  }
   for (auto& [id, lane] : lanes_) {
     if (lane.active.empty()) {
       pump(lane);
@@ -672,12 +708,14 @@ namespace crane::services {
 
 // ------------------------------------------------------------------------------ components
 
-void DispatcherNode::on_planner_status(const crane_dds::PlannerStatus& status, double arrived_s) {
-  auto [it, fresh] = planner_beats_.try_emplace(status.planner_id(), 0.0);
-  if (fresh || arrived_s - it->second > config_.dispatcher.component_timeout_s) {
+void DispatcherNode::on_planner_status(const crane_dds::PlannerStatus& status, const WriterHandle& writer,
+                                       double arrived_s) {
+  auto [it, fresh] = planner_beats_.try_emplace(status.planner_id());
+  if (fresh || arrived_s - it->second.beat_s > config_.dispatcher.component_timeout_s) {
     std::cerr << "crane-dispatcher: planner '" << status.planner_id() << "' up\n";
   }
-  it->second = std::max(it->second, arrived_s);
+  it->second.beat_s = std::max(it->second.beat_s, arrived_s);
+  it->second.writer = writer;
 }
 
 void DispatcherNode::on_writer_lost(const WriterHandle& writer) {

@@ -120,7 +120,7 @@ class DispatcherNode : public dds::Node {
                             double arrived_s);
   void on_telemetry(const crane_dds::Telemetry& telemetry, const WriterHandle& writer, double arrived_s);
   void on_writer_lost(const WriterHandle& writer);
-  void on_planner_status(const crane_dds::PlannerStatus& status, double arrived_s);
+  void on_planner_status(const crane_dds::PlannerStatus& status, const WriterHandle& writer, double arrived_s);
   /// The component of `lane` that is down ("simulator", "controller", "planner"), or "".
   std::string missing_component(const Lane& lane, bool need_planner) const;
   /// Fails the lane's active job when one of its components is lost; when the whole crane is
@@ -164,13 +164,20 @@ class DispatcherNode : public dds::Node {
   std::unique_ptr<dds::Writer<crane_dds::PlanRequestPubSubType>> plan_requests_;
   std::unique_ptr<dds::Writer<crane_dds::PlanPubSubType>> execute_;
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stop_writer_;
+  std::unique_ptr<dds::Writer<crane_dds::DispatcherStatusPubSubType>> heartbeat_;
+  crane_dds::DispatcherStatus beat_;
+  double last_beat_s_ = 0.0;  // monotonic
   std::unique_ptr<dds::Reader<crane_dds::JobRequestPubSubType>> requests_;
   std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> plans_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
   std::unique_ptr<dds::Reader<crane_dds::PlannerStatusPubSubType>> planner_status_;
-  std::map<std::string, double> planner_beats_;  // planner id -> monotonic time of its last heartbeat
+  struct PlannerBeat {
+    double beat_s = 0.0;  // monotonic time of its last heartbeat
+    WriterHandle writer;  // its heartbeat writer (names its process)
+  };
+  std::map<std::string, PlannerBeat> planner_beats_;  // planner id ->
   asio::steady_timer timer_;
   std::map<std::string, Job> jobs_;
   std::map<std::string, Lane> lanes_;

@@ -9,8 +9,8 @@
 # Needs root, podman, runc, docker-compose (1.29), debootstrap and jq (deploy/install-deps.sh
 # installs them). No registry is used: the base image is built locally with debootstrap from the
 # Debian mirror in /etc/apt/sources.list* (skipped when localhost/bookworm-base exists); the image
-# build apt-gets from the same mirror. DDS traffic stays on 127.0.0.1 and shared memory (host
-# network and IPC, the shipped loopback profile).
+# build apt-gets from the same mirror. DDS traffic stays on 127.0.0.1 (host network and IPC,
+# the shipped loopback profile).
 #
 # Environment: CRANE_DOMAIN_ID (DDS domain of the stack and cranectl; default 61),
 # CRANE_TEST_IMAGE (default localhost/crane-automation:ctest), CRANE_BASE_IMAGE (default

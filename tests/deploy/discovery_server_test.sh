@@ -73,7 +73,7 @@ done
 for s in simulator controller planner dispatcher; do
   wait_until 20 "crane-$s to be up" test -f "$work/$s.health"
   # A profile named by dds.profile_file is taken as it is: check it gave loopback-only transports.
-  grep -qE "profile $work/discovery-server-profile.xml, SHM \+ UDPv4\[127\.0\.0\.1\](,|\$)" "$work/$s.log" ||
+  grep -qE "profile $work/discovery-server-profile.xml, UDPv4\[127\.0\.0\.1\](,|\$)" "$work/$s.log" ||
     fail "crane-$s not on the discovery-server profile's loopback transports: $(head -n1 "$work/$s.log")"
 done
 log "services up as discovery-server clients; submitting the paper's experiment"

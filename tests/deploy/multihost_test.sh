@@ -27,11 +27,13 @@ src="$(cd "${2:-$(dirname "${BASH_SOURCE[0]}")/../..}" && pwd)"
 policy="${3:-finish}"
 export CRANE_DOMAIN_ID="${CRANE_DOMAIN_ID:-63}" SKIP_DEFAULT_XML_FILE=1
 t0=$(date +%s.%N)
-elapsed() { echo "$(date +%s.%N) - ${1:-$t0}" | bc -l; }
+elapsed() { awk -v now="$(date +%s.%N)" -v t="${1:-$t0}" 'BEGIN { printf "%.3f", now - t }'; }
+# True when the awk expression over a and b holds (numbers as Fast DDS and jq print them).
+holds() { awk -v a="$1" -v b="$2" "BEGIN { exit !($3) }"; }
 log() { printf '[multihost-test %6.2fs] %s\n' "$(elapsed)" "$*" >&3; }
 fail() { log "FAIL: $*"; exit 1; }
 case "$policy" in finish | stop) ;; *) fail "POLICY must be finish or stop, got '$policy'" ;; esac
-for tool in ip iptables jq bc; do command -v "$tool" >/dev/null || fail "$tool missing (deploy/install-deps.sh)"; done
+for tool in ip iptables jq awk; do command -v "$tool" >/dev/null || fail "$tool missing (deploy/install-deps.sh)"; done
 [ "$(id -u)" -eq 0 ] || fail "needs root (network namespaces)"
 
 id=$(($$ % 100000))
@@ -110,10 +112,10 @@ component_timeout=${component_timeout:-1.0}  # dispatcher.component_timeout_s, d
 wait_until() {
   local timeout_s=$1 what=$2
   shift 2
-  local deadline
-  deadline=$(echo "$(date +%s.%N) + $timeout_s" | bc -l)
+  local start
+  start=$(date +%s.%N)
   until "$@" >/dev/null 2>&1; do
-    [ "$(echo "$(date +%s.%N) < $deadline" | bc -l)" = 1 ] || fail "timed out after ${timeout_s}s waiting for $what"
+    holds "$(elapsed "$start")" "$timeout_s" 'a < b' || fail "timed out after ${timeout_s}s waiting for $what"
     sleep 0.05
   done
 }
@@ -154,9 +156,9 @@ check_outcome() {  # FILE: the job succeeded within the loopback test's bounds
     and .outcome.max_swing_rad <= 1.1 * .plan.peak_swing_rad' "$1" >/dev/null ||
     fail "outcome of $(basename "$1") out of bounds: $(cat "$1")"
 }
-submit() {  # JOB TARGET: submit and wait; the final status JSON goes to $work/JOB.json
+submit() {  # JOB TARGET [VMAX]: submit and wait; the final status JSON goes to $work/JOB.json
   cranectl submit --config "$work/mes/plant.yaml" --job "$1" --to "$2" --cable-travel 0.4 --cable-end 0.4 \
-    --vmax 0.3 --alpha 5 --wait --timeout 90 >"$work/$1.json" 2>"$work/mes/$1.log"
+    --vmax "${3:-0.3}" --alpha 5 --wait --timeout 90 >"$work/$1.json" 2>"$work/mes/$1.log"
 }
 
 # ------------------------------------------------------------------ 1. the paper's experiment
@@ -165,9 +167,11 @@ check_outcome "$work/mh-experiment.json"
 log "1. experiment across hosts: $(jq -c '{error_mm: .outcome.final_position_error_mm, residual_deg: .outcome.residual_swing_deg, max_rad: .outcome.max_swing_rad, planned_rad: .plan.peak_swing_rad}' "$work/mh-experiment.json")"
 
 # --------------------------------------------------------------- 2. link cut in the middle
-submit mh-cut 0.0 &
+# At 0.1 m/s: a cruise of about 5 s, longer than the controller's supervision timeout, so that
+# the policy acts while the trolley cruises.
+submit mh-cut 0.0 0.1 &
 cut_job=$!
-moving_back() { latest | awk '{exit !($2 < 0.45)}'; }  # a quarter of the way from 0.6 to 0.0
+moving_back() { latest | awk '{exit !($2 < 0.5)}'; }  # cruising from 0.6 towards 0.0
 wait_until 30 "the second move to be under way" moving_back
 cut() { in_ns crane iptables "$1" INPUT -s "${ip[control]}" -j DROP && in_ns crane iptables "$1" OUTPUT -d "${ip[control]}" -j DROP; }
 cut -I
@@ -178,7 +182,7 @@ reported() { grep -q "job 'mh-cut': link_lost" "$work/control/dispatcher.log"; }
 wait_until 5 "the dispatcher to report the lost link" reported
 detect=$(elapsed "$t_cut")
 log "   dispatcher reported link_lost after ${detect} s (bound ${component_timeout} s)"
-[ "$(echo "$detect <= $component_timeout" | bc -l)" = 1 ] || fail "lost link reported after $detect s > $component_timeout s"
+holds "$detect" "$component_timeout" 'a <= b' || fail "lost link reported after $detect s > $component_timeout s"
 grep -q "supervision lost" "$work/crane/controller.log" ||
   wait_until 5 "the controller to notice the loss of supervision" grep -q "supervision lost" "$work/crane/controller.log"
 log "   controller: $(grep -m1 "supervision lost" "$work/crane/controller.log" | sed 's/^crane-controller: //')"
@@ -189,8 +193,10 @@ at_rest() {
     END { exit !(n >= 100 && !moving) }'
 }
 wait_until 20 "the crane to come to rest without supervision" at_rest
+moved() { grep -qE "job 'mh-cut': move (completed|stopped)" "$work/crane/controller.log"; }
+wait_until 10 "the controller to end the move" moved
 read -r _ x_rest _ _ < <(latest)
-log "   crane at rest at x = $x_rest m (policy $policy), link still cut"
+log "   crane at rest at x = $x_rest m, $(grep -m1 -oE "job 'mh-cut': move .*" "$work/crane/controller.log"); link still cut"
 cut -D
 log "   link restored after $(elapsed "$t_cut") s"
 
@@ -198,15 +204,17 @@ wait "$cut_job" || true
 jq -e . "$work/mh-cut.json" >/dev/null || fail "no final status for mh-cut: $(cat "$work/mes/mh-cut.log")"
 log "   final: $(jq -c '{state, reason_code, reason_text, final_m: .outcome.final_position_m}' "$work/mh-cut.json")"
 final_m=$(jq -r '.outcome.final_position_m' "$work/mh-cut.json")
-[ "$(echo "($final_m - $x_rest)^2 < 0.001^2" | bc -l)" = 1 ] ||
+holds "$final_m" "$x_rest" '(a - b) ^ 2 < 0.001 ^ 2' ||
   fail "the job's final position $final_m m is not where the crane came to rest ($x_rest m)"
 grep -q "link_lost" "$work/mes/mh-cut.log" || fail "the MES was not told about the lost link: $(cat "$work/mes/mh-cut.log")"
 if [ "$policy" = finish ]; then
   check_outcome "$work/mh-cut.json"
+  jq -e '.reason_text | test("contact .* was lost")' "$work/mh-cut.json" >/dev/null ||
+    fail "the final status does not say that contact was lost: $(jq -r .reason_text "$work/mh-cut.json")"
 else
   jq -e '.state == "failed" and .reason_code == "supervision_lost"' "$work/mh-cut.json" >/dev/null ||
     fail "policy stop: expected failed supervision_lost, got $(jq -c '{state, reason_code}' "$work/mh-cut.json")"
-  [ "$(echo "$x_rest > 0.01" | bc -l)" = 1 ] || fail "policy stop: the crane went all the way to the target"
+  holds "$x_rest" 0.01 'a > b' || fail "policy stop: the crane went all the way to the target"
 fi
 
 # --------------------------------------------------------------------------- 3. the next job

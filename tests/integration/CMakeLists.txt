@@ -63,13 +63,9 @@ set(CRANE_RELIABILITY_CASES
   DispatcherRestartTest.CorruptJournalTailIsSkipped
   ReliabilityTest.SigtermDuringMoveStopsTrolleyAndCleansUp
   ReliabilityTest.ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane
-  ReliabilityTest.BurstOf500JobsFromFiveSubmitters)
-# Not registered (flaky): ReliabilityTest.PlannerKilledWhilePlanningFailsJobQueuedJobWaits (1 run
-# in 6) and ReliabilityTest.ControllerKilledDuringJobFailsJobQueuedJobWaits (1 in ~8). Detection
-# works (planner_lost / controller_lost in 0.5 s), but the restarted process is sometimes never
-# seen again by the dispatcher (no status or plan request gets through; suspected: the stale
-# Fast DDS shared-memory port the killed process left behind). Run by hand:
-# crane_reliability_tests --gtest_filter='ReliabilityTest.*Killed*' with CRANE_DOMAIN_ID=89.
+  ReliabilityTest.BurstOf500JobsFromFiveSubmitters
+  ReliabilityTest.PlannerKilledWhilePlanningFailsJobQueuedJobWaits
+  ReliabilityTest.ControllerKilledDuringJobFailsJobQueuedJobWaits)
 set(domain 80)
 foreach(case IN LISTS CRANE_RELIABILITY_CASES)
   add_test(NAME reliability.${case} COMMAND crane_reliability_tests --gtest_filter=${case})

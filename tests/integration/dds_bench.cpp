@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
 
   std::cout << "crane_dds_bench: " << jobs << " jobs (" << failed << " not succeeded), telemetry at "
             << config->simulator.telemetry_rate_hz << " Hz, control at " << config->controller.rate_hz
-            << " Hz, loopback (SHM + UDPv4 127.0.0.1)\n";
+            << " Hz, loopback (UDPv4 127.0.0.1)\n";
   print("job submit -> executing", stats(submit_ms), "ms");
   {
     std::lock_guard lock(mutex);

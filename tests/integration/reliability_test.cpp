@@ -522,7 +522,6 @@ TEST_F(ReliabilityTest, SigtermDuringMoveStopsTrolleyAndCleansUp) {
   // per-port ones are shared by every participant of the domain and reused: not checked).
   mes_.reset();
   for (const auto& [key, files] : shm) {
-    EXPECT_FALSE(files.empty()) << key << " used no shared memory?";
     for (const auto& f : files) {
       if (f.find("fastrtps_port") != std::string::npos) continue;
       EXPECT_FALSE(fs::exists(f)) << key << " left " << f << " behind";

@@ -352,7 +352,7 @@ TEST(ServiceStartup, BadConfigStopsWithFileLineKeyReason) {
 }
 
 // The default DDS settings keep a participant on loopback: no built-in transports, UDPv4
-// white-listed to 127.0.0.1, shared memory, unicast initial peer 127.0.0.1.
+// white-listed to 127.0.0.1, no shared memory, unicast initial peer 127.0.0.1.
 TEST(LoopbackDefault, ParticipantUsesOnlyLoopbackTransports) {
   for (const bool from_file : {false, true}) {
     config::PlantConfig config = config::default_config();
@@ -373,7 +373,7 @@ TEST(LoopbackDefault, ParticipantUsesOnlyLoopbackTransports) {
       if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) shm = true;
     }
     EXPECT_TRUE(udp_loopback_only) << (from_file ? "profile file" : "built-in profile");
-    EXPECT_TRUE(shm);
+    EXPECT_FALSE(shm) << "no SHM: a killed service's stale ports cut off its restart (loopback-profile.xml)";
     const auto& peers = qos.wire_protocol().builtin.initialPeersList;
     ASSERT_FALSE(peers.empty());
     for (const auto& locator : peers) {

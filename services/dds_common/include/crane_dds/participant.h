@@ -11,6 +11,7 @@
 // boundary). A Reader hands every valid sample to its callback, on a Fast DDS thread. Entities
 // must be destroyed before their participant (declare the participant first).
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -30,6 +31,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "crane/config/plant_config.h"
 #include "crane/util/expected.h"
@@ -142,10 +144,31 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   }
   int matched() const { return matched_.count(); }
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
+  /// True when a reader of the participant (process) that `remote` belongs to is matched;
+  /// `remote` is the handle of any of its entities, e.g. the writer of a sample it sent.
+  /// matched() alone is not enough after a peer was killed: its readers stay matched until its
+  /// participant lease ends, so a restarted peer's status can arrive while only the dead
+  /// process's reader is matched, and a volatile sample written then reaches nobody.
+  bool matched_with_participant_of(const eprosima::fastrtps::rtps::InstanceHandle_t& remote) const {
+    const auto prefix = eprosima::fastrtps::rtps::iHandle2GUID(remote).guidPrefix;
+    std::lock_guard lock(readers_mutex_);
+    for (const auto& reader : readers_) {
+      if (eprosima::fastrtps::rtps::iHandle2GUID(reader).guidPrefix == prefix) return true;
+    }
+    return false;
+  }
   eprosima::fastdds::dds::DataWriter* raw() const { return writer_; }
 
   void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
                               const eprosima::fastdds::dds::PublicationMatchedStatus& info) override {
+    {
+      std::lock_guard lock(readers_mutex_);
+      if (info.current_count_change > 0) {
+        readers_.push_back(info.last_subscription_handle);
+      } else if (info.current_count_change < 0) {
+        readers_.erase(std::remove(readers_.begin(), readers_.end(), info.last_subscription_handle), readers_.end());
+      }
+    }
     matched_.update(info.current_count);
   }
 
@@ -153,6 +176,8 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   Participant& participant_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   MatchCounter matched_;
+  mutable std::mutex readers_mutex_;
+  std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> readers_;  // matched readers
 };
 
 template <typename PubSubType>

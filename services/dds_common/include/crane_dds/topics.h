@@ -37,6 +37,9 @@ inline constexpr TopicSpec kExecuteTopic{"crane/execute", true, false, 4, 4, tru
 inline constexpr TopicSpec kControllerStatusTopic{"crane/controller_status", true, false, 32, 64, false};
 /// planner -> dispatcher: heartbeat (5 Hz). Best-effort, volatile, newest only.
 inline constexpr TopicSpec kPlannerStatusTopic{"crane/planner_status", false, false, 1, 4, false};
+/// dispatcher -> controllers (and any MES): heartbeat, 10 Hz. Best-effort, volatile, newest only;
+/// its age is the controllers' supervision (controller.supervision_timeout_s).
+inline constexpr TopicSpec kDispatcherStatusTopic{"crane/dispatcher_status", false, false, 1, 4, false};
 /// simulator (crane) -> everyone. Best-effort, volatile, writer keeps only the newest: a slow
 /// subscriber never slows the simulator or the control loop. Readers buffer a few samples.
 inline constexpr TopicSpec kTelemetryTopic{"crane/telemetry", false, false, 1, 64, false};
