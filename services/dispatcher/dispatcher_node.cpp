@@ -866,23 +866,21 @@ void DispatcherNode::journal_write(const std::string& record) {
     // Without the journal a restart could lose this job: say so loudly, keep serving.
     std::cerr << "crane-dispatcher: journal: " << error->code << ": " << error->message << "\n";
   }
+  if (++appended_since_compaction_ >= kCompactEvery) compact_journal();
 }
 
-void DispatcherNode::journal_accept(const Job& job) {
-  if (!journal_) return;
+std::string DispatcherNode::accept_record(const Job& job) const {
   nlohmann::json j = {{"e", "accept"}, {"request", request_json(job.request)},
                       {"submitted_ns", job.status.submitted_ns()}};
-  journal_write(j.dump());
+  return j.dump();
 }
 
-void DispatcherNode::journal_start(const Job& job) {
-  if (!journal_) return;
+std::string DispatcherNode::start_record(const Job& job) const {
   nlohmann::json j = {{"e", "start"}, {"job_id", job.request.job_id()}, {"started_ns", job.status.started_ns()}};
-  journal_write(j.dump());
+  return j.dump();
 }
 
-void DispatcherNode::journal_final(const Job& job) {
-  if (!journal_) return;
+std::string DispatcherNode::final_record(const Job& job) const {
   const auto& st = job.status;
   const auto& o = st.outcome();
   const auto& p = st.plan();
@@ -903,7 +901,47 @@ void DispatcherNode::journal_final(const Job& job) {
     j["outcome"] = {o.final_position_m(), o.final_position_error_m(), o.max_swing_rad(),
                     o.residual_swing_rad(), o.max_speed_mps(), o.telemetry_samples(), o.telemetry_gap_max_s()};
   }
-  journal_write(j.dump());
+  return j.dump();
+}
+
+void DispatcherNode::journal_accept(const Job& job) {
+  if (journal_) journal_write(accept_record(job));
+}
+
+void DispatcherNode::journal_start(const Job& job) {
+  if (journal_) journal_write(start_record(job));
+}
+
+void DispatcherNode::journal_final(const Job& job) {
+  if (journal_) journal_write(final_record(job));
+}
+
+void DispatcherNode::compact_journal() {
+  appended_since_compaction_ = 0;
+  if (!journal_) return;
+  // Journal order is arrival order (a replay rebuilds the queues' tie-break from it).
+  std::vector<const Job*> by_order;
+  by_order.reserve(jobs_.size());
+  for (const auto& [id, job] : jobs_) by_order.push_back(&job);
+  std::sort(by_order.begin(), by_order.end(), [](const Job* a, const Job* b) { return a->order < b->order; });
+  std::vector<std::string> records;
+  records.reserve(by_order.size() + 1);
+  for (const Job* job : by_order) {
+    if (dds::is_final(job->status.state())) {
+      records.push_back(final_record(*job));
+    } else {
+      records.push_back(accept_record(*job));
+      if (job->execute_sent) records.push_back(start_record(*job));
+    }
+  }
+  const std::uint64_t before = journal_->size_bytes();
+  if (auto error = journal_->rewrite(records)) {
+    std::cerr << "crane-dispatcher: journal: compaction failed, kept appending to the old file: " << error->code
+              << ": " << error->message << "\n";
+    return;
+  }
+  std::cerr << "crane-dispatcher: journal compacted: " << before << " -> " << journal_->size_bytes() << " bytes, "
+            << records.size() << " records for " << jobs_.size() << " jobs\n";
 }
 
 void DispatcherNode::replay_journal() {
@@ -1019,6 +1057,7 @@ void DispatcherNode::replay_journal() {
             << " records, " << order.size() << " jobs (" << finals << " final, " << requeued << " queued again, "
             << aborted << " failed dispatcher_restarted)" << (bad ? ", " + std::to_string(bad) + " unreadable" : "")
             << (replay.warnings.empty() ? "" : ", damaged tail skipped") << "\n";
+  if (!replay.records.empty()) compact_journal();
 }
 
 }  // namespace crane::services

@@ -138,6 +138,16 @@ class DispatcherNode : public dds::Node {
   void journal_start(const Job& job);
   void journal_final(const Job& job);
   void journal_write(const std::string& record);
+  std::string accept_record(const Job& job) const;
+  std::string start_record(const Job& job) const;
+  std::string final_record(const Job& job) const;
+  /// Rewrites the journal with only what a replay needs: per job its final record, or its
+  /// accept (and start) record while it is not final. At start-up and every kCompactEvery
+  /// appended records, so that the file and the replay time stay proportional to the jobs
+  /// known, not to the dispatcher's age.
+  void compact_journal();
+  static constexpr std::size_t kCompactEvery = 20000;
+  std::size_t appended_since_compaction_ = 0;
   void schedule_tick();
   void tick();
 

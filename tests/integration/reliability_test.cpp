@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "crane/journal/journal.h"
 #include "crane_dds/convert.h"
 #include "crane_dds/participant.h"
 #include "system_fixture.h"
@@ -443,6 +444,14 @@ class DispatcherRestartTest : public ReliabilityTest {
       EXPECT_NE(read_file(service("dispatcher").log_file()).find(expect_log), std::string::npos)
           << "no '" << expect_log << "' in the restarted dispatcher's log";
     }
+    // The restarted dispatcher compacted its journal to one record per job it knew (done,
+    // rejected, a final; b, c accepted), then appended what happened since: b and c started and
+    // finished, d (and, after a torn tail, c) accepted, started and finished. It replays cleanly.
+    EXPECT_NE(read_file(service("dispatcher").log_file()).find("journal compacted"), std::string::npos);
+    const auto replayed = journal::replay(journal);
+    ASSERT_TRUE(replayed.ok());
+    EXPECT_TRUE(replayed.value().warnings.empty());
+    EXPECT_LE(replayed.value().records.size(), 12u);
   }
 };
 
