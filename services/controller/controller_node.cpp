@@ -1,5 +1,6 @@
 #include "controller_node.h"
 
+#include <algorithm>
 #include <asio/post.hpp>
 #include <cmath>
 #include <iostream>
@@ -272,6 +273,7 @@ void ControllerNode::tick() {
     holding_ = true;
     hold_x_m_ = t->trolley_position_m();
     hold_cable_m_ = t->cable_length_m();
+    reset_hold_reference();
   }
   if (deferred_ && holding_) {
     const crane_dds::Plan p = std::move(*deferred_);
@@ -327,6 +329,9 @@ void ControllerNode::tick() {
       }
       break;
     }
+    case crane_dds::CONTROLLER_IDLE:
+      if (fresh && holding_) ref = hold_reference(*t, clock);
+      break;
     default:
       break;
   }
@@ -396,9 +401,39 @@ void ControllerNode::check_supervision(double now, bool on_time) {
   publish_status(now);
 }
 
+void ControllerNode::reset_hold_reference() {
+  hold_ref_x_m_ = hold_x_m_;
+  hold_ref_v_mps_ = 0.0;
+  hold_ref_clock_s_ = -1.0;
+}
+
+plan::TrajectorySample ControllerNode::hold_reference(const crane_dds::Telemetry& t, double clock) {
+  const double dt = hold_ref_clock_s_ < 0.0 ? 0.0 : std::clamp(clock - hold_ref_clock_s_, 0.0, 0.01);
+  hold_ref_clock_s_ = clock;
+  const double cable_m = std::max(t.cable_length_m(), 0.05);
+  const double c = 2.0 * kHoldDampingRatio * std::sqrt(config_.simulator.crane.gravity_mps2 * cable_m);
+  const double w = kHoldReturnRadps;
+  const double a = std::clamp(c * t.swing_rate_radps() - w * w * (hold_ref_x_m_ - hold_x_m_) - 2.0 * w * hold_ref_v_mps_,
+                              -kHoldAccelMaxMps2, kHoldAccelMaxMps2);
+  hold_ref_v_mps_ += a * dt;
+  hold_ref_x_m_ += hold_ref_v_mps_ * dt;
+  const plan::CraneLimits& limits = config_.crane.limits;
+  if (hold_ref_x_m_ < limits.rail_min_m || hold_ref_x_m_ > limits.rail_max_m) {
+    hold_ref_x_m_ = std::clamp(hold_ref_x_m_, limits.rail_min_m, limits.rail_max_m);
+    hold_ref_v_mps_ = 0.0;  // at the end of the rail: damp from the other side only
+  }
+  plan::TrajectorySample ref;
+  ref.x_m = hold_ref_x_m_;
+  ref.xd_mps = hold_ref_v_mps_;
+  ref.xdd_mps2 = a;
+  ref.cable_m = hold_cable_m_;
+  return ref;
+}
+
 void ControllerNode::set_state(crane_dds::ControllerState state, double now) {
   state_ = state;
   if (state == crane_dds::CONTROLLER_IDLE) {
+    reset_hold_reference();
     last_status_s_ = now;  // the DONE/STOPPED sample just sent stands for this tick
     return;
   }

@@ -56,6 +56,17 @@ class ControllerNode : public dds::Node {
   static constexpr double kStopDecelMps2 = 0.5;
   /// Time held after a stop ramp before the stop is reported complete [s].
   static constexpr double kStopHoldS = 0.5;
+  /// Idle hold with sway damping: the reference trolley acceleration is
+  /// c·θ̇ − ω²·(x_ref − x_hold) − 2ω·ẋ_ref, with c = 2ζ·√(g·L). From L·θ̈ + ẍ + g·θ = 0 (small
+  /// swing, fixed cable) that is θ̈ + (c/L)·θ̇ + (g/L)·θ = 0: a swing left by an emergency stop,
+  /// a brake or a fault dies out with damping ratio ζ, while the reference drifts back to the
+  /// hold point at the much slower ω, within the rail. Without it nothing but the air would damp
+  /// a payload swinging under a trolley held still, and the next job would wait for a crane that
+  /// never comes to rest.
+  static constexpr double kHoldDampingRatio = 0.5;
+  static constexpr double kHoldReturnRadps = 0.7;
+  /// Largest reference acceleration of the idle hold [m/s²].
+  static constexpr double kHoldAccelMaxMps2 = 0.5;
 
  private:
   struct Move {
@@ -125,7 +136,11 @@ class ControllerNode : public dds::Node {
   double crane_clock(double now);
   double crane_now_s_ = 0.0;
   double last_sample_time_s_ = 0.0;  // guarded by telemetry_mutex_
+  /// The idle hold's reference for this tick (sway damping, see kHoldDampingRatio).
+  plan::TrajectorySample hold_reference(const crane_dds::Telemetry& t, double clock);
+  void reset_hold_reference();
   bool holding_ = false;                 // hold point known (first telemetry seen)
+  double hold_ref_x_m_ = 0.0, hold_ref_v_mps_ = 0.0, hold_ref_clock_s_ = -1.0;  // idle hold reference
   double hold_x_m_ = 0.0, hold_cable_m_ = 0.0;
   double move_time_s_ = 0.0, tracking_error_m_ = 0.0, max_tracking_error_m_ = 0.0;
   double last_status_s_ = 0.0;

@@ -248,6 +248,16 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
   EXPECT_EQ(urgent_status->queue_position(), 1) << "the higher priority runs next";
   EXPECT_TRUE(eventually([&] { return mes_->status("waiting")->queue_position() == 2; }, 5.0));
 
+  // At full speed (the cruise), so that the abrupt stop leaves the payload swinging.
+  ASSERT_TRUE(mes_->wait_status(
+      "running", [](const JobStatus& s) { return s.state() == crane_dds::JOB_EXECUTING && s.progress() > 0.45; },
+      20.0));
+  std::mutex m;
+  double swing_rad = 0.0;  // largest swing after the stop
+  mes_->on_telemetry([&](const crane_dds::Telemetry& t) {
+    std::lock_guard lock(m);
+    swing_rad = std::max(swing_rad, std::abs(t.swing_rad()));
+  });
   ASSERT_TRUE(mes_->emergency_stop(config_.crane.id, "integration-test"));
   for (const char* id : {"running", "waiting", "urgent"}) {
     const auto s = mes_->wait_final(id, 20.0);
@@ -261,6 +271,18 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
         return t && std::abs(t->trolley_speed_mps()) < 0.005;
       },
       5.0));
+  // The abrupt stop left the payload swinging; the idle hold damps it, so the crane comes to
+  // rest by itself and the next job runs (the dispatcher waits for rest before it plans).
+  {
+    std::lock_guard lock(m);
+    std::cerr << "[ MEASURE  ] max_swing_after_emergency_stop_rad = " << swing_rad << "\n";
+    EXPECT_GT(swing_rad, config_.dispatcher.rest_swing_rad) << "the stop left no swing to damp";
+  }
+  ASSERT_TRUE(mes_->submit(job("after-stop", 0.3)));
+  const auto after = mes_->wait_final("after-stop", 30.0);
+  ASSERT_TRUE(after.has_value());
+  EXPECT_EQ(after->state(), crane_dds::JOB_SUCCEEDED) << after->reason_code() << ": " << after->reason_text();
+  mes_->on_telemetry({});
 }
 
 // `cranectl submit --wait` returns 0 on success with the final status as JSON, and an MES that
