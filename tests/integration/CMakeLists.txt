@@ -19,15 +19,19 @@ set(CRANE_IT_CASES
   InfeasiblePlanTest.InfeasibleJobIsRejectedWithThePlannersReason
   ServiceStartup.BadConfigStopsWithFileLineKeyReason
   LoopbackDefault.ParticipantUsesOnlyLoopbackTransports)
-set(domain 70)
-foreach(case IN LISTS CRANE_IT_CASES)
-  add_test(NAME integration.${case} COMMAND crane_integration_tests --gtest_filter=${case})
-  set_tests_properties(integration.${case} PROPERTIES
-    ENVIRONMENT "CRANE_DOMAIN_ID=${domain};SKIP_DEFAULT_XML_FILE=1"
-    TIMEOUT 90
-    LABELS "integration;dds")
-  math(EXPR domain "${domain} + 1")
-endforeach()
+# crane_add_dds_cases(PREFIX EXE FIRST_DOMAIN TIMEOUT LABELS CASE...): one CTest test per gtest
+# case, PREFIX.CASE, on domains FIRST_DOMAIN, FIRST_DOMAIN + 1, ...
+function(crane_add_dds_cases prefix exe domain timeout labels)
+  foreach(case IN LISTS ARGN)
+    add_test(NAME ${prefix}.${case} COMMAND ${exe} --gtest_filter=${case})
+    set_tests_properties(${prefix}.${case} PROPERTIES
+      ENVIRONMENT "CRANE_DOMAIN_ID=${domain};SKIP_DEFAULT_XML_FILE=1"
+      TIMEOUT ${timeout}
+      LABELS "${labels}")
+    math(EXPR domain "${domain} + 1")
+  endforeach()
+endfunction()
+crane_add_dds_cases(integration crane_integration_tests 70 90 "integration;dds" ${CRANE_IT_CASES})
 
 # Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
 add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)
@@ -66,12 +70,5 @@ set(CRANE_RELIABILITY_CASES
   ReliabilityTest.BurstOf500JobsFromFiveSubmitters
   ReliabilityTest.PlannerKilledWhilePlanningFailsJobQueuedJobWaits
   ReliabilityTest.ControllerKilledDuringJobFailsJobQueuedJobWaits)
-set(domain 80)
-foreach(case IN LISTS CRANE_RELIABILITY_CASES)
-  add_test(NAME reliability.${case} COMMAND crane_reliability_tests --gtest_filter=${case})
-  set_tests_properties(reliability.${case} PROPERTIES
-    ENVIRONMENT "CRANE_DOMAIN_ID=${domain};SKIP_DEFAULT_XML_FILE=1"
-    TIMEOUT 180
-    LABELS "integration;dds;reliability")
-  math(EXPR domain "${domain} + 1")
-endforeach()
+crane_add_dds_cases(reliability crane_reliability_tests 80 180 "integration;dds;reliability"
+  ${CRANE_RELIABILITY_CASES})
