@@ -5,7 +5,6 @@
 #include <cmath>
 #include <iostream>
 #include <sstream>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -100,11 +99,7 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
   // simulator, say) keeps asserting a lost writer's liveliness at a reader (Fast DDS #4373).
   heartbeat_ = std::make_unique<dds::Writer<crane_dds::DispatcherStatusPubSubType>>(
       *participant_, dds::kDispatcherStatusTopic, dds::EndpointTiming{config_.controller.supervision_timeout_s, 0.0});
-  {
-    char host[256] = {};
-    gethostname(host, sizeof host - 1);
-    beat_.dispatcher_id(std::string(host) + "-" + std::to_string(getpid()));
-  }
+  beat_.dispatcher_id(dds::process_id());
   stop_writer_ =
       std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(*participant_, dds::kStopCommandTopic);
   requests_ = std::make_unique<dds::Reader<crane_dds::JobRequestPubSubType>>(
@@ -181,25 +176,14 @@ void DispatcherNode::on_request(const crane_dds::JobRequest& request) {
   if (auto error = validate(request, stored)) {
     std::cerr << "crane-dispatcher: job '" << request.job_id() << "' rejected: " << error->code << ": "
               << error->message << "\n";
-    stored.status.state(crane_dds::JOB_REJECTED);
-    stored.status.reason_code(error->code);
-    stored.status.reason_text(error->message);
-    stored.status.finished_ns(dds::wall_ns());
-    journal_final(stored);
-    publish(stored);
-    retain_final(stored);
+    record_final(stored, crane_dds::JOB_REJECTED, error->code, error->message);
     return;
   }
   Lane& lane = *lane_of(request.crane_id());
   if (static_cast<int>(lane.queue.size()) >= config_.dispatcher.queue_limit) {
-    stored.status.state(crane_dds::JOB_REJECTED);
-    stored.status.reason_code("queue_full");
-    stored.status.reason_text("crane '" + lane.crane_id + "' has " + std::to_string(lane.queue.size()) +
-                              " jobs queued (dispatcher.queue_limit)");
-    stored.status.finished_ns(dds::wall_ns());
-    journal_final(stored);
-    publish(stored);
-    retain_final(stored);
+    record_final(stored, crane_dds::JOB_REJECTED, "queue_full",
+                 "crane '" + lane.crane_id + "' has " + std::to_string(lane.queue.size()) +
+                     " jobs queued (dispatcher.queue_limit)");
     return;
   }
   stored.status.state(crane_dds::JOB_QUEUED);
@@ -579,14 +563,20 @@ void DispatcherNode::advance_executing(Lane& lane, Job& job) {
   }
 }
 
-void DispatcherNode::finish(Lane& lane, Job& job, JobState state, const std::string& code,
-                            const std::string& text) {
+void DispatcherNode::record_final(Job& job, JobState state, const std::string& code, const std::string& text) {
   job.status.state(state);
   job.status.reason_code(code);
   job.status.reason_text(text);
   job.status.finished_ns(dds::wall_ns());
   if (state == crane_dds::JOB_SUCCEEDED) job.status.progress(1.0);
   journal_final(job);
+  publish(job);
+  retain_final(job);
+}
+
+void DispatcherNode::finish(Lane& lane, Job& job, JobState state, const std::string& code,
+                            const std::string& text) {
+  record_final(job, state, code, text);
   const auto& o = job.status.outcome();
   std::cerr << "crane-dispatcher: job '" << job.request.job_id() << "' " << dds::to_string(state)
             << (code.empty() ? "" : ": " + code + ": " + text);
@@ -596,8 +586,6 @@ void DispatcherNode::finish(Lane& lane, Job& job, JobState state, const std::str
               << o.telemetry_samples() << " samples)";
   }
   std::cerr << "\n";
-  publish(job);
-  retain_final(job);
   if (lane.active == job.request.job_id()) {
     lane.active.clear();
     pump(lane);

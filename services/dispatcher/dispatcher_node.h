@@ -157,6 +157,9 @@ class DispatcherNode : public dds::Node {
   void advance_planning(Lane& lane, Job& job);
   void advance_executing(Lane& lane, Job& job);
   void start_execution(Lane& lane, Job& job);
+  /// Gives `job` its final state: status fields, journal, publication, retention.
+  void record_final(Job& job, crane_dds::JobState state, const std::string& code, const std::string& text);
+  /// record_final() for the lane's job, logged, and the lane moves on to its next job.
   void finish(Lane& lane, Job& job, crane_dds::JobState state, const std::string& code,
               const std::string& text);
   void fill_outcome(Lane& lane, Job& job);

@@ -30,9 +30,7 @@ PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config
       [this](const crane_dds::PlanRequest& r) { asio::post(io_, [this, r] { on_request(r); }); });
   heartbeat_ = std::make_unique<dds::Writer<crane_dds::PlannerStatusPubSubType>>(*participant_,
                                                                                  dds::kPlannerStatusTopic);
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  const std::string id = std::string(host) + "-" + std::to_string(getpid());
+  const std::string id = dds::process_id();
   heartbeat_thread_ = std::thread([this, id] {
     crane_dds::PlannerStatus beat;
     beat.planner_id(id);

@@ -32,10 +32,7 @@ std::string default_submitter(const std::string& given) {
 }
 
 std::string generate_job_id() {
-  char host[64] = "host";
-  gethostname(host, sizeof host - 1);
-  return "job-" + std::string(host) + "-" + std::to_string(getpid()) + "-" +
-         std::to_string(dds::wall_ns() / 1000000);
+  return "job-" + dds::process_id() + "-" + std::to_string(dds::wall_ns() / 1000000);
 }
 
 /// Config + client + dispatcher found, or an exit code.

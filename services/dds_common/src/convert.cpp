@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <unistd.h>
 #include <cmath>
 
 namespace crane::dds {
@@ -14,6 +15,12 @@ std::int64_t wall_ns() {
 
 double mono_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string process_id() {
+  char host[256] = {};
+  gethostname(host, sizeof host - 1);
+  return std::string(host) + "-" + std::to_string(getpid());
 }
 
 crane_dds::RampParameters to_idl(const plan::RampShape& s) {

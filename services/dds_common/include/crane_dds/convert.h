@@ -15,6 +15,8 @@ namespace crane::dds {
 std::int64_t wall_ns();
 /// Monotonic time in seconds (for rates and timeouts inside one process).
 double mono_s();
+/// This process as "<host>-<pid>": the key of a component's heartbeat (planner, dispatcher).
+std::string process_id();
 
 crane_dds::RampParameters to_idl(const plan::RampShape& shape);
 plan::RampShape from_idl(const crane_dds::RampParameters& ramp);
