@@ -17,17 +17,14 @@
 # localhost/bookworm-base), CRANE_DEBIAN_MIRROR (default: from the apt sources),
 # CRANE_TEST_KEEP=1 keeps the work folder (logs).
 set -euo pipefail
-exec 3>&2  # log and fail write here, also from inside redirected wait conditions
+CRANE_TEST_NAME=container-test CRANE_WAIT_POLL_S=0.5
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 
 cranectl="$(realpath "${1:?usage: container_test.sh CRANECTL [SOURCE_DIR]}")"
 src="$(cd "${2:-$(dirname "${BASH_SOURCE[0]}")/../..}" && pwd)"
 domain="${CRANE_DOMAIN_ID:-61}"
 image="${CRANE_TEST_IMAGE:-localhost/crane-automation:ctest}"
 base_image="${CRANE_BASE_IMAGE:-localhost/bookworm-base}"
-t0=$SECONDS
-
-log() { printf '[container-test %4ds] %s\n' "$((SECONDS - t0))" "$*" >&3; }
-fail() { log "FAIL: $*"; exit 1; }
 
 # ---- prerequisites: fail clearly ----
 missing=()
@@ -90,17 +87,6 @@ teardown() {
 }
 trap teardown EXIT
 trap 'exit 130' INT TERM
-
-# Polls `$@` every 0.5 s until it succeeds or `timeout_s` passes.
-wait_until() {
-  local timeout_s=$1 what=$2
-  shift 2
-  local deadline=$((SECONDS + timeout_s))
-  until "$@" >/dev/null 2>&1; do
-    [ "$SECONDS" -lt "$deadline" ] || fail "timed out after ${timeout_s}s waiting for $what"
-    sleep 0.5
-  done
-}
 
 # ---- 1. base image (debootstrap, once per machine) ----
 if podman image exists "$base_image"; then

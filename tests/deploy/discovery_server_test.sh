@@ -10,14 +10,12 @@
 # Environment: CRANE_DOMAIN_ID (default 62), CRANE_DS_PORT (server port, default 11811),
 # CRANE_TEST_KEEP=1 keeps the work folder (logs).
 set -euo pipefail
-exec 3>&2  # log and fail write here, also from inside redirected wait conditions
+CRANE_TEST_NAME=discovery-server-test
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 build="$(cd "${1:?usage: discovery_server_test.sh BUILD_DIR [SOURCE_DIR]}" && pwd)"
 src="$(cd "${2:-$(dirname "${BASH_SOURCE[0]}")/../..}" && pwd)"
 export CRANE_DOMAIN_ID="${CRANE_DOMAIN_ID:-62}" SKIP_DEFAULT_XML_FILE=1
 port="${CRANE_DS_PORT:-11811}"
-t0=$SECONDS
-log() { printf '[discovery-server-test %3ds] %s\n' "$((SECONDS - t0))" "$*" >&3; }
-fail() { log "FAIL: $*"; exit 1; }
 command -v jq >/dev/null || fail "jq missing (deploy/install-deps.sh installs it)"
 
 work="$(mktemp -d -t crane-ds-test.XXXXXX)"
@@ -40,17 +38,6 @@ sed "s|<port>11811</port>|<port>$port</port>|" "$src/configs/discovery-server-pr
 grep -q "<port>$port</port>" "$work/discovery-server-profile.xml" || fail "no server port in the profile"
 sed 's|^\( *profile_file:\).*|\1 discovery-server-profile.xml|' "$src/configs/lab-crane.yaml" >"$work/plant.yaml"
 grep -q 'profile_file: discovery-server-profile.xml' "$work/plant.yaml" || fail "could not point the plant file at the profile"
-
-# Polls `$@` every 0.2 s until it succeeds or `timeout_s` passes.
-wait_until() {
-  local timeout_s=$1 what=$2
-  shift 2
-  local deadline=$((SECONDS + timeout_s))
-  until "$@" >/dev/null 2>&1; do
-    [ "$SECONDS" -lt "$deadline" ] || fail "timed out after ${timeout_s}s waiting for $what"
-    sleep 0.2
-  done
-}
 
 # `fastdds discovery ARGS` runs `fast-discovery-server ARGS` as a child of a Python wrapper that
 # does not pass SIGTERM on: start the server binary itself so that the teardown stops it.

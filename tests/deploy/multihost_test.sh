@@ -21,17 +21,12 @@
 # Needs root (ip netns, iptables). Environment: CRANE_DOMAIN_ID (default 63), CRANE_TEST_KEEP=1
 # keeps the work folder (logs, profiles, telemetry CSV).
 set -euo pipefail
-exec 3>&2
+CRANE_TEST_NAME=multihost-test CRANE_WAIT_POLL_S=0.05
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 build="$(cd "${1:?usage: multihost_test.sh BUILD_DIR [SOURCE_DIR] [POLICY]}" && pwd)"
 src="$(cd "${2:-$(dirname "${BASH_SOURCE[0]}")/../..}" && pwd)"
 policy="${3:-finish}"
 export CRANE_DOMAIN_ID="${CRANE_DOMAIN_ID:-63}" SKIP_DEFAULT_XML_FILE=1
-t0=$(date +%s.%N)
-elapsed() { awk -v now="$(date +%s.%N)" -v t="${1:-$t0}" 'BEGIN { printf "%.3f", now - t }'; }
-# True when the awk expression over a and b holds (numbers as Fast DDS and jq print them).
-holds() { awk -v a="$1" -v b="$2" "BEGIN { exit !($3) }"; }
-log() { printf '[multihost-test %6.2fs] %s\n' "$(elapsed)" "$*" >&3; }
-fail() { log "FAIL: $*"; exit 1; }
 case "$policy" in finish | stop) ;; *) fail "POLICY must be finish or stop, got '$policy'" ;; esac
 for tool in ip iptables jq awk; do command -v "$tool" >/dev/null || fail "$tool missing (deploy/install-deps.sh)"; done
 [ "$(id -u)" -eq 0 ] || fail "needs root (network namespaces)"
@@ -107,18 +102,6 @@ done
 plant_value() { sed -n "s/^ *$1: *\([0-9.]*\).*/\1/p" "$work/control/plant.yaml" | head -n1; }
 component_timeout=$(plant_value component_timeout_s)
 component_timeout=${component_timeout:-1.0}  # dispatcher.component_timeout_s, default 1 s
-
-# Polls `$@` every 0.05 s until it succeeds or `timeout_s` passes.
-wait_until() {
-  local timeout_s=$1 what=$2
-  shift 2
-  local start
-  start=$(date +%s.%N)
-  until "$@" >/dev/null 2>&1; do
-    holds "$(elapsed "$start")" "$timeout_s" 'a < b' || fail "timed out after ${timeout_s}s waiting for $what"
-    sleep 0.05
-  done
-}
 
 start() {  # `ip netns exec` execs the service: $! is the service's pid
   local host=$1 service=$2
