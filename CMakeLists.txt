@@ -9,7 +9,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
-option(CRANE_WERROR "Treat warnings as errors" ON)
+# -Werror is for CI and developers (deploy/run-tests.sh and deploy/run-sanitizers.sh turn it on):
+# a user's build must not fail on a warning that one compiler version gets wrong.
+option(CRANE_WERROR "Treat warnings as errors" OFF)
 option(CRANE_BUILD_TESTS "Build unit and integration tests" ON)
 option(CRANE_BUILD_BENCH "Build benchmarks" ON)
 option(CRANE_BUILD_DDS "Build the DDS services (needs Fast DDS and fastddsgen)" ON)
@@ -18,6 +20,11 @@ option(CRANE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 add_compile_options(-Wall -Wextra)
 if(CRANE_WERROR)
   add_compile_options(-Werror)
+  # GCC 12 reports a false -Wrestrict inside std::string at -O3 (GCC bug 105329; seen in
+  # common/src/plan/task.cpp): it stays a warning, so that a Release build compiles with -Werror.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-error=restrict)
+  endif()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -26,6 +26,10 @@
   profile named by dds.profile_file is taken as it is, so it must keep is_default_profile="true"
   on the client profile (otherwise Fast DDS's defaults, multicast on every interface, apply).
   Each service logs its transports at start-up ("UDPv4[127.0.0.1]"): check them.
+
+  DDS Security: Fast DDS 2.9 cannot secure a Discovery Server (that needs 2.10). On a network,
+  this set-up is an open bus: its plant files must say dds.security: off (a profile that reaches
+  beyond loopback is refused otherwise), and the network must be protected by other means.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

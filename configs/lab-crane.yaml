@@ -13,8 +13,11 @@ crane:
   swing_limit_rad: 0.2           # largest swing a plan may ask for
   park_position_m: 0.0           # where the (simulated) trolley starts
   park_cable_m: 0.4              # cable length it starts with
+  emergency_decel_mps2: 1.0      # trolley deceleration of an emergency stop (default 1.0)
+  end_stop_overtravel_m: 0.02    # rail limit switches this far beyond each rail end (default 0.02)
+  payload_max_kg: 2.0            # rated load: a job naming a heavier payload is rejected (default 1e6)
 
-simulator:                       # crane dynamics (method.md, "Crane dynamics")
+simulator:                       # the crane's truth: its dynamics (method.md, "Crane dynamics")
   trolley_mass_kg: 7.0           # M
   payload_mass_kg: 1.025         # m
   friction_static_n: 4.4         # f_r0 in f_r = f_r0·tanh(ẋ/ε) − k_r·|ẋ|·ẋ
@@ -24,11 +27,25 @@ simulator:                       # crane dynamics (method.md, "Crane dynamics")
   step_s: 0.00025                # RK4 integrator step
   telemetry_rate_hz: 500         # telemetry publication rate of the simulator service
   command_timeout_s: 0.1         # simulator brakes when actuator commands stop this long
+  pendulum_offset_m: 0.0         # pendulum length = cable + this (rigging, load's centre of mass)
+
+model:                           # what the controller and the planner believe; a key left out
+                                 # equals the simulator's value
+  trolley_mass_kg: 7.0
+  payload_mass_kg: 1.025         # a job may name its own payload (JobRequest.payload_mass_kg)
+  friction_static_n: 4.4
+  friction_epsilon_mps: 0.01
+  friction_kr_ns2pm2: -0.5
+  pendulum_offset_m: 0.0
 
 controller:
   kp_npm: 700                    # PD gains of the paper's experiment
   kd_nspm: 200
-  feedforward: true              # add the model-based force along the plan (masses, swing, friction)
+  mode: pd-ff-swing              # pd | pd-ff (PD + model feedforward) | pd-ff-swing (plus swing feedback)
+  swing_damping_ratio: 1.0       # ζ of the swing error under swing feedback (default 1.0)
+  swing_return_radps: 0.5        # rate the feedback's trolley correction returns to the plan (default 0.5)
+  swing_max_accel_mps2: 1.0      # largest trolley acceleration the swing feedback adds (default 1.0)
+  swing_max_offset_m: 0.2        # beyond this from the plan the swing feedback only returns (default 0.1)
   rate_hz: 1000                  # control loop rate
   settle_s: 3.0                  # time held at the target after the planned end
   telemetry_timeout_s: 0.25      # stale telemetry: zero force and a fault (DDS deadline too)
@@ -37,6 +54,7 @@ controller:
 
 planner:
   alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]
+  alpha_max: 1000                # largest α a job may ask for (default 1000)
   finish: true                   # land on the active constraint after PSO
   # tf1_min_s / tf1_max_s / k0_max: PSO search box; derived from the job when left out
   pso:
@@ -47,6 +65,13 @@ planner:
     c2: 1.5
     seed: 1
     max_redraws: 40              # draws tried to replace one infeasible particle
+
+dispatcher:
+  # The SQLite job store (relative to this file; $CRANE_JOB_STORE overrides it): every job, its
+  # outcome and the e-stop latches survive a restart, and a repeated job id never runs twice
+  # within retention_days. `cranectl history` reads it. "none" runs without one (not advised).
+  job_store: lab-crane.jobs.sqlite
+  retention_days: 90             # final jobs older than this are deleted (MES retries: idempotent within it)
 
 dds:
   domain_id: 42                  # overridden by the CRANE_DOMAIN_ID environment variable

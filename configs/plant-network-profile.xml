@@ -11,7 +11,11 @@
       list on every host. A host that is listed but down costs a few announcement packets.
   Then point the plant YAML's dds.profile_file at the copy (the services and cranectl of that
   host), keep dds.domain_id the same everywhere, and check each service's first log line: it
-  names the transports it really uses ("UDPv4[10.0.0.1]").
+  names the transports it really uses ("UDPv4[10.0.0.1]") and the security ("secured as ROLE").
+
+  A participant on this profile is secured: the plant YAML must name dds.security_dir (the
+  certificates of deploy/security/make-plant-certs.sh; each host needs only its own roles), or
+  the service refuses to start. An open plant network takes an explicit dds.security: off.
 
   As shipped the addresses are from 192.0.2.0/24 (TEST-NET-1, never routed): the file documents,
   it does not run anything by itself. tests/deploy/multihost_test.sh runs exactly this file, with

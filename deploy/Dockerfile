@@ -17,7 +17,8 @@ RUN apt-get update -q \
       build-essential cmake ninja-build pkg-config \
       libeigen3-dev libyaml-cpp-dev libasio-dev \
       libfastrtps-dev libfastcdr-dev fastddsgen \
-      libcli11-dev nlohmann-json3-dev \
+      libspdlog-dev \
+      libcli11-dev nlohmann-json3-dev prometheus-cpp-dev libsqlite3-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -25,8 +26,8 @@ COPY common common
 COPY idl idl
 COPY services services
 COPY configs configs
-# RelWithDebInfo (-O2, the flags CI tests; stripped at install). -O3 (Release) trips GCC 12's
-# false-positive -Wrestrict in std::string and -Werror stops the build.
+# RelWithDebInfo (-O2, the flags CI tests; stripped at install); warnings do not fail this build
+# (CRANE_WERROR is off by default).
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DCRANE_BUILD_TESTS=OFF -DCRANE_BUILD_BENCH=OFF \
  && cmake --build /build --parallel "${BUILD_JOBS}" \
@@ -42,7 +43,8 @@ ARG CRANE_GID=10001
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
-      libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 \
+      libspdlog1.10 libfmt9 \
+      libfastrtps2.9 libfastcdr1 libyaml-cpp0.7 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libsqlite3-0 \
  && rm -rf /var/lib/apt/lists/* \
  && groupadd --system --gid "${CRANE_GID}" crane \
  && useradd --system --uid "${CRANE_UID}" --gid crane --home-dir /var/lib/crane --shell /usr/sbin/nologin crane \
@@ -53,7 +55,7 @@ COPY deploy/crane-healthcheck.sh /opt/crane/bin/crane-healthcheck
 # SKIP_DEFAULT_XML_FILE: a stray ./DEFAULT_FASTRTPS_PROFILES.xml must never replace the profile.
 ENV PATH=/opt/crane/bin:/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     SKIP_DEFAULT_XML_FILE=1
-# /var/lib/crane: the dispatcher's journal directory; compose mounts a named volume there (no
+# /var/lib/crane: the dispatcher's job store directory; compose mounts a named volume there (no
 # VOLUME here: the other services would each get an anonymous volume they never use).
 USER crane:crane
 WORKDIR /var/lib/crane

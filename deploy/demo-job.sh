@@ -30,7 +30,7 @@ done
 echo "services started (logs in $logs); submitting the paper's experiment job" >&2
 
 set +e
-"$build/services/cranectl/cranectl" submit --config "$config" --job "paper-experiment-$$" \
+"$build/services/cranectl/cranectl" submit --config "$config" --job "paper-experiment-$(date -u +%Y%m%dT%H%M%S)-$$" \
   --to 0.6 --cable-travel 0.4 --cable-end 0.4 --vmax 0.3 --alpha 5 --wait --timeout 60
 status=$?
 set -e

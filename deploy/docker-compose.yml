@@ -5,7 +5,7 @@
 #   docker-compose -f deploy/docker-compose.yml up -d
 #   setpriv --reuid=10001 --regid=10001 --clear-groups \
 #     cranectl submit --config configs/lab-crane.yaml --to 0.6 --wait         # from the host
-#   docker-compose -f deploy/docker-compose.yml down                         # add -v: drop the journal
+#   docker-compose -f deploy/docker-compose.yml down                         # add -v: drop the job store
 #
 # Host network and host IPC: the services talk DDS over the host's interfaces (which ones is the
 # Fast DDS profile's choice: the default loopback profile keeps everything on 127.0.0.1). Host IPC
@@ -21,6 +21,16 @@
 #   CRANE_PLANT        plant file inside it (default lab-crane.yaml); its dds.profile_file is
 #                      resolved relative to it, so keep the profile in the same folder
 #   CRANE_DOMAIN_ID    DDS domain; when unset the plant file's dds.domain_id applies
+#
+# Metrics: each service serves Prometheus metrics (--metrics) on the host's loopback, dispatcher
+# 127.0.0.1:9641, planner :9642, controller :9643, simulator :9644 (host network: 127.0.0.1 is
+# the host's, so nothing is reachable from other machines). The Prometheus server of the
+# `metrics` profile scrapes them and serves its UI and query API on CRANE_PROMETHEUS_ADDRESS
+# (default 127.0.0.1:9090):
+#
+#   docker-compose -f deploy/docker-compose.yml --profile metrics build prometheus   # once
+#   docker-compose -f deploy/docker-compose.yml --profile metrics up -d
+#   curl -s 'http://127.0.0.1:9090/api/v1/query?query=crane_jobs_total'
 #
 # Health: each service rewrites /tmp/crane.health once a second from its event loop
 # (--health-file) once its DDS endpoints are up; the check fails when the file is missing or
@@ -50,25 +60,46 @@ services:
   simulator:
     <<: *crane-service
     command: ["crane-simulator", "--config", "/etc/crane/${CRANE_PLANT:-lab-crane.yaml}",
-              "--health-file", "/tmp/crane.health"]
+              "--health-file", "/tmp/crane.health", "--metrics", "127.0.0.1:9644"]
 
   controller:
     <<: *crane-service
     command: ["crane-controller", "--config", "/etc/crane/${CRANE_PLANT:-lab-crane.yaml}",
-              "--health-file", "/tmp/crane.health"]
+              "--health-file", "/tmp/crane.health", "--metrics", "127.0.0.1:9643"]
 
   planner:
     <<: *crane-service
     command: ["crane-planner", "--config", "/etc/crane/${CRANE_PLANT:-lab-crane.yaml}",
-              "--health-file", "/tmp/crane.health"]
+              "--health-file", "/tmp/crane.health", "--metrics", "127.0.0.1:9642"]
 
   dispatcher:
     <<: *crane-service
     command: ["crane-dispatcher", "--config", "/etc/crane/${CRANE_PLANT:-lab-crane.yaml}",
-              "--health-file", "/tmp/crane.health"]
+              "--health-file", "/tmp/crane.health", "--metrics", "127.0.0.1:9641"]
+    environment:
+      - CRANE_DOMAIN_ID
+      # The job store lives on the volume (the plant folder is mounted read-only).
+      - CRANE_JOB_STORE=/var/lib/crane/jobs.sqlite
     volumes:
       - ${CRANE_CONFIG_DIR:-../configs}:/etc/crane:ro
-      - crane-journal:/var/lib/crane     # the dispatcher's job journal (see the README)
+      - crane-jobs:/var/lib/crane        # the dispatcher's SQLite job store (see the README, "Operating it")
+
+  # Prometheus (profile metrics: `docker-compose --profile metrics ... up -d`), Debian's server
+  # built from deploy/Dockerfile.prometheus, scraping the four services (deploy/prometheus.yml).
+  prometheus:
+    profiles: ["metrics"]
+    image: ${CRANE_PROMETHEUS_IMAGE:-localhost/crane-prometheus:latest}
+    build:
+      context: ..
+      dockerfile: deploy/Dockerfile.prometheus
+    network_mode: host
+    restart: unless-stopped
+    command: ["--config.file=/etc/prometheus/prometheus.yml", "--storage.tsdb.path=/prometheus",
+              "--web.listen-address=${CRANE_PROMETHEUS_ADDRESS:-127.0.0.1:9090}"]
+    volumes:
+      - ./prometheus.yml:/etc/prometheus/prometheus.yml:ro
+      - crane-prometheus:/prometheus
 
 volumes:
-  crane-journal: {}
+  crane-jobs: {}
+  crane-prometheus: {}

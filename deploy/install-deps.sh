@@ -13,6 +13,10 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools
   # command-line and JSON helpers
   libcli11-dev nlohmann-json3-dev
+  # the services' log (spdlog; its libfmt comes with it)
+  libspdlog-dev
+  # the dispatcher's job store (SQLite) and the sqlite3 shell that opens it
+  libsqlite3-dev sqlite3
   # tests and benchmarks
   googletest libgtest-dev libgmock-dev libbenchmark-dev
   # sanitizer build and libFuzzer targets
@@ -22,10 +26,21 @@ packages=(
   podman runc docker-compose debootstrap jq
   # multi-host test (tests/deploy): network namespaces, packet counters, ping
   iproute2 iptables iputils-ping
+  # DDS Security: certificates and signed documents (deploy/security), the loopback capture of
+  # the security tests
+  openssl tcpdump
+  # the MES interop test (tests/interop): a client on Eclipse Cyclone DDS and its IDL compiler
+  cyclonedds-dev cyclonedds-tools
+  # Prometheus metrics (--metrics): the client library, the server and curl for the metrics test
+  prometheus-cpp-dev prometheus curl
+  # figures of cranectl --plot (gnuplot without X11; any other gnuplot on PATH will do as well)
+  gnuplot-nox
 )
 
 missing=()
 for p in "${packages[@]}"; do
+  # gnuplot-nox is there when a gnuplot binary is, whichever variant (gnuplot-qt, -x11) brought it.
+  if [ "$p" = gnuplot-nox ] && command -v gnuplot >/dev/null 2>&1; then continue; fi
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi

@@ -1,5 +1,5 @@
-add_executable(cranectl main.cpp offline.cpp)
-target_link_libraries(cranectl PRIVATE crane_common nlohmann_json::nlohmann_json CLI11::CLI11)
+add_executable(cranectl main.cpp offline.cpp plot.cpp history.cpp)
+target_link_libraries(cranectl PRIVATE crane_common crane_store nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET crane_client)
   # submit / status / watch / cancel over DDS
   target_sources(cranectl PRIVATE dds_commands.cpp)

@@ -14,12 +14,14 @@ std::function<int()> add_dds_commands(CLI::App& app) {
     StatusOptions status;
     WatchOptions watch;
     CancelOptions cancel;
+    ResetOptions reset;
     std::optional<double> target_m;
   };
   auto flags = std::make_shared<Flags>();
 
   auto* submit = app.add_subcommand("submit", "Submit a job to the dispatcher over DDS");
   submit->add_option("--config", flags->submit.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  submit->add_option("--identity", flags->submit.identity, "Security identity on a secured bus (default: mes)");
   submit->add_option("--to", flags->target_m, "Target trolley position [m] (the move starts where the crane is)")
       ->required();
   submit->add_option("--cable-travel", flags->submit.cable_travel_m,
@@ -28,6 +30,7 @@ std::function<int()> add_dds_commands(CLI::App& app) {
                      "Cable length at set-down [m] (default: the current cable length)");
   submit->add_option("--vmax", flags->submit.vmax_mps, "Trolley speed limit for this job [m/s]");
   submit->add_option("--alpha", flags->submit.alpha, "Weight of the peak swing in the objective [s/rad]");
+  submit->add_option("--payload-mass", flags->submit.payload_mass_kg, "Mass of the load [kg] (default: the plant model's payload)");
   submit->add_option("--job", flags->submit.job_id, "Job id (default: generated)");
   submit->add_option("--crane", flags->submit.crane_id, "Crane id (default: the plant's crane)");
   submit->add_option("--priority", flags->submit.priority, "Higher runs first among queued jobs");
@@ -37,21 +40,32 @@ std::function<int()> add_dds_commands(CLI::App& app) {
 
   auto* status = app.add_subcommand("status", "Show the status of one job, or of all jobs");
   status->add_option("--config", flags->status.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  status->add_option("--identity", flags->status.identity, "Security identity on a secured bus (default: mes)");
   status->add_option("job", flags->status.job_id, "Job id (default: all jobs)");
 
   auto* watch = app.add_subcommand("watch", "Stream crane telemetry until interrupted");
   watch->add_option("--config", flags->watch.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  watch->add_option("--identity", flags->watch.identity, "Security identity on a secured bus (default: mes)");
   watch->add_option("--crane", flags->watch.crane_id, "Only this crane");
   watch->add_option("--csv", flags->watch.csv_file, "Write every telemetry sample to this CSV file");
   watch->add_option("--duration", flags->watch.duration_s, "Stop after this long [s] (default: until Ctrl-C)");
 
   auto* cancel = app.add_subcommand("cancel", "Cancel a job (or --emergency: stop a crane now)");
   cancel->add_option("--config", flags->cancel.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  cancel->add_option("--identity", flags->cancel.identity, "Security identity on a secured bus (default: mes)");
   cancel->add_option("job", flags->cancel.job_id, "Job id");
   cancel->add_flag("--emergency", flags->cancel.emergency, "Emergency-stop the crane instead");
   cancel->add_option("--crane", flags->cancel.crane_id, "Crane to stop (with --emergency)");
 
+  auto* reset = app.add_subcommand("reset", "Release a crane's emergency-stop latch (refused while its trolley moves)");
+  reset->add_option("--config", flags->reset.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  reset->add_option("--identity", flags->reset.identity, "Security identity on a secured bus (default: mes)");
+  reset->add_option("--crane", flags->reset.crane_id, "Crane to reset (default: the plant's crane)");
+  reset->add_option("--submitter", flags->reset.submitter, "Who resets (default: $USER)");
+  reset->add_option("--wait", flags->reset.wait_s, "Wait this long for the reset to take effect [s]");
+
   return [=]() -> int {
+    if (*reset) return cmd_reset(flags->reset);
     if (*submit) {
       flags->submit.target_m = *flags->target_m;
       return cmd_submit(flags->submit);

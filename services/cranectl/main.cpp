@@ -1,8 +1,9 @@
-// cranectl: plan and simulate crane moves offline, and (with the DDS services running) submit,
-// watch, query and cancel jobs.
+// cranectl: plan and simulate crane moves offline, read the job history from the dispatcher's
+// store, and (with the DDS services running) submit, watch, query and cancel jobs.
 
 #include <CLI/CLI.hpp>
 
+#include "history.h"
 #include "offline.h"
 #if CRANECTL_WITH_DDS
 #include "dds_commands.h"
@@ -23,12 +24,38 @@ int main(int argc, char** argv) {
   auto* sim_cmd = app.add_subcommand(
       "simulate", "Plan a move and track it with the controller on the simulated crane (offline)");
   cranectl::add_job_flags(*sim_cmd, sim.job);
-  sim_cmd->add_option("--controller", sim.controller, "pd (PD only) or pd-ff (PD + feedforward); default: the plant's setting")
-      ->check(CLI::IsMember({"pd", "pd-ff"}));
+  sim_cmd->add_option("--controller", sim.controller,
+                      "pd (PD only), pd-ff (PD + model feedforward) or pd-ff-swing (plus swing feedback); "
+                      "default: the plant's controller.mode")
+      ->check(CLI::IsMember({"pd", "pd-ff", "pd-ff-swing"}));
+  cranectl::add_true_crane_flags(*sim_cmd, sim.crane);
+  sim_cmd->add_option("--plot", sim.plot_file,
+                      "Draw position, speed, swing and cable against time to this .png or .svg (gnuplot)");
   sim_cmd->add_option("--settle", sim.settle_s, "Time simulated after the planned end [s]")
       ->check(CLI::Range(0.0, 3600.0));
   sim_cmd->add_option("--sim-step", sim.sim_step_s, "Integrator step [s]")->check(CLI::Range(1e-6, 0.01));
   sim_cmd->add_option("--csv", sim.csv_file, "Write the simulated run to this CSV file");
+  auto* cancel_at = sim_cmd->add_option("--cancel-at", sim.cancel_at_s,
+                                        "Cancel the move this long after its start [s]: a swing-free stop")
+                        ->check(CLI::Range(0.0, 86400.0));
+  sim_cmd->add_option("--estop-at", sim.estop_at_s, "Emergency-stop the crane this long after the move's start [s]")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->excludes(cancel_at);
+
+  cranectl::CompareOptions cmp;
+  auto* cmp_cmd = app.add_subcommand(
+      "compare", "Run the job as direct-swing, trapezoid, zv, zvd and ei through the same simulated crane and controller");
+  cranectl::add_job_flags(*cmp_cmd, cmp.job);
+  cmp_cmd->add_option("--controller", cmp.controller, "pd, pd-ff or pd-ff-swing; default: the plant's controller.mode")
+      ->check(CLI::IsMember({"pd", "pd-ff", "pd-ff-swing"}));
+  cranectl::add_true_crane_flags(*cmp_cmd, cmp.crane);
+  cmp_cmd->add_option("--settle", cmp.settle_s, "Time simulated after each method's planned end [s]")
+      ->check(CLI::Range(0.0, 3600.0));
+  cmp_cmd->add_option("--plot", cmp.plot_file, "Draw every method's swing and trolley speed to this .png or .svg");
+
+  cranectl::HistoryOptions history;
+  CLI::App* history_cmd = nullptr;
+  cranectl::add_history_command(app, history, &history_cmd);
 
 #if CRANECTL_WITH_DDS
   const auto run_dds = cranectl::add_dds_commands(app);
@@ -44,6 +71,8 @@ int main(int argc, char** argv) {
   }
   if (*plan_cmd) return cranectl::run_plan(plan);
   if (*sim_cmd) return cranectl::run_simulate(sim);
+  if (*cmp_cmd) return cranectl::run_compare(cmp);
+  if (*history_cmd) return cranectl::run_history(history);
 #if CRANECTL_WITH_DDS
   if (const int code = run_dds(); code >= 0) return code;
 #endif

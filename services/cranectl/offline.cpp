@@ -1,14 +1,21 @@
 #include "offline.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <numbers>
 #include <nlohmann/json.hpp>
 
 #include "crane/config/plant_config.h"
 #include "crane/control/closed_loop.h"
+#include "crane/plan/baselines.h"
+#include "crane/plan/constraints.h"
 #include "crane/plan/planner.h"
+#include "crane/util/text.h"
+#include "plot.h"
 
 namespace cranectl {
 namespace {
@@ -45,6 +52,7 @@ crane::Expected<PreparedJob> prepare(const JobFlags& flags) {
   job.task.cable_start_m = flags.cable_start_m.value_or(job.config.crane.park_cable_m);
   job.task.cable_travel_m = flags.cable_travel_m.value_or(job.task.cable_start_m);
   job.task.cable_end_m = flags.cable_end_m.value_or(job.task.cable_start_m);
+  job.task.pendulum_offset_m = job.config.model.pendulum_offset_m;  // the model's pendulum
   job.limits = job.config.crane.limits;
   job.settings = job.config.planner;
   crane::plan::JobOverrides overrides;
@@ -149,26 +157,153 @@ int run_plan(const PlanOptions& options) {
   return kOk;
 }
 
-int run_simulate(const SimulateOptions& options) {
-  auto job = prepare(options.job);
-  if (!job) return report_error(job.error(), prepare_error_code(job.error()));
-  auto planned = timed_plan(*job);
-  if (!planned) return report_error(planned.error(), kJobRejected);
-  const auto trajectory = crane::plan::make_trajectory(job->task, planned->plan);
+namespace {
 
-  const auto& plant = job->config;
-  crane::control::ControllerSettings controller_settings;
-  controller_settings.gains = plant.controller.gains;
-  const std::string mode =
-      options.controller.empty() ? (plant.controller.feedforward ? "pd-ff" : "pd") : options.controller;
-  controller_settings.feedforward = mode == "pd-ff";
-  controller_settings.model = plant.simulator.crane;
-  const crane::control::PdController controller(controller_settings);
+/// The deployed controller core of the plant's crane in the chosen mode, with the job's limits.
+crane::Expected<crane::control::ControllerCoreSettings> controller_for(const PreparedJob& job,
+                                                                      const std::string& mode_flag) {
+  crane::control::ControllerCoreSettings controller = crane::config::controller_core_settings(job.config);
+  controller.limits = job.limits;
+  if (!mode_flag.empty()) {
+    crane::control::ControlMode mode;
+    if (!crane::control::parse_control_mode(mode_flag, mode)) {
+      return crane::Error{"usage", "--controller: unknown mode '" + mode_flag + "'"};
+    }
+    controller.pd.mode = mode;
+  }
+  return controller;
+}
 
+crane::Expected<crane::control::ClosedLoopSettings> loop_for(const PreparedJob& job, const TrueCraneFlags& flags,
+                                                             std::optional<double> settle_s,
+                                                             std::optional<double> sim_step_s) {
+  const auto& plant = job.config;
   crane::control::ClosedLoopSettings loop;
   loop.control_rate_hz = plant.controller.rate_hz;
-  loop.sim_step_s = options.sim_step_s.value_or(plant.simulator.step_s);
-  loop.settle_s = options.settle_s.value_or(plant.controller.settle_s);
+  loop.sim_step_s = sim_step_s.value_or(plant.simulator.step_s);
+  loop.settle_s = settle_s.value_or(plant.controller.settle_s);
+  loop.initial_swing_rad = flags.initial_swing_deg * std::numbers::pi / 180.0;
+  loop.sensor_noise_rad = flags.sensor_noise_rad;
+  loop.noise_seed = static_cast<std::uint64_t>(flags.noise_seed);
+  loop.telemetry_delay_s = flags.telemetry_delay_s;
+  if (!(flags.telemetry_delay_s < plant.controller.telemetry_timeout_s)) {
+    return crane::Error{"usage", "--telemetry-delay " + crane::text::number(flags.telemetry_delay_s) +
+                                     " s: must be below the plant's controller.telemetry_timeout_s (" +
+                                     crane::text::number(plant.controller.telemetry_timeout_s) +
+                                     " s), or every sample is stale"};
+  }
+  return loop;
+}
+
+json true_crane_json(const TrueCraneFlags& flags) {
+  const crane::config::ModelError& e = flags.model_error;
+  json j{{"payload_scale", e.payload_scale.value_or(1.0)},
+         {"cable_scale", e.cable_scale.value_or(1.0)},
+         {"friction_scale", e.friction_scale.value_or(1.0)},
+         {"initial_swing_deg", flags.initial_swing_deg},
+         {"sensor_noise_rad", flags.sensor_noise_rad},
+         {"telemetry_delay_s", flags.telemetry_delay_s}};
+  if (!e.any()) j["crane"] = "simulator section";
+  return j;
+}
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+/// Keeps one record in `every` for a plot (and always the first).
+struct PlotRecorder {
+  explicit PlotRecorder(double control_rate_hz) : every(std::max(1L, std::lround(control_rate_hz / 200.0))) {}
+  bool take() { return count++ % every == 0; }
+  long every;
+  long count = 0;
+};
+
+/// A job planned and ready for the closed loop: the plant's controller in the chosen mode, the
+/// loop settings and the true crane from the flags.
+struct ClosedLoopJob {
+  PreparedJob job;
+  Planned planned;
+  crane::plan::Trajectory trajectory;
+  crane::control::ControllerCoreSettings controller;
+  crane::control::ClosedLoopSettings loop;
+  crane::sim::CraneParams crane;
+};
+
+/// Prepares `simulate` and `compare`; on an error prints it and sets `exit_code`.
+std::optional<ClosedLoopJob> prepare_closed_loop(const JobFlags& flags, const TrueCraneFlags& crane_flags,
+                                                 const std::string& mode, std::optional<double> settle_s,
+                                                 std::optional<double> sim_step_s, int& exit_code) {
+  auto job = prepare(flags);
+  if (!job) {
+    exit_code = report_error(job.error(), prepare_error_code(job.error()));
+    return std::nullopt;
+  }
+  auto planned = timed_plan(*job);
+  if (!planned) {
+    exit_code = report_error(planned.error(), kJobRejected);
+    return std::nullopt;
+  }
+  // The deployed controller core, as the controller service runs it for this plant's crane, with
+  // the job's own speed limit (a plan is checked against it).
+  auto controller = controller_for(*job, mode);
+  auto loop = controller ? loop_for(*job, crane_flags, settle_s, sim_step_s) : controller.error();
+  if (!controller || !loop) {
+    exit_code = report_error(controller ? loop.error() : controller.error(), kUsageError);
+    return std::nullopt;
+  }
+  auto trajectory = crane::plan::make_trajectory(job->task, planned->plan);
+  controller->settle_s = loop->settle_s;
+  const crane::sim::CraneParams crane = crane::config::true_crane(job->config, crane_flags.model_error);
+  return ClosedLoopJob{std::move(job).value(), std::move(planned).value(), std::move(trajectory),
+                       std::move(controller).value(), std::move(loop).value(), crane};
+}
+
+/// Draws `figure` to `plot_file` (when given) and prints `j`; a figure that cannot be drawn is
+/// the command's error.
+int print_with_plot(json& j, const cranectl::plot::Figure& figure, const std::string& plot_file) {
+  if (!plot_file.empty()) {
+    if (auto problem = cranectl::plot::render(figure, plot_file)) {
+      return report_error({"plot", "--plot " + plot_file + ": " + *problem}, kUsageError);
+    }
+    j["plot"] = plot_file;
+  }
+  print(j);
+  return kOk;
+}
+
+}  // namespace
+
+void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags) {
+  cmd.add_option("--payload-scale", flags.model_error.payload_scale,
+                 "The simulated payload is the model's × F (the controller keeps its model)")
+      ->check(CLI::Range(0.01, 100.0));
+  cmd.add_option("--cable-scale", flags.model_error.cable_scale,
+                 "The simulated pendulum is the model's × F over the whole hoist profile")
+      ->check(CLI::Range(0.1, 10.0));
+  cmd.add_option("--friction-scale", flags.model_error.friction_scale, "The simulated rail friction is the model's × F")
+      ->check(CLI::Range(0.0, 100.0));
+  cmd.add_option("--initial-swing", flags.initial_swing_deg, "Swing of the payload when the move starts [deg]")
+      ->check(CLI::Range(-30.0, 30.0));
+  cmd.add_option("--sensor-noise", flags.sensor_noise_rad,
+                 "σ of white noise on the measured swing [rad] (and σ·√(g/L) on its rate)")
+      ->check(CLI::Range(0.0, 0.1));
+  cmd.add_option("--noise-seed", flags.noise_seed, "Seed of the sensor noise")->check(CLI::NonNegativeNumber);
+  cmd.add_option("--telemetry-delay", flags.telemetry_delay_s, "Age of the telemetry the controller sees [s]")
+      ->check(CLI::Range(0.0, 10.0));
+}
+
+int run_simulate(const SimulateOptions& options) {
+  int exit_code = kOk;
+  auto prepared = prepare_closed_loop(options.job, options.crane, options.controller, options.settle_s,
+                                      options.sim_step_s, exit_code);
+  if (!prepared) return exit_code;
+  const PreparedJob& job = prepared->job;
+  const Planned& planned = prepared->planned;
+  const crane::plan::Trajectory& trajectory = prepared->trajectory;
+  const crane::control::ControllerCoreSettings& controller = prepared->controller;
+  crane::control::ClosedLoopSettings& loop = prepared->loop;
+  loop.cancel_at_s = options.cancel_at_s;
+  loop.estop_at_s = options.estop_at_s;
+  const crane::sim::CraneParams& crane = prepared->crane;
 
   std::ofstream csv;
   if (!options.csv_file.empty()) {
@@ -177,24 +312,146 @@ int run_simulate(const SimulateOptions& options) {
     csv.precision(10);
     csv << "t,x_ref,x,xd_ref,xd,theta_ref,theta,L,force\n";
   }
+  cranectl::plot::Figure figure;
+  figure.title = "cranectl simulate: " + crane::text::number(job.task.start_m) + " -> " +
+                 crane::text::number(job.task.target_m) + " m, controller " +
+                 crane::control::to_string(controller.pd.mode);
+  figure.panels = {{"trolley position [m]", {{"planned", {}, {}, true}, {"measured", {}, {}, false}}},
+                   {"trolley speed [m/s]", {{"planned", {}, {}, true}, {"measured", {}, {}, false}}},
+                   {"swing [deg]", {{"planned", {}, {}, true}, {"measured", {}, {}, false}}},
+                   {"cable length [m]", {{"hoist set-point", {}, {}, true}, {"measured", {}, {}, false}}}};
+  const auto add = [&](int panel, int series, double t, double v) {
+    figure.panels[panel].series[series].time_s.push_back(t);
+    figure.panels[panel].series[series].value.push_back(v);
+  };
+  PlotRecorder sampler(loop.control_rate_hz);
   const auto result = crane::control::run_closed_loop(
-      trajectory, controller, plant.simulator.crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
-        if (!csv.is_open()) return;
-        csv << r.time_s << ',' << r.ref.x_m << ',' << r.state.x_m << ',' << r.ref.xd_mps << ','
-            << r.state.xd_mps << ',' << r.ref.theta_rad << ',' << r.state.theta_rad << ','
-            << r.state.cable_m << ',' << r.force_n << '\n';
+      trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
+        if (csv.is_open()) {
+          csv << r.time_s << ',' << r.ref.x_m << ',' << r.state.x_m << ',' << r.ref.xd_mps << ','
+              << r.state.xd_mps << ',' << r.ref.theta_rad << ',' << r.state.theta_rad << ','
+              << r.state.cable_m << ',' << r.force_n << '\n';
+        }
+        if (options.plot_file.empty() || !sampler.take()) return;
+        add(0, 0, r.time_s, r.ref.x_m);
+        add(0, 1, r.time_s, r.state.x_m);
+        add(1, 0, r.time_s, r.ref.xd_mps);
+        add(1, 1, r.time_s, r.state.xd_mps);
+        add(2, 0, r.time_s, r.ref.theta_rad * kDeg);
+        add(2, 1, r.time_s, r.state.theta_rad * kDeg);
+        add(3, 0, r.time_s, r.cable_ref_m);
+        add(3, 1, r.time_s, r.state.cable_m);
       });
-  json j = plan_json(*job, planned->plan, trajectory, planned->plan_time_ms);
-  j["controller"] = mode;
+  json j = plan_json(job, planned.plan, trajectory, planned.plan_time_ms);
+  j["controller"] = crane::control::to_string(controller.pd.mode);
+  j["true_crane"] = true_crane_json(options.crane);
   j["settle_s"] = loop.settle_s;
   j["max_swing_deg"] = result.max_swing_deg;
   j["residual_swing_deg"] = result.residual_swing_deg;
+  j["end_swing_amplitude_deg"] = result.end_swing_amplitude_deg;
   j["final_position_error_mm"] = result.final_position_error_mm;
   j["max_speed_mps"] = result.max_speed_mps;
   j["rms_tracking_error_mm"] = result.rms_tracking_error_mm;
   j["max_force_n"] = result.max_force_n;
-  print(j);
-  return kOk;
+  j["final_position_m"] = result.final_position_m;
+  j["controller_state"] = crane::control::to_string(result.final_state);
+  if (!result.refusal.empty()) {
+    j["refused"] = result.refusal;
+    print(j);
+    return kJobFailed;
+  }
+  if (result.stop_time_s) {
+    // stop_time_s: from the command until the controller reported the trolley at rest;
+    // residual_swing_deg is then measured after that rest, over the settle window.
+    j["stop"] = options.estop_at_s ? "emergency" : "cancel";
+    j["stop_at_s"] = options.estop_at_s ? *options.estop_at_s : *options.cancel_at_s;
+    j["stop_time_s"] = std::isfinite(*result.stop_time_s) ? json(*result.stop_time_s) : json(nullptr);
+  }
+  return print_with_plot(j, figure, options.plot_file);
+}
+
+int run_compare(const CompareOptions& options) {
+  int exit_code = kOk;
+  auto prepared =
+      prepare_closed_loop(options.job, options.crane, options.controller, options.settle_s, std::nullopt, exit_code);
+  if (!prepared) return exit_code;
+  const PreparedJob& job = prepared->job;
+  const Planned& planned = prepared->planned;
+  const crane::plan::Trajectory& direct = prepared->trajectory;
+  const auto& plant = job.config;
+  crane::control::ControllerCoreSettings& controller = prepared->controller;
+  const crane::control::ClosedLoopSettings& loop = prepared->loop;
+  const crane::sim::CraneParams& crane = prepared->crane;
+  // Each method is checked against the crane's limits and the result reported; a method that
+  // breaks one (a trapezoid swings more than the crane allows) still runs, offline, with the
+  // swing limit lifted, so that the table shows what it would do.
+  const crane::plan::CraneLimits crane_limits = controller.limits;
+  controller.limits.swing_limit_rad = std::numbers::pi / 2.0 - 1e-6;
+
+  // The trapezoid accelerates as hard as the direct plan does at its peak.
+  const double peak_accel = crane::plan::peak_trolley_accel_mps2(direct);
+  struct Method {
+    std::string name;
+    crane::plan::Trajectory trajectory;
+  };
+  std::vector<Method> methods{{"direct-swing", direct}};
+  if (job.task.travels()) {
+    for (const auto baseline : {crane::plan::Baseline::kTrapezoid, crane::plan::Baseline::kZv,
+                                crane::plan::Baseline::kZvd, crane::plan::Baseline::kEi}) {
+      crane::plan::BaselineSpec spec;
+      spec.method = baseline;
+      spec.vmax_mps = job.limits.trolley_speed_max_mps;
+      spec.accel_mps2 = peak_accel;
+      // Tuned to the pendulum the model predicts while travelling.
+      spec.pendulum_length_m = crane::sim::pendulum(plant.model, {job.task.cable_travel_m, 0.0, 0.0}).length_m;
+      spec.gravity_mps2 = plant.simulator.crane.gravity_mps2;
+      auto built = crane::plan::baseline_trajectory(job.task, direct, spec);
+      if (!built) return report_error(built.error(), kJobRejected);
+      methods.push_back({crane::plan::to_string(baseline), std::move(built).value()});
+    }
+  }
+
+  cranectl::plot::Figure figure;
+  figure.title = "cranectl compare: " + crane::text::number(job.task.start_m) + " -> " +
+                 crane::text::number(job.task.target_m) + " m, controller " +
+                 crane::control::to_string(controller.pd.mode);
+  figure.panels = {{"swing [deg]", {}}, {"trolley speed [m/s]", {}}};
+  json rows = json::array();
+  for (const Method& method : methods) {
+    cranectl::plot::Series swing{method.name, {}, {}, false}, speed{method.name, {}, {}, false};
+    PlotRecorder sampler(loop.control_rate_hz);
+    const auto result = crane::control::run_closed_loop(
+        method.trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
+          if (options.plot_file.empty() || !sampler.take()) return;
+          swing.time_s.push_back(r.time_s);
+          swing.value.push_back(r.state.theta_rad * kDeg);
+          speed.time_s.push_back(r.time_s);
+          speed.value.push_back(r.state.xd_mps);
+        });
+    if (!result.refusal.empty()) {
+      return report_error({"refused", method.name + ": the controller refused the reference: " + result.refusal},
+                          kJobFailed);
+    }
+    json row{{"method", method.name},
+             {"duration_s", method.trajectory.duration_s()},
+             {"max_swing_deg", result.max_swing_deg},
+             {"residual_swing_deg", result.residual_swing_deg},
+             {"final_position_error_mm", result.final_position_error_mm},
+             {"max_speed_mps", result.max_speed_mps}};
+    const auto violations = crane::plan::check_trajectory(method.trajectory, crane_limits);
+    row["within_crane_limits"] = violations.empty();
+    if (!violations.empty()) row["limit_violation"] = violations.front().name + ": " + violations.front().message;
+    rows.push_back(std::move(row));
+    figure.panels[0].series.push_back(std::move(swing));
+    figure.panels[1].series.push_back(std::move(speed));
+  }
+  json j{{"methods", rows},
+         {"controller", crane::control::to_string(controller.pd.mode)},
+         {"true_crane", true_crane_json(options.crane)},
+         {"settle_s", loop.settle_s},
+         {"trapezoid_accel_mps2", peak_accel},
+         {"task", plan_json(job, planned.plan, direct, planned.plan_time_ms)["task"]}};
+  return print_with_plot(j, figure, options.plot_file);
 }
 
 }  // namespace cranectl

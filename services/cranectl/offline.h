@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "crane/config/plant_config.h"
+
 namespace cranectl {
 
 /// Job flags shared by plan, simulate and submit.
@@ -27,14 +29,41 @@ struct PlanOptions {
 };
 int run_plan(const PlanOptions& options);
 
+/// The simulated crane against the controller's model (crane::config::true_crane), and what the
+/// controller sees of it.
+struct TrueCraneFlags {
+  crane::config::ModelError model_error;
+  double initial_swing_deg = 0.0;   ///< swing at the start of the move
+  double sensor_noise_rad = 0.0;    ///< σ of white noise on the measured swing
+  long long noise_seed = 1;
+  double telemetry_delay_s = 0.0;   ///< age of the telemetry the controller sees
+};
+
+void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags);
+
 struct SimulateOptions {
   JobFlags job;
-  std::string controller;  ///< "pd" or "pd-ff"; empty: as the plant's controller.feedforward says
+  TrueCraneFlags crane;
+  std::string controller;  ///< "pd", "pd-ff" or "pd-ff-swing"; empty: the plant's controller.mode
+  std::string plot_file;   ///< draw the run (.png or .svg) with gnuplot
   std::optional<double> settle_s;
   std::optional<double> sim_step_s;
+  std::optional<double> cancel_at_s;  ///< cancel the move this long after its start
+  std::optional<double> estop_at_s;   ///< emergency-stop the crane this long after the move's start
   std::string csv_file;
 };
 int run_simulate(const SimulateOptions& options);
+
+struct CompareOptions {
+  JobFlags job;
+  TrueCraneFlags crane;
+  std::string controller;  ///< as for simulate
+  std::string plot_file;
+  std::optional<double> settle_s;
+};
+/// `cranectl compare`: the same job through the same simulator and controller as the direct
+/// swing-constraint plan, a trapezoid and the ZV, ZVD and EI shapers of it.
+int run_compare(const CompareOptions& options);
 
 /// Prints a command-line error as the JSON error object every subcommand uses.
 void print_usage_error(const std::string& message);

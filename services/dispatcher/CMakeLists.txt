@@ -1,4 +1,4 @@
-add_executable(crane_dispatcher main.cpp dispatcher_node.cpp)
-target_link_libraries(crane_dispatcher PRIVATE crane_dds_common nlohmann_json::nlohmann_json)
+add_executable(crane_dispatcher main.cpp dispatcher_node.cpp dispatcher_convert.cpp dispatcher_metrics.cpp)
+target_link_libraries(crane_dispatcher PRIVATE crane_dds_common crane_store)
 set_target_properties(crane_dispatcher PROPERTIES OUTPUT_NAME crane-dispatcher)
 install(TARGETS crane_dispatcher RUNTIME DESTINATION bin)

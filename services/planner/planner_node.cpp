@@ -1,27 +1,44 @@
 #include "planner_node.h"
+#include "crane_dds/log_line.h"
 
-#include <asio/post.hpp>
 #include <unistd.h>
 
+#include <asio/post.hpp>
 #include <chrono>
-#include <iostream>
 
 #include "crane/plan/planner.h"
+#include "crane/util/text.h"
 #include "crane_dds/convert.h"
+#include "crane_dds/validate.h"
 
 namespace crane::services {
+namespace {
+
+dds::Counter plans_total(const std::string& result) {
+  return dds::metrics().counter("crane_plans_total", "Plan requests answered, by result.",
+                                {{"result", result}});
+}
+
+}  // namespace
 
 Expected<std::unique_ptr<dds::Node>> PlannerNode::create(asio::io_context& io,
                                                          const config::PlantConfig& config) {
-  auto participant = dds::Participant::create(config, "crane-planner");
+  auto participant = dds::Participant::create(config, "crane-planner", "planner");
   if (!participant) return participant.error();
-  std::cerr << "crane-planner: " << (*participant)->describe() << "\n";
+  dds::LogLine() << (*participant)->describe();
   return std::unique_ptr<dds::Node>(new PlannerNode(io, config, std::move(participant).value()));
 }
 
 PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config,
                          std::unique_ptr<dds::Participant> participant)
-    : io_(io), config_(config), participant_(std::move(participant)) {
+    : io_(io),
+      config_(config),
+      participant_(std::move(participant)),
+      plan_duration_(dds::metrics().histogram("crane_plan_duration_seconds", "Time to answer a plan request.",
+                                              {0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30})),
+      plans_feasible_(plans_total("feasible")),
+      plans_infeasible_(plans_total("infeasible")),
+      plans_error_(plans_total("error")) {
   // Liveliness: the dispatcher notices within dds::kComponentLivelinessS that the planner is gone.
   plans_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(
       *participant_, dds::kPlanTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
@@ -55,13 +72,29 @@ PlannerNode::~PlannerNode() {
   requests_.reset();
 }
 
+namespace {
+
+/// Makes `out` the infeasible answer `error` (the code and text cut to their IDL bounds).
+void refuse(crane_dds::Plan& out, const Error& error) {
+  out.feasible(false);
+  out.reason_code(text::fit(text::printable(error.code, dds::bounds::kIdBytes), dds::bounds::kIdBytes));
+  out.reason_text(
+      text::fit(text::printable(error.message, dds::bounds::kTextBytes), dds::bounds::kTextBytes));
+}
+
+}  // namespace
+
 crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
                                     const config::PlantConfig& config) {
   const double t0 = dds::mono_s();
   crane_dds::Plan out;
-  out.job_id(request.job_id());
-  out.crane_id(request.crane_id());
-  const plan::Task task = dds::task_of(request);
+  out.job_id(request.job_id().to_string());  // validated: at most 63 bytes, clean
+  out.crane_id(request.crane_id().to_string());
+  plan::Task task = dds::task_of(request);
+  task.pendulum_offset_m = config.model.pendulum_offset_m;  // the swing is designed for the model's pendulum
+  // Travel below a nanometre is no travel (plan::Task::travels): the plan is hoist-only, and its
+  // target is stated as the start position.
+  if (!task.travels()) task.target_m = task.start_m;
   out.start_position_m(task.start_m);
   out.target_position_m(task.target_m);
   out.cable_start_m(task.cable_start_m);
@@ -69,44 +102,91 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
   out.cable_end_m(task.cable_end_m);
   out.max_speed_mps(request.max_speed_mps());
   out.alpha_s_per_rad(request.alpha_s_per_rad());
+  out.payload_mass_kg(request.payload_mass_kg());
 
-  const config::CraneConfig* crane = config.find_crane(request.crane_id());
-  plan::CraneLimits limits = crane != nullptr ? crane->limits : config.crane.limits;
-  limits.trolley_speed_max_mps = request.max_speed_mps();
-  plan::PlannerSettings settings = config.planner;
-  settings.alpha = request.alpha_s_per_rad();
-  const auto result = plan::plan_move(task, limits, settings);
-  if (result) {
-    dds::fill_plan(out, task, *result, kSamplePeriodS);
+  // The request comes off the bus: its numbers passed dds::validate() (finite, plausible), but
+  // only this plant's crane limits say whether they are this crane's. The dispatcher resolved Vmax
+  // and alpha against the same plant file, so a request beyond them is not the dispatcher's.
+  const config::CraneConfig* crane = config.find_crane(request.crane_id().to_string());
+  if (crane == nullptr) {
+    refuse(out, Error{"unknown_crane",
+                      "the planner's plant has no crane '" + request.crane_id().to_string() + "'"});
   } else {
-    out.feasible(false);
-    out.reason_code(result.error().code);
-    out.reason_text(result.error().message);
+    plan::CraneLimits limits = crane->limits;
+    plan::PlannerSettings settings = config.planner;
+    settings.max_duration_s = config.dispatcher.max_move_s;  // no plan the dispatcher would refuse
+    plan::JobOverrides overrides;
+    overrides.vmax_mps = request.max_speed_mps();
+    overrides.alpha = request.alpha_s_per_rad();
+    if (auto error = plan::apply_overrides(overrides, limits, settings, true)) {
+      refuse(out, *error);
+    } else if (const auto result = plan::plan_move(task, limits, settings)) {
+      dds::fill_plan(out, task, *result, kSamplePeriodS);
+    } else {
+      refuse(out, result.error());
+    }
   }
   out.planning_time_s(dds::mono_s() - t0);
+  // Never publish what every reader would drop: a plan beyond the bus's plausibility bounds
+  // (a move of more than a day, a swing rate a cable of micrometres needs) is refused here.
+  if (out.feasible()) {
+    if (auto error = dds::validate(out)) {
+      out.samples().clear();
+      refuse(out, Error{"infeasible", "the plan is outside the interface's bounds: " + error->message});
+    }
+  }
   return out;
 }
 
 void PlannerNode::on_request(const crane_dds::PlanRequest& request) {
-  std::cerr << "crane-planner: job '" << request.job_id() << "': planning (attempt " << request.attempt() << ")\n";
+  dds::LogLine().crane(request.crane_id().to_string()).job(request.job_id().to_string())
+      << "job '" << request.job_id().to_string() << "': planning (attempt " << request.attempt() << ")";
   {
     std::lock_guard lock(heartbeat_mutex_);
-    planning_job_ = request.job_id();
+    planning_job_ = request.job_id().to_string();
   }
-  crane_dds::Plan plan = answer(request, config_);
+  crane_dds::Plan plan;
+  const double started_s = dds::mono_s();
+  bool failed = false;
+  try {
+    plan = answer(request, config_);
+  } catch (const std::bad_alloc&) {
+    // The only exception the planner core can raise (its searches and the sampled reference
+    // allocate). The request is answered, not lost, and the planner lives on; the answer is
+    // built without allocating (fixed strings).
+    failed = true;
+    plan = crane_dds::Plan();
+    plan.job_id(request.job_id());
+    plan.crane_id(request.crane_id());
+    plan.start_position_m(request.start_position_m());
+    plan.target_position_m(request.target_position_m());
+    plan.cable_start_m(request.cable_start_m());
+    plan.cable_travel_m(request.cable_travel_m());
+    plan.cable_end_m(request.cable_end_m());
+    plan.max_speed_mps(request.max_speed_mps());
+    plan.alpha_s_per_rad(request.alpha_s_per_rad());
+    plan.payload_mass_kg(request.payload_mass_kg());
+    plan.feasible(false);
+    plan.reason_code("planner_error");
+    plan.reason_text("the planner ran out of memory");
+  }
+  plan_duration_.observe(dds::mono_s() - started_s);
+  (failed ? plans_error_ : plan.feasible() ? plans_feasible_ : plans_infeasible_).inc();
   {
     std::lock_guard lock(heartbeat_mutex_);
     planning_job_.clear();
   }
   if (plan.feasible()) {
-    std::cerr << "crane-planner: job '" << plan.job_id() << "': tf1 " << plan.tf1_s() << " s, k0 "
-              << plan.accel().k() << ", duration " << plan.duration_s() << " s, theta_max "
-              << plan.peak_swing_rad() << " rad (" << plan.planning_time_s() * 1e3 << " ms)\n";
+    dds::LogLine().crane(plan.crane_id().to_string()).job(plan.job_id().to_string())
+        << "job '" << plan.job_id().to_string() << "': tf1 " << plan.tf1_s() << " s, k0 " << plan.accel().k()
+        << ", duration " << plan.duration_s() << " s, theta_max " << plan.peak_swing_rad() << " rad ("
+        << plan.planning_time_s() * 1e3 << " ms)";
   } else {
-    std::cerr << "crane-planner: job '" << plan.job_id() << "': " << plan.reason_code() << ": "
-              << plan.reason_text() << "\n";
+    dds::LogLine(dds::Level::kWarn).crane(plan.crane_id().to_string()).job(plan.job_id().to_string())
+        << "job '" << plan.job_id().to_string() << "': " << plan.reason_code().to_string() << ": "
+        << plan.reason_text().to_string();
   }
-  plans_->write(plan);
+  plans_->write_once(plan);  // one job id: freed once delivered (see dds::Writer::write_once)
 }
 
 }  // namespace crane::services

@@ -2,10 +2,19 @@
 // Planner node: answers every PlanRequest with crane::plan::plan_move against the plant's crane
 // limits (the request's Vmax and α already resolved by the dispatcher). A feasible answer
 // carries the optimised parameters and the reference sampled at kSamplePeriodS; an infeasible
-// one says why (the core planner's error code and message).
+// one says why (the core planner's error code and message, cut to the IDL bounds).
+// The request has passed dds::validate(); answer() also refuses, as infeasible answers, a crane
+// the plant does not have ("unknown_crane"), a Vmax above the crane's limit or an α above
+// planner.alpha_max ("bad_speed_limit", "bad_alpha", plan::apply_overrides), and a plan that
+// would itself fail dds::validate() ("infeasible"), so every answer is one its readers accept.
+// A travel below plan::kMinTravelM is planned as hoist-only, from and to the start position.
+// on_request() never throws: std::bad_alloc in the planner becomes the answer "planner_error".
 //
 // In: crane/plan_request.  Out: crane/plan, crane/planner_status (a 5 Hz heartbeat from its own
 // thread, so that it goes on while a plan is computed).  State: none besides the DDS entities.
+// Metrics (with --metrics): crane_plan_duration_seconds (histogram of the time to answer a
+// request), crane_plans_total{result="feasible"|"infeasible"|"error"} (error: the planner failed,
+// e.g. ran out of memory; infeasible: no plan within the limits, or a request it refuses).
 
 #include <atomic>
 #include <condition_variable>
@@ -16,6 +25,7 @@
 
 #include "crane/config/plant_config.h"
 #include "crane_dds/cranePubSubTypes.h"
+#include "crane_dds/metrics.h"
 #include "crane_dds/participant.h"
 #include "crane_dds/service.h"
 
@@ -44,9 +54,11 @@ class PlannerNode : public dds::Node {
   std::unique_ptr<dds::Writer<crane_dds::PlannerStatusPubSubType>> heartbeat_;
   std::mutex heartbeat_mutex_;
   std::condition_variable heartbeat_stop_;
-  bool stopping_ = false;        // guarded by heartbeat_mutex_
-  std::string planning_job_;     // guarded by heartbeat_mutex_
+  bool stopping_ = false;     // guarded by heartbeat_mutex_
+  std::string planning_job_;  // guarded by heartbeat_mutex_
   std::thread heartbeat_thread_;
+  dds::Histogram plan_duration_;
+  dds::Counter plans_feasible_, plans_infeasible_, plans_error_;
 };
 
 }  // namespace crane::services

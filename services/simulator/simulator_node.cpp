@@ -1,18 +1,21 @@
 #include "simulator_node.h"
+#include "crane_dds/log_line.h"
 
 #include <algorithm>
-#include <iostream>
+#include <cmath>
+#include <numbers>
 
+#include "crane/util/text.h"
 #include "crane_dds/convert.h"
 
 namespace crane::services {
 
 Expected<std::unique_ptr<dds::Node>> SimulatorNode::create(asio::io_context& io,
                                                            const config::PlantConfig& config) {
-  auto participant = dds::Participant::create(config, "crane-simulator");
+  auto participant = dds::Participant::create(config, "crane-simulator", "simulator");
   if (!participant) return participant.error();
-  std::cerr << "crane-simulator: crane '" << config.crane.id << "', " << (*participant)->describe()
-            << ", telemetry " << config.simulator.telemetry_rate_hz << " Hz\n";
+  dds::LogLine().crane(config.crane.id) << "crane '" << config.crane.id << "', " << (*participant)->describe()
+                                        << ", telemetry " << config.simulator.telemetry_rate_hz << " Hz";
   return std::unique_ptr<dds::Node>(new SimulatorNode(io, config, std::move(participant).value()));
 }
 
@@ -33,7 +36,20 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
       timer_(io),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
-      sim_(config.simulator.crane, initial_state(config)) {
+      sim_(config.simulator.crane, initial_state(config)),
+      drive_limits_(sim::drive_limits(config.simulator.crane, config.crane.limits.cable_min_m,
+                                      config.crane.limits.cable_max_m,
+                                      config.crane.limits.hoist_speed_max_mps)),
+      telemetry_samples_(dds::metrics().counter("crane_telemetry_samples_total",
+                                                "Telemetry samples published.", {{"crane", config.crane.id}})) {
+  // The crane's limit switches: the rail end stops just beyond the rail ends (a rail without
+  // ends has none), and the hoist's own range.
+  const auto& limits = config.crane.limits;
+  if (std::isfinite(limits.rail_min_m) && std::isfinite(limits.rail_max_m)) {
+    sim_.set_end_stops(limits.rail_min_m - config.crane.end_stop_overtravel_m,
+                       limits.rail_max_m + config.crane.end_stop_overtravel_m);
+  }
+  sim_.set_hoist_range(drive_limits_.cable_min_m, drive_limits_.cable_max_m);
   // Telemetry offers the deadline the controller requests, and liveliness for the dispatcher.
   telemetry_ = std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(
       *participant_, dds::kTelemetryTopic,
@@ -46,14 +62,30 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
       dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
   // Start braked: nothing drives the crane until a controller commands it.
   sim_.apply_brake();
-  braked_ = true;
   last_tick_s_ = dds::mono_s();
   next_tick_ = std::chrono::steady_clock::now();
   schedule();
 }
 
 void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
-  if (command.crane_id() != config_.crane.id) return;
+  if (command.crane_id().to_string() != config_.crane.id) return;
+  // dds::Reader has checked the sample (finite, plausible for any crane); this crane's own drive
+  // range is checked here. A brake command ignores force and set-point, so it always applies.
+  if (!command.brake()) {
+    const sim::HoistSetpoint hoist{command.hoist_cable_m(), command.hoist_cable_speed_mps(),
+                                   command.hoist_cable_accel_mps2()};
+    if (auto problem = sim::drive_command_problem(command.trolley_force_n(), hoist, drive_limits_)) {
+      // Ignored like a lost command: the previous one ages on, the brake comes on after
+      // simulator.command_timeout_s. Rate-limited (dds::worth_logging).
+      const std::uint64_t n = ignored_commands_.fetch_add(1) + 1;
+      if (dds::worth_logging(n)) {
+        dds::LogLine(dds::Level::kWarn).crane(config_.crane.id)
+            << "ignored actuator command " << command.command_number() << " (" << n
+            << " so far): " << text::printable(*problem);
+      }
+      return;
+    }
+  }
   std::lock_guard lock(command_mutex_);
   command_ = Command{command, dds::mono_s(), crane_time_s_};
 }
@@ -86,23 +118,23 @@ void SimulatorNode::tick() {
   // lost controller; a controller that stopped sending ages its last command in real time.
   const bool fresh =
       command && sim_.time_s() + dt - command->received_crane_s <= config_.simulator.command_timeout_s;
-  if (!fresh) {
-    if (!braked_) {
-      if (command) {
-        std::cerr << "crane-simulator: no actuator command for " << config_.simulator.command_timeout_s
-                  << " s: trolley brake on, hoist held\n";
+  const bool brake_command = fresh && command->sample.brake();
+  if (!fresh || brake_command) {
+    // No fresh command, or the controller asks for the brake: trolley held, hoist held.
+    if (!sim_.braked()) {
+      if (!fresh && command) {
+        dds::LogLine(dds::Level::kWarn).crane(config_.crane.id)
+            << "no actuator command for " << config_.simulator.command_timeout_s
+            << " s: trolley brake on, hoist held";
       }
       sim_.apply_brake();
-      braked_ = true;
     }
     applied_force_n_ = 0.0;
     sim_.advance(0.0, sim::HoistSetpoint{sim_.state().cable_m, 0.0, 0.0}, dt, config_.simulator.step_s);
   } else {
-    if (braked_) {
-      sim_.release_brake();
-      braked_ = false;
-    }
-    // The hoist set-point, carried forward from when the command arrived.
+    if (sim_.braked()) sim_.release_brake();
+    // The hoist set-point, carried forward from when the command arrived (the hoist's range
+    // stops it at either end, see sim::CraneSimulator::set_hoist_range).
     const auto& c = command->sample;
     const double tau = now - dt - command->received_s;
     sim::HoistSetpoint hoist;
@@ -113,6 +145,19 @@ void SimulatorNode::tick() {
     applied_force_n_ = c.trolley_force_n();
     sim_.advance(applied_force_n_, hoist, dt, config_.simulator.step_s);
   }
+  // The limit switches: the drive towards an end is cut at its switch.
+  const int end_stop = sim_.end_stop();
+  if (end_stop * applied_force_n_ > 0.0) applied_force_n_ = 0.0;
+  if (end_stop != end_stop_ && end_stop != 0) {
+    // At most 20 lines, then one per 1000: a controller pushing against a switch must not
+    // flood the log.
+    if (dds::worth_logging(++end_stop_hits_)) {
+      dds::LogLine(dds::Level::kWarn).crane(config_.crane.id)
+          << "trolley at the " << (end_stop > 0 ? "+x" : "-x") << " end stop (x = " << sim_.state().x_m
+          << " m, " << end_stop_hits_ << " so far): drive towards it cut, brake on";
+    }
+  }
+  end_stop_ = end_stop;
 
   const sim::CraneState& s = sim_.state();
   crane_dds::Telemetry t;
@@ -124,11 +169,12 @@ void SimulatorNode::tick() {
   t.trolley_speed_mps(s.xd_mps);
   t.cable_length_m(s.cable_m);
   t.cable_speed_mps(s.cabled_mps);
-  t.swing_rad(s.theta_rad);
+  t.swing_rad(std::remainder(s.theta_rad, 2.0 * std::numbers::pi));  // an angle: in [-pi, pi]
   t.swing_rate_radps(s.thetad_radps);
   t.applied_force_n(applied_force_n_);
-  t.braked(braked_);
-  telemetry_->write(t);
+  t.braked(sim_.braked() || end_stop != 0);
+  t.end_stop(end_stop);
+  if (telemetry_->write(t)) telemetry_samples_.inc();
   {
     std::lock_guard lock(command_mutex_);
     crane_time_s_ = sim_.time_s();

@@ -3,7 +3,11 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "crane/control/closed_loop.h"
+#include "crane/control/controller_core.h"
+#include "crane/plan/stop_ramp.h"
 #include "crane/plan/planner.h"
 #include "paper_tasks.h"
 
@@ -56,7 +60,7 @@ void BM_ClosedLoopExperiment(benchmark::State& state) {
   const auto plan = plan::plan_move(job.task, job.limits, job.settings);
   const auto trajectory = plan::make_trajectory(job.task, plan.value());
   control::ControllerSettings cs;
-  cs.feedforward = true;
+  cs.mode = control::ControlMode::kPdFf;
   const control::PdController controller(cs);
   control::ClosedLoopSettings loop;
   loop.settle_s = 3.0;
@@ -67,7 +71,38 @@ void BM_ClosedLoopExperiment(benchmark::State& state) {
       benchmark::Counter((trajectory.duration_s() + loop.settle_s) * state.iterations(), benchmark::Counter::kIsRate);
 }
 
+// The stop ramp of a cancel in the middle of the experiment's stage 1 (planned inside one control
+// tick of the controller), and one control tick of the controller core while it tracks.
+void BM_StopRampMidStageOne(benchmark::State& state) {
+  const Job job = experiment();
+  const auto plan = plan::plan_move(job.task, job.limits, job.settings);
+  const auto trajectory = plan::make_trajectory(job.task, plan.value());
+  const plan::StopStart start = plan::stop_start(trajectory.at(0.5 * trajectory.tf1_s()));
+  for (auto _ : state) benchmark::DoNotOptimize(plan::StopRamp::plan(start, job.limits));
+}
+
+void BM_ControllerCoreStep(benchmark::State& state) {
+  const Job job = experiment();
+  const auto plan = plan::plan_move(job.task, job.limits, job.settings);
+  const auto trajectory = plan::make_trajectory(job.task, plan.value());
+  control::ControllerCoreSettings settings;
+  settings.pd.mode = control::ControlMode::kPdFf;
+  settings.limits = job.limits;
+  control::ControllerCore core(settings);
+  core.execute({"bench", trajectory});
+  control::Measurement m;
+  m.cable_m = 0.4;
+  double now = 0.0;
+  for (auto _ : state) {
+    m.crane_time_s = m.received_s = now;
+    benchmark::DoNotOptimize(core.step(now, m));
+    now = std::fmod(now + 1e-3, 1.0);  // stays inside the move's stage 1 and cruise
+  }
+}
+
 BENCHMARK(BM_PlanExperiment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StopRampMidStageOne)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControllerCoreStep)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlanSimulation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlanAsymmetric)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampSummary)->Unit(benchmark::kMicrosecond);

@@ -145,9 +145,12 @@ for s in "${services[@]}"; do
 done
 log "all four services healthy"
 
-# The journal volume is mounted and writable by the unprivileged service user.
+# The job store's volume is mounted and writable by the unprivileged service user, and the
+# dispatcher opened its store there (the plant folder itself is read-only).
 podman exec "${container[dispatcher]}" sh -c 'touch /var/lib/crane/.probe && rm /var/lib/crane/.probe' ||
-  fail "/var/lib/crane (journal volume) not writable in the dispatcher container"
+  fail "/var/lib/crane (job store volume) not writable in the dispatcher container"
+podman exec "${container[dispatcher]}" test -s /var/lib/crane/jobs.sqlite ||
+  fail "no job store /var/lib/crane/jobs.sqlite in the dispatcher container"
 
 # ---- 4. the paper's experiment from the host ----
 # As the containers' uid: Fast DDS's shared-memory segments are writable by their owner only, so

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The crane system spread over three hosts, for real: three network namespaces on one bridge
 # (a fourth namespace), DDS over UDPv4 unicast between them with configs/plant-network-profile.xml
-# (no shared memory, no multicast), each host its own copy of configs/lab-crane.yaml.
+# (no shared memory, no multicast), each host its own copy of configs/lab-crane.yaml, the bus
+# secured with DDS Security (deploy/security/make-plant-certs.sh; each host holds only the
+# identities of its own services).
 #
 #   control host 10.213.0.1   crane-dispatcher, crane-planner
 #   crane host   10.213.0.2   crane-controller, crane-simulator
@@ -85,8 +87,14 @@ in_ns mes ping -c 1 -W 2 "${ip[control]}" >/dev/null || fail "no link mes -> con
 log "network: control ${ip[control]}, crane ${ip[crane]}, MES ${ip[mes]} on a bridge (namespaces *-$id)"
 
 # -------------------------------------------------------------------- per-host configuration
+# The bus is secured (a plant network profile is refused without dds.security_dir): one plant
+# CA, and each host gets the CA, the governance and only the identities of its own services.
+bash "$src/deploy/security/make-plant-certs.sh" "$work/issued" >/dev/null
+declare -A roles=([control]="dispatcher planner" [crane]="controller simulator" [mes]="mes")
 for host in control crane mes; do
-  mkdir -p "$work/$host"
+  mkdir -p "$work/$host/security"
+  cp "$work/issued/ca.cert.pem" "$work/issued/governance.p7s" "$work/$host/security/"
+  for role in ${roles[$host]}; do cp "$work/issued/$role".{cert,key,permissions.p7s}* "$work/$host/security/"; done
   sed -e "/this host/ s|192\.0\.2\.[0-9]*|${ip[$host]}|" \
     -e "/control host/ s|192\.0\.2\.[0-9]*|${ip[control]}|" \
     -e "/crane host/ s|192\.0\.2\.[0-9]*|${ip[crane]}|" \
@@ -94,9 +102,11 @@ for host in control crane mes; do
     "$src/configs/plant-network-profile.xml" >"$work/$host/network-profile.xml"
   ! grep -q '<address>192\.0\.2\.' "$work/$host/network-profile.xml" || fail "an address of the template is left in $host's profile"
   sed -e 's|^\( *profile_file:\).*|\1 network-profile.xml|' \
+    -e 's|^\( *profile_file:\).*|&\n  security_dir: security|' \
     -e 's|^\( *on_supervision_loss:\).*|\1 '"$policy"'|' \
     "$src/configs/lab-crane.yaml" >"$work/$host/plant.yaml"
   grep -q 'profile_file: network-profile.xml' "$work/$host/plant.yaml" || fail "could not set dds.profile_file"
+  grep -q 'security_dir: security' "$work/$host/plant.yaml" || fail "could not set dds.security_dir"
   grep -q "on_supervision_loss: $policy" "$work/$host/plant.yaml" || fail "could not set controller.on_supervision_loss"
 done
 plant_value() { sed -n "s/^ *$1: *\([0-9.]*\).*/\1/p" "$work/control/plant.yaml" | head -n1; }
@@ -116,10 +126,10 @@ start control dispatcher
 for hs in crane/simulator crane/controller control/planner control/dispatcher; do
   host=${hs%/*} service=${hs#*/}
   wait_until 20 "crane-$service on the $host host" test -f "$work/$hs.health"
-  grep -qE "profile $work/$host/network-profile.xml, UDPv4\[${ip[$host]//./\\.}\](,|\$)" "$work/$hs.log" ||
-    fail "crane-$service not on UDPv4[${ip[$host]}] only: $(head -n1 "$work/$hs.log")"
+  grep -qE "profile $work/$host/network-profile.xml, UDPv4\[${ip[$host]//./\\.}\], secured as $service " "$work/$hs.log" ||
+    fail "crane-$service not on UDPv4[${ip[$host]}] only, secured as $service: $(head -n1 "$work/$hs.log")"
 done
-log "services up, each on UDPv4 bound to its host's address only (no SHM)"
+log "services up, each on UDPv4 bound to its host's address only (no SHM), secured with its own identity"
 
 cranectl() { in_ns mes "$build/services/cranectl/cranectl" "$@"; }
 # The MES watches the crane's own telemetry (crane host -> MES host: not the cut link).
@@ -168,7 +178,7 @@ log "   dispatcher reported link_lost after ${detect} s (bound ${component_timeo
 holds "$detect" "$component_timeout" 'a <= b' || fail "lost link reported after $detect s > $component_timeout s"
 grep -q "supervision lost" "$work/crane/controller.log" ||
   wait_until 5 "the controller to notice the loss of supervision" grep -q "supervision lost" "$work/crane/controller.log"
-log "   controller: $(grep -m1 "supervision lost" "$work/crane/controller.log" | sed 's/^crane-controller: //')"
+log "   controller: $(grep -m1 "supervision lost" "$work/crane/controller.log" | sed 's/^.* crane-controller: //')"
 
 # The crane comes to rest by itself (MES view): still for half a second, swing under 0.5 deg.
 at_rest() {

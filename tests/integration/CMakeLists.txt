@@ -1,11 +1,11 @@
 # Integration tests: the real service executables as child processes, real DDS over loopback.
-add_executable(crane_integration_tests system_test.cpp system_fixture.cpp)
+add_executable(crane_integration_tests system_test.cpp stop_test.cpp system_fixture.cpp)
 target_link_libraries(crane_integration_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
 target_compile_definitions(crane_integration_tests PRIVATE
   CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 # The tests start these executables.
-add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator)
+add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator cranectl)
 
 # One CTest test per case, each on its own DDS domain so that they can run in parallel
 # (ports 7400 + 250·domain; domains 70–79 are the integration tests').
@@ -32,6 +32,12 @@ function(crane_add_dds_cases prefix exe domain timeout labels)
   endforeach()
 endfunction()
 crane_add_dds_cases(integration crane_integration_tests 70 90 "integration;dds" ${CRANE_IT_CASES})
+# Stops (emergency stop during a cancel's ramp, the latch and its reset, a cancel in stage 1):
+# domains 63–65.
+crane_add_dds_cases(integration crane_integration_tests 63 90 "integration;dds"
+  CraneSystemTest.EmergencyStopDuringCancelStopRampHaltsWithinOneSecond
+  CraneSystemTest.EmergencyStopLatchesUntilReset
+  CraneSystemTest.CancelInStageOneStopsSwingFree)
 
 # Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
 add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)
@@ -42,19 +48,29 @@ target_compile_definitions(crane_dds_bench PRIVATE
 add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
 add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
 
+# Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
+# dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
+add_executable(crane_soak_bench soak_bench.cpp system_fixture.cpp)
+target_link_libraries(crane_soak_bench PRIVATE crane_client GTest::gtest)
+target_compile_definitions(crane_soak_bench PRIVATE
+  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
+
 # README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
 # paper's experiment, clean shutdown. Passes only when the job succeeds.
 add_test(NAME integration.DemoJobThroughCranectl
   COMMAND bash ${PROJECT_SOURCE_DIR}/deploy/demo-job.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(integration.DemoJobThroughCranectl PROPERTIES
-  ENVIRONMENT "CRANE_DOMAIN_ID=79;SKIP_DEFAULT_XML_FILE=1"
+  ENVIRONMENT "CRANE_DOMAIN_ID=79;SKIP_DEFAULT_XML_FILE=1;CRANE_JOB_STORE=${CMAKE_CURRENT_BINARY_DIR}/logs/demo.jobs.sqlite"
   TIMEOUT 120
   LABELS "integration;dds")
 
-# Reliability (issue 4): lost links, killed components, dispatcher restart with its journal,
+# Reliability (issue 4): lost links, killed components, dispatcher restart with its job store,
 # graceful shutdown, several cranes, overload. Domains 80–99, one per test.
 add_executable(crane_reliability_tests reliability_test.cpp system_fixture.cpp)
-target_link_libraries(crane_reliability_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
+target_link_libraries(crane_reliability_tests PRIVATE crane_client crane_store GTest::gtest GTest::gtest_main)
 target_compile_definitions(crane_reliability_tests PRIVATE
   CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
@@ -63,8 +79,8 @@ set(CRANE_RELIABILITY_CASES
   ReliabilityTest.SimulatorBrakesWhenActuatorCommandsStop
   ReliabilityTest.SimulatorKilledMidMoveFailsJobQueuedJobWaits
   DispatcherRestartTest.KilledDispatcherLosesNoJobAndNeverRerunsAMove
-  DispatcherRestartTest.TornLastJournalRecordIsSkipped
-  DispatcherRestartTest.CorruptJournalTailIsSkipped
+  DispatcherRestartTest.KilledDispatcherAndControllerWithALiveMesWriterNeverRerunAFinishedJob
+  DispatcherRestartTest.CorruptStoreStopsTheDispatcherNamingTheFile
   ReliabilityTest.SigtermDuringMoveStopsTrolleyAndCleansUp
   ReliabilityTest.ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane
   ReliabilityTest.BurstOf500JobsFromFiveSubmitters
@@ -72,3 +88,41 @@ set(CRANE_RELIABILITY_CASES
   ReliabilityTest.ControllerKilledDuringJobFailsJobQueuedJobWaits)
 crane_add_dds_cases(reliability crane_reliability_tests 80 180 "integration;dds;reliability"
   ${CRANE_RELIABILITY_CASES})
+# (domains 80-89 are full)
+crane_add_dds_cases(reliability crane_reliability_tests 51 60 "integration;dds;reliability"
+  DispatcherRestartTest.NoStoreIsAnExplicitChoiceThatTheDispatcherWarnsAbout)
+# The load tests run alone: 500 submissions from five fresh participants, or three cranes' 1 kHz
+# loops, next to another real-time test on a 2-core machine starve the controllers (a burst once
+# failed its first job "controller_lost: silent for 0.5 s" that way).
+set_tests_properties(
+  reliability.ReliabilityTest.BurstOf500JobsFromFiveSubmitters
+  reliability.ReliabilityTest.ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane
+  PROPERTIES RUN_SERIAL TRUE)
+
+# Hostile samples on every topic a service reads, against the real services (the DDS-boundary
+# validation), and the dispatcher crash loop. crane_hostile_peer writes raw CDR under the
+# generated type names and must not link crane_idl (its bounded types cannot say what a hostile
+# peer says). Domains 90–99, one per test.
+add_executable(crane_hostile_peer hostile_peer.cpp)
+target_link_libraries(crane_hostile_peer PRIVATE crane_dds_security fastrtps fastcdr)
+target_compile_definitions(crane_hostile_peer PRIVATE
+  CRANE_HOSTILE_DEFAULT_PROFILE="${PROJECT_SOURCE_DIR}/configs/loopback-profile.xml")
+add_executable(crane_hostile_tests hostile_test.cpp system_fixture.cpp)
+target_link_libraries(crane_hostile_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
+target_compile_definitions(crane_hostile_tests PRIVATE
+  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+  CRANE_HOSTILE_PEER="$<TARGET_FILE:crane_hostile_peer>")
+add_dependencies(crane_hostile_tests crane_hostile_peer crane_dispatcher crane_planner crane_controller crane_simulator)
+set(CRANE_HOSTILE_CASES
+  HostileTest.JobRequestsAreRejectedOrDropped
+  HostileTest.StopCommandsDoNotStopTheRunningJob
+  HostileTest.PlanRequestsAreDroppedByThePlanner
+  HostileTest.OversizedPlanDoesNotDisturbTheRunningJob
+  HostileTest.StrangersPlanBeyondTheRailIsNotExecuted
+  HostileTest.FakeSupervisorsPlanBeyondTheRailIsRefusedByTheController
+  HostileTest.OutOfRangeActuatorCommandsDoNotMoveTheCrane
+  HostileTest.NonFiniteTelemetryDoesNotDisturbTheMove
+  HostileTest.GarbageStatusesDoNotDisturbTheMove
+  HostileCrashLoopTest.RestartedDispatcherReadsTheHeldHostileRequestsAndStaysUp)
+crane_add_dds_cases(hostile crane_hostile_tests 90 180 "integration;dds;reliability" ${CRANE_HOSTILE_CASES})

@@ -26,7 +26,7 @@ simulator:
 controller:
   kp_npm: 700
   kd_nspm: 200
-  feedforward: true
+  mode: pd-ff-swing
   rate_hz: 1000
   settle_s: 0.3
 

@@ -13,6 +13,7 @@ crane:
   swing_limit_rad: 0.2
   park_position_m: 0.0
   park_cable_m: 0.4
+  payload_max_kg: 2.0
 
 simulator:
   trolley_mass_kg: 7.0
@@ -28,7 +29,7 @@ simulator:
 controller:
   kp_npm: 700
   kd_nspm: 200
-  feedforward: true
+  mode: pd-ff-swing
   rate_hz: 1000
   settle_s: 2.0
   # Stale telemetry faults the move: a little slack over the 0.1 s default for loaded CI machines.

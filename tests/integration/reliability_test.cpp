@@ -16,7 +16,7 @@
 #include <sstream>
 #include <thread>
 
-#include "crane/journal/journal.h"
+#include "crane/store/job_store.h"
 #include "crane_dds/convert.h"
 #include "crane_dds/participant.h"
 #include "system_fixture.h"
@@ -26,17 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using crane_dds::JobStatus;
-
-double now_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// VmRSS of a process [kB], 0 when unknown.
 long rss_kb(pid_t pid) {
@@ -199,7 +188,7 @@ class ReliabilityTest : public ::testing::Test {
     const auto s = wait_final(id, timeout_s);
     ASSERT_TRUE(s.has_value()) << "job '" << id << "' did not end";
     EXPECT_EQ(s->state(), crane_dds::JOB_SUCCEEDED)
-        << id << ": " << dds::to_string(s->state()) << " " << s->reason_code() << ": " << s->reason_text();
+        << id << ": " << dds::to_string(s->state()) << " " << s->reason_code().to_string() << ": " << s->reason_text().to_string();
   }
   /// Waits for the job to fail with `code`; returns the seconds since `t0` (or -1).
   double expect_fails(const std::string& id, const std::string& code, double t0, double timeout_s = 10.0) {
@@ -208,7 +197,7 @@ class ReliabilityTest : public ::testing::Test {
     EXPECT_TRUE(s.has_value()) << "job '" << id << "' did not end";
     if (!s) return -1.0;
     EXPECT_EQ(s->state(), crane_dds::JOB_FAILED) << dds::to_string(s->state());
-    EXPECT_EQ(s->reason_code(), code) << s->reason_text();
+    EXPECT_EQ(s->reason_code().to_string(), code) << s->reason_text().to_string();
     return dt;
   }
   void report(const std::string& key, double value) {
@@ -292,7 +281,7 @@ TEST_F(ReliabilityTest, SimulatorBrakesWhenActuatorCommandsStop) {
 // "simulator_lost"; a queued job waits until the simulator is back, then runs, as does the next.
 TEST_F(ReliabilityTest, SimulatorKilledMidMoveFailsJobQueuedJobWaits) {
   start_stack(plant("plant.yaml", "lab-crane-it.yaml", {{"settle_s: 2.0", "settle_s: 0.5"}}));
-  auto observer = dds::Participant::create(config_, "reliability-test");
+  auto observer = dds::Participant::create(config_, "reliability-test", "mes");
   ASSERT_TRUE(observer.ok());
   Recorder<crane_dds::ControllerStatusPubSubType> statuses(**observer, dds::kControllerStatusTopic);
   Recorder<crane_dds::ActuatorCommandPubSubType> commands(**observer, dds::kActuatorCommandTopic);
@@ -390,11 +379,13 @@ TEST_F(ReliabilityTest, PlannerKilledWhilePlanningFailsJobQueuedJobWaits) {
 
 class DispatcherRestartTest : public ReliabilityTest {
  protected:
-  /// Runs a, b, c; kills the dispatcher while a executes; `damage` edits the journal; restarts.
-  void run(const std::function<void(const std::string& journal)>& damage, const std::string& expect_log) {
-    const std::string journal = log_dir_ + "/journal.log";
-    const std::string p = plant("plant.yaml", "lab-crane-it.yaml", {{"settle_s: 2.0", "settle_s: 0.5"}},
-                                "\ndispatcher:\n  journal_file: " + journal + "\n");
+  /// The dispatcher's job store (the fixture's, kept across restarts).
+  std::string store() const { return ServiceProcess::job_store_path(log_dir_ + "/dispatcher.log", "dispatcher"); }
+
+  /// Runs a, b, c; kills the dispatcher while a executes (and the controller too when
+  /// `kill_controller`); restarts; the MES's request writer stays alive throughout.
+  void run(bool kill_controller) {
+    const std::string p = plant("plant.yaml", "lab-crane-it.yaml", {{"settle_s: 2.0", "settle_s: 0.5"}});
     start_stack(p);
     ASSERT_TRUE(mes_->submit(job("done", 0.3)));
     expect_succeeds("done");
@@ -403,24 +394,27 @@ class DispatcherRestartTest : public ReliabilityTest {
     ASSERT_TRUE(mes_->submit(job("a", 0.9)));
     ASSERT_TRUE(mes_->submit(job("b", 0.4)));
     ASSERT_TRUE(wait_for("a", [](const JobStatus& s) { return executing(s) && s.progress() > 0.2; }, 20.0));
-    // c's accept is the journal's last record (the one the torn-tail test damages).
     ASSERT_TRUE(mes_->submit(job("c", 0.1)));
     ASSERT_TRUE(wait_for("c", [](const JobStatus& s) { return s.state() == crane_dds::JOB_QUEUED; }, 5.0));
     service("dispatcher").kill_hard();
-    damage(journal);
+    if (kill_controller) {
+      // Both gone: a restarted controller no longer remembers which job ids it ran.
+      service("controller").kill_hard();
+      restart("controller");
+    }
     restart("dispatcher");
 
     const auto a = wait_final("a", 10.0);
     ASSERT_TRUE(a.has_value());
     EXPECT_EQ(a->state(), crane_dds::JOB_FAILED);
-    EXPECT_EQ(a->reason_code(), "dispatcher_restarted");
+    EXPECT_EQ(a->reason_code().to_string(), "dispatcher_restarted");
     expect_succeeds("b");
     expect_succeeds("c");
     // The same ids again (an MES retrying): the stored status, nothing runs twice.
     for (const char* id : {"done", "a", "b"}) ASSERT_TRUE(mes_->submit(job(id, 0.7)));
     ASSERT_TRUE(mes_->submit(job("d", 0.5)));
     expect_succeeds("d");
-    EXPECT_EQ(mes_->status("a")->reason_code(), "dispatcher_restarted");
+    EXPECT_EQ(mes_->status("a")->reason_code().to_string(), "dispatcher_restarted");
     // A late MES reads every job's status from the restarted dispatcher.
     auto late = client::CraneClient::create(config_);
     ASSERT_TRUE(late.ok());
@@ -430,8 +424,11 @@ class DispatcherRestartTest : public ReliabilityTest {
     for (const char* id : {"done", "rejected", "a", "b", "c", "d"}) EXPECT_TRUE(all.count(id)) << id;
     EXPECT_EQ(all.at("done").state(), crane_dds::JOB_SUCCEEDED);
     EXPECT_EQ(all.at("rejected").state(), crane_dds::JOB_REJECTED);
-    // Every job started once: count the controller's executions.
-    const std::string controller_log = read_file(service("controller").log_file());
+    // Every job started once: count the controllers' executions (every controller log).
+    std::string controller_log;
+    for (const auto& entry : fs::directory_iterator(log_dir_)) {
+      if (entry.path().filename().string().rfind("controller", 0) == 0) controller_log += read_file(entry.path());
+    }
     for (const char* id : {"'done'", "'a'", "'b'", "'c'", "'d'"}) {
       std::size_t n = 0;
       for (auto at = controller_log.find(std::string("job ") + id + ": tracking"); at != std::string::npos;
@@ -440,41 +437,85 @@ class DispatcherRestartTest : public ReliabilityTest {
       }
       EXPECT_EQ(n, 1u) << "job " << id << " executed " << n << " times";
     }
-    if (!expect_log.empty()) {
-      EXPECT_NE(read_file(service("dispatcher").log_file()).find(expect_log), std::string::npos)
-          << "no '" << expect_log << "' in the restarted dispatcher's log";
-    }
-    // The restarted dispatcher compacted its journal to one record per job it knew (done,
-    // rejected, a final; b, c accepted), then appended what happened since: b and c started and
-    // finished, d (and, after a torn tail, c) accepted, started and finished. It replays cleanly.
-    EXPECT_NE(read_file(service("dispatcher").log_file()).find("journal compacted"), std::string::npos);
-    const auto replayed = journal::replay(journal);
-    ASSERT_TRUE(replayed.ok());
-    EXPECT_TRUE(replayed.value().warnings.empty());
-    EXPECT_LE(replayed.value().records.size(), 12u);
+    const std::string restarted_log = read_file(service("dispatcher").log_file());
+    EXPECT_NE(restarted_log.find("failed dispatcher_restarted"), std::string::npos);
+    EXPECT_NE(restarted_log.find("job store '" + store() + "' opened"), std::string::npos) << restarted_log;
+    // The store holds every job with its final state: what `cranectl history` reads.
+    const auto rows = store::JobStore::history(store(), {});
+    ASSERT_TRUE(rows.ok()) << rows.error().message;
+    std::map<std::string, std::string> states;
+    for (const auto& r : rows.value()) states[r.job_id] = r.state;
+    EXPECT_EQ(states, (std::map<std::string, std::string>{{"done", "succeeded"}, {"rejected", "rejected"},
+                                                          {"a", "failed"}, {"b", "succeeded"}, {"c", "succeeded"},
+                                                          {"d", "succeeded"}}));
+    // cranectl history reads it while the dispatcher runs.
+    std::string out;
+    ASSERT_EQ(run_to_completion(CRANE_IT_BINARY_DIR "/../../services/cranectl/cranectl",
+                                {"history", "--store", store(), "--state", "failed", "--format", "json"}, out),
+              0)
+        << out;
+    EXPECT_NE(out.find("\"job_id\":\"a\""), std::string::npos) << out;
+    EXPECT_NE(out.find("dispatcher_restarted"), std::string::npos) << out;
+    EXPECT_EQ(out.find("\"job_id\":\"done\""), std::string::npos) << "--state failed: " << out;
+    ASSERT_EQ(run_to_completion(CRANE_IT_BINARY_DIR "/../../services/cranectl/cranectl",
+                                {"history", "--config", p, "--crane", config_.crane.id, "--since", "1h"}, out,
+                                20.0, {"CRANE_JOB_STORE=" + store()}),
+              0)
+        << out;
+    EXPECT_NE(out.find("SUBMITTED (UTC)"), std::string::npos) << out;
+    EXPECT_NE(out.find("(6 jobs, newest first)"), std::string::npos) << out;
   }
 };
 
-TEST_F(DispatcherRestartTest, KilledDispatcherLosesNoJobAndNeverRerunsAMove) {
-  run([](const std::string&) {}, "failed dispatcher_restarted");
+TEST_F(DispatcherRestartTest, KilledDispatcherLosesNoJobAndNeverRerunsAMove) { run(false); }
+
+// The dispatcher and the controller both killed while the MES's transient-local request writer
+// stays alive: the restarted dispatcher is handed "done" again, finds it in its store, and it
+// neither runs again (the new controller would not have refused it) nor changes its status.
+TEST_F(DispatcherRestartTest, KilledDispatcherAndControllerWithALiveMesWriterNeverRerunAFinishedJob) {
+  run(true);
+  const auto history = mes_->history("done");
+  ASSERT_FALSE(history.empty());
+  for (const auto& s : history) {
+    if (dds::is_final(s.state())) {
+      EXPECT_EQ(s.state(), crane_dds::JOB_SUCCEEDED) << "done changed its final status";
+    }
+  }
 }
 
-// The last record torn (a crash inside a write): skipped with a warning; the MES's still-held
-// request brings the job back.
-TEST_F(DispatcherRestartTest, TornLastJournalRecordIsSkipped) {
-  run(
-      [](const std::string& journal) {
-        const auto size = fs::file_size(journal);
-        ASSERT_GT(size, 10u);
-        fs::resize_file(journal, size - 7);
-      },
-      "journal: warning");
+// A damaged store stops the restarted dispatcher with a message naming the file: it never starts
+// silently empty (which would run old jobs again).
+TEST_F(DispatcherRestartTest, CorruptStoreStopsTheDispatcherNamingTheFile) {
+  const std::string p = plant("plant.yaml", "lab-crane-it.yaml", {{"settle_s: 2.0", "settle_s: 0.5"}});
+  start_stack(p);
+  ASSERT_TRUE(mes_->submit(job("done", 0.3)));
+  expect_succeeds("done");
+  EXPECT_EQ(service("dispatcher").stop(10.0), 0);
+  ASSERT_TRUE(fs::exists(store()));
+  {
+    std::fstream f(store(), std::ios::in | std::ios::out | std::ios::binary);
+    const std::string garbage(4096, '\x5a');
+    f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
+  }
+  ServiceProcess& again = restart("dispatcher");
+  EXPECT_EQ(again.wait(20.0), 1) << "the dispatcher must stop at start-up";
+  const std::string log = read_file(again.log_file());
+  EXPECT_NE(log.find("job store '" + store() + "'"), std::string::npos) << log;
+  EXPECT_NE(log.find("corrupt"), std::string::npos) << log;
 }
 
-// Garbage after the last record (a corrupt frame): skipped with a warning.
-TEST_F(DispatcherRestartTest, CorruptJournalTailIsSkipped) {
-  run([](const std::string& journal) { std::ofstream(journal, std::ios::app) << "CJR1\x10\x00\x00\x00garbage!"; },
-      "journal: warning");
+// Without a store (an explicit `job_store: none`) the dispatcher says loudly what that costs.
+TEST_F(DispatcherRestartTest, NoStoreIsAnExplicitChoiceThatTheDispatcherWarnsAbout) {
+  const std::string p = plant("plant.yaml", "lab-crane-it.yaml", {}, "\ndispatcher:\n  job_store: none\n");
+  ::setenv("CRANE_JOB_STORE", "", 1);  // (the fixture's per-test store would override the file)
+  start("dispatcher", "dispatcher", p);
+  ::unsetenv("CRANE_JOB_STORE");
+  EXPECT_TRUE(eventually([&] { return read_file(service("dispatcher").log_file()).find("running") != std::string::npos; },
+                         20.0));
+  const std::string log = read_file(service("dispatcher").log_file());
+  EXPECT_NE(log.find("WARNING: no job store"), std::string::npos) << log;
+  EXPECT_NE(log.find("cannot tell old jobs from new ones"), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(store()));
 }
 
 // ------------------------------------------------------------------- 7. graceful shutdown
@@ -579,7 +620,7 @@ TEST_F(ReliabilityTest, ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane) {
   ASSERT_TRUE(mes_->submit(job("nowhere", 0.5, "bay-9")));
   const auto r = wait_final("nowhere", 5.0);
   ASSERT_TRUE(r.has_value());
-  EXPECT_EQ(r->reason_code(), "unknown_crane");
+  EXPECT_EQ(r->reason_code().to_string(), "unknown_crane");
 }
 
 // -------------------------------------------------------------------------- 4. overload
@@ -643,11 +684,11 @@ TEST_F(ReliabilityTest, BurstOf500JobsFromFiveSubmitters) {
   for (const auto& [id, s] : finals) {
     if (s.state() == crane_dds::JOB_SUCCEEDED) {
       ++succeeded;
-    } else if (s.state() == crane_dds::JOB_REJECTED && s.reason_code() == "queue_full") {
+    } else if (s.state() == crane_dds::JOB_REJECTED && s.reason_code().to_string() == "queue_full") {
       ++queue_full;
     } else {
       ++other;
-      ADD_FAILURE() << id << ": " << dds::to_string(s.state()) << " " << s.reason_code() << ": " << s.reason_text();
+      ADD_FAILURE() << id << ": " << dds::to_string(s.state()) << " " << s.reason_code().to_string() << ": " << s.reason_text().to_string();
     }
   }
   report("jobs_submitted", kSubmitters * kJobsEach);
@@ -678,7 +719,19 @@ TEST_F(ReliabilityTest, BurstOf500JobsFromFiveSubmitters) {
   const long rss_after = rss_kb(service("dispatcher").pid());
   report("dispatcher_rss_before_kb", rss_before);
   report("dispatcher_rss_after_kb", rss_after);
+#if defined(__SANITIZE_ADDRESS__)
+#define CRANE_UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CRANE_UNDER_ASAN 1
+#endif
+#endif
+#ifndef CRANE_UNDER_ASAN
   EXPECT_LT(rss_after - rss_before, 64 * 1024) << "dispatcher memory grew by more than 64 MiB";
+#else
+  // Instrumented, RSS holds AddressSanitizer's quarantine of freed blocks (up to 256 MB) and its
+  // shadow memory: the bound says nothing about the dispatcher there (the figure is reported).
+#endif
   clients.clear();
 }
 

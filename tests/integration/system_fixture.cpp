@@ -19,11 +19,17 @@ namespace {
 namespace fs = std::filesystem;
 
 pid_t spawn(const std::string& executable, const std::vector<std::string>& args,
-            const std::string& log_file) {
+            const std::string& log_file, const std::vector<std::string>& extra_env) {
   std::vector<char*> argv;
   argv.push_back(const_cast<char*>(executable.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
+  // The child's environment, built before fork (the test process has DDS threads: after fork
+  // only async-signal-safe calls).
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e) envp.push_back(*e);
+  for (const auto& e : extra_env) envp.push_back(const_cast<char*>(e.c_str()));
+  envp.push_back(nullptr);
   const pid_t pid = fork();
   if (pid == 0) {
     // A crashed or killed test must not leave services behind on its domain.
@@ -35,7 +41,7 @@ pid_t spawn(const std::string& executable, const std::vector<std::string>& args,
       dup2(fd, STDERR_FILENO);
       close(fd);
     }
-    execv(executable.c_str(), argv.data());
+    execve(executable.c_str(), argv.data(), envp.data());
     _exit(127);
   }
   return pid;
@@ -59,7 +65,15 @@ int wait_exit(pid_t pid, double timeout_s) {
 ServiceProcess::ServiceProcess(std::string name, std::string exe, std::vector<std::string> args,
                                std::string log_file)
     : name_(std::move(name)), log_file_(std::move(log_file)) {
-  pid_ = spawn(exe, args, log_file_);
+  std::vector<std::string> env;
+  if (name_.rfind("dispatcher", 0) == 0 && std::getenv("CRANE_JOB_STORE") == nullptr) {
+    env.push_back("CRANE_JOB_STORE=" + job_store_path(log_file_, name_));
+  }
+  pid_ = spawn(exe, args, log_file_, env);
+}
+
+std::string ServiceProcess::job_store_path(const std::string& log_file, const std::string& name) {
+  return fs::path(log_file).parent_path().string() + "/" + name + ".jobs.sqlite";
 }
 
 ServiceProcess::~ServiceProcess() {
@@ -106,10 +120,10 @@ int ServiceProcess::wait(double timeout_s) {
 }
 
 int run_to_completion(const std::string& exe, const std::vector<std::string>& args, std::string& output,
-                      double timeout_s) {
+                      double timeout_s, const std::vector<std::string>& env) {
   const std::string log =
       (fs::temp_directory_path() / ("crane-it-" + std::to_string(getpid()) + ".out")).string();
-  const pid_t pid = spawn(exe, args, log);
+  const pid_t pid = spawn(exe, args, log, env);
   int code = wait_exit(pid, timeout_s);
   if (code == -2) {
     kill(pid, SIGKILL);
@@ -126,6 +140,24 @@ int run_to_completion(const std::string& exe, const std::vector<std::string>& ar
 std::string config_path() { return CRANE_IT_SOURCE_DIR "/lab-crane-it.yaml"; }
 std::string executable(const std::string& service) {
   return CRANE_IT_BINARY_DIR "/../../services/" + service + "/crane-" + service;
+}
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void remove_job_stores(const std::string& dir) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.path().filename().string().find(".jobs.sqlite") != std::string::npos) fs::remove(entry.path(), ec);
+  }
 }
 
 bool eventually(const std::function<bool()>& condition, double timeout_s) {
@@ -146,6 +178,7 @@ void CraneSystemTest::SetUp() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   log_dir_ = std::string(CRANE_IT_BINARY_DIR) + "/logs/" + info->test_suite_name() + "." + info->name();
   fs::create_directories(log_dir_);
+  remove_job_stores(log_dir_);
   for (const char* name : {"simulator", "controller", "planner", "dispatcher"}) {
     const auto special = service_config_.find(name);
     const std::string file = special == service_config_.end() ? config_path() : special->second;

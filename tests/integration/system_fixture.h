@@ -2,7 +2,8 @@
 // Integration-test fixture: the four real service executables as child processes on one DDS
 // domain (CRANE_DOMAIN_ID, set per test by CTest), and an in-process MES client.
 // Children are started with fork/exec, logged to <build>/tests/integration/logs/<test>/<name>.log,
-// stopped with SIGTERM, and must exit 0 (clean shutdown is part of every test).
+// stopped with SIGTERM, and must exit 0 (clean shutdown is part of every test). A dispatcher's
+// job store is <log folder>/<name>.jobs.sqlite (ServiceProcess::job_store_path).
 
 #include <gtest/gtest.h>
 #include <sys/types.h>
@@ -32,6 +33,10 @@ class ServiceProcess {
   /// Waits up to `timeout_s` for an exit after signal(); exit code, -1 signal, -2 still running.
   int wait(double timeout_s);
   pid_t pid() const { return pid_; }
+  /// A dispatcher (name "dispatcher...") gets its own job store, CRANE_JOB_STORE = this path
+  /// (next to its log: each test's, kept across restarts of the same name), unless the test's
+  /// environment sets CRANE_JOB_STORE itself.
+  static std::string job_store_path(const std::string& log_file, const std::string& name);
   const std::string& name() const { return name_; }
   const std::string& log_file() const { return log_file_; }
 
@@ -43,8 +48,9 @@ class ServiceProcess {
 };
 
 /// Runs a program to completion; returns its exit code and fills `output` (stdout + stderr).
+/// `env`: NAME=VALUE entries added to its environment.
 int run_to_completion(const std::string& executable, const std::vector<std::string>& args,
-                      std::string& output, double timeout_s = 20.0);
+                      std::string& output, double timeout_s = 20.0, const std::vector<std::string>& env = {});
 
 std::string config_path();                           ///< tests/integration/lab-crane-it.yaml
 std::string executable(const std::string& service);  ///< path of crane-<service>
@@ -73,7 +79,15 @@ class CraneSystemTest : public ::testing::Test {
   std::string log_dir_;
 };
 
+/// Deletes the job stores (*.jobs.sqlite*) in `dir`: a test's job ids start unknown.
+void remove_job_stores(const std::string& dir);
+
 /// Polls `condition` every 10 ms until true or `timeout_s`. Returns the last value.
 bool eventually(const std::function<bool()>& condition, double timeout_s);
+
+/// This process's monotonic clock [s].
+double now_s();
+/// The whole file ("" when it cannot be read: a log not written yet).
+std::string read_file(const std::string& path);
 
 }  // namespace crane::it

@@ -71,7 +71,7 @@ TEST_F(CraneSystemTest, PaperExperimentSucceedsWithinTolerances) {
   const auto final_status = mes_->wait_final("experiment", 40.0);
   ASSERT_TRUE(final_status.has_value()) << "no status for the job";
   ASSERT_EQ(final_status->state(), crane_dds::JOB_SUCCEEDED)
-      << final_status->reason_code() << ": " << final_status->reason_text();
+      << final_status->reason_code().to_string() << ": " << final_status->reason_text().to_string();
 
   const auto& plan = final_status->plan();
   const auto& outcome = final_status->outcome();
@@ -129,7 +129,7 @@ TEST_F(CraneSystemTest, QueuedJobsStartWhereThePreviousOneEnded) {
     const auto s = mes_->wait_final(id, 40.0);
     ASSERT_TRUE(s.has_value()) << id;
     ASSERT_EQ(s->state(), crane_dds::JOB_SUCCEEDED)
-        << id << ": " << s->reason_code() << ": " << s->reason_text();
+        << id << ": " << s->reason_code().to_string() << ": " << s->reason_text().to_string();
     EXPECT_LT(s->outcome().final_position_error_m(), 0.002) << id;
     if (previous) {
       EXPECT_NEAR(s->start_position_m(), previous->outcome().final_position_m(), 0.002) << id;
@@ -165,24 +165,28 @@ TEST_F(CraneSystemTest, InvalidJobsAreRejectedWithoutDisturbingTheRunningJob) {
   };
   std::vector<Case> cases;
   cases.push_back({"beyond-rail", job("beyond-rail", 1.5), "beyond_rail"});
-  cases.push_back({"nan-target", job("nan-target", std::numeric_limits<double>::quiet_NaN()), "not_finite"});
+  // Refused at the DDS boundary (dds::validate), before the plant checks.
+  cases.push_back({"nan-target", job("nan-target", std::numeric_limits<double>::quiet_NaN()), "bad_field"});
   auto unknown = job("unknown-crane", 0.3);
   unknown.crane_id("no-such-crane");
   cases.push_back({"unknown-crane", unknown, "unknown_crane"});
   cases.push_back({"too-fast", job("too-fast", 0.3, 0.4, 0.5), "bad_speed_limit"});
   cases.push_back({"cable-too-long", job("cable-too-long", 0.3, 2.0), "cable_out_of_range"});
+  auto heavy = job("overload", 0.3);
+  heavy.payload_mass_kg(config_.crane.payload_max_kg * 2.0);  // twice the rated load
+  cases.push_back({"overload", heavy, "overload"});
   for (const auto& c : cases) ASSERT_TRUE(mes_->submit(c.request));
   for (const auto& c : cases) {
     const auto s = mes_->wait_final(c.id, 10.0);
     ASSERT_TRUE(s.has_value()) << c.id << ": no status";
     EXPECT_EQ(s->state(), crane_dds::JOB_REJECTED) << c.id;
-    EXPECT_EQ(s->reason_code(), c.reason) << c.id << ": " << s->reason_text();
-    EXPECT_FALSE(s->reason_text().empty()) << c.id;
+    EXPECT_EQ(s->reason_code().to_string(), c.reason) << c.id << ": " << s->reason_text().to_string();
+    EXPECT_FALSE(s->reason_text().to_string().empty()) << c.id;
   }
   EXPECT_EQ(mes_->status("good")->state(), crane_dds::JOB_EXECUTING) << "the running job must go on";
   const auto good = mes_->wait_final("good", 40.0);
   ASSERT_TRUE(good.has_value());
-  EXPECT_EQ(good->state(), crane_dds::JOB_SUCCEEDED) << good->reason_code() << ": " << good->reason_text();
+  EXPECT_EQ(good->state(), crane_dds::JOB_SUCCEEDED) << good->reason_code().to_string() << ": " << good->reason_text().to_string();
   EXPECT_LT(good->outcome().final_position_error_m(), 0.002);
 }
 
@@ -203,8 +207,8 @@ TEST_F(CraneSystemTest, CancelMidMoveStopsTheTrolley) {
   ASSERT_TRUE(mes_->cancel("to-cancel", "integration-test"));
   const auto s = mes_->wait_final("to-cancel", 20.0);
   ASSERT_TRUE(s.has_value());
-  ASSERT_EQ(s->state(), crane_dds::JOB_CANCELLED) << s->reason_code() << ": " << s->reason_text();
-  EXPECT_EQ(s->reason_code(), "cancelled");
+  ASSERT_EQ(s->state(), crane_dds::JOB_CANCELLED) << s->reason_code().to_string() << ": " << s->reason_text().to_string();
+  EXPECT_EQ(s->reason_code().to_string(), "cancelled");
   ASSERT_TRUE(s->outcome().valid());
   EXPECT_LT(s->outcome().final_position_m(), 0.55) << "stopped short of the target";
   EXPECT_LE(s->outcome().max_swing_rad(), 1.10 * s->plan().peak_swing_rad());
@@ -226,7 +230,7 @@ TEST_F(CraneSystemTest, CancelMidMoveStopsTheTrolley) {
   ASSERT_TRUE(mes_->submit(job("after-cancel", 0.1)));
   const auto next = mes_->wait_final("after-cancel", 30.0);
   ASSERT_TRUE(next.has_value());
-  EXPECT_EQ(next->state(), crane_dds::JOB_SUCCEEDED) << next->reason_code() << ": " << next->reason_text();
+  EXPECT_EQ(next->state(), crane_dds::JOB_SUCCEEDED) << next->reason_code().to_string() << ": " << next->reason_text().to_string();
   EXPECT_NEAR(next->start_position_m(), s->outcome().final_position_m(), 0.002);
 }
 
@@ -263,7 +267,7 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
     const auto s = mes_->wait_final(id, 20.0);
     ASSERT_TRUE(s.has_value()) << id;
     EXPECT_EQ(s->state(), crane_dds::JOB_CANCELLED) << id;
-    EXPECT_EQ(s->reason_code(), "emergency_stop") << id;
+    EXPECT_EQ(s->reason_code().to_string(), "emergency_stop") << id;
   }
   ASSERT_TRUE(eventually(
       [&] {
@@ -271,17 +275,28 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
         return t && std::abs(t->trolley_speed_mps()) < 0.005;
       },
       5.0));
-  // The abrupt stop left the payload swinging; the idle hold damps it, so the crane comes to
-  // rest by itself and the next job runs (the dispatcher waits for rest before it plans).
+  // The abrupt stop left the payload swinging. The stop latches: the crane stays braked until a
+  // reset; then the idle hold damps the swing, so the crane comes to rest by itself and the next
+  // job runs (the dispatcher waits for rest before it plans).
   {
     std::lock_guard lock(m);
     std::cerr << "[ MEASURE  ] max_swing_after_emergency_stop_rad = " << swing_rad << "\n";
     EXPECT_GT(swing_rad, config_.dispatcher.rest_swing_rad) << "the stop left no swing to damp";
   }
+  ASSERT_TRUE(mes_->wait_crane(
+      config_.crane.id, [](const auto& s, const auto&) { return s && s->trolley_at_rest(); }, 10.0));
+  ASSERT_TRUE(mes_->reset(config_.crane.id, "integration-test"));
+  ASSERT_TRUE(mes_->wait_crane(
+      config_.crane.id,
+      [](const auto& s, const auto& d) {
+        return s && s->state() != crane_dds::CONTROLLER_EMERGENCY_STOP && d && d->emergency_stopped_cranes().empty();
+      },
+      10.0))
+      << "the reset did not take effect";
   ASSERT_TRUE(mes_->submit(job("after-stop", 0.3)));
   const auto after = mes_->wait_final("after-stop", 30.0);
   ASSERT_TRUE(after.has_value());
-  EXPECT_EQ(after->state(), crane_dds::JOB_SUCCEEDED) << after->reason_code() << ": " << after->reason_text();
+  EXPECT_EQ(after->state(), crane_dds::JOB_SUCCEEDED) << after->reason_code().to_string() << ": " << after->reason_text().to_string();
   mes_->on_telemetry({});
 }
 
@@ -349,8 +364,8 @@ TEST_F(InfeasiblePlanTest, InfeasibleJobIsRejectedWithThePlannersReason) {
   const auto s = mes_->wait_final("infeasible", 20.0);
   ASSERT_TRUE(s.has_value());
   EXPECT_EQ(s->state(), crane_dds::JOB_REJECTED);
-  EXPECT_EQ(s->reason_code(), "infeasible");
-  EXPECT_NE(s->reason_text().find("swing_limit"), std::string::npos) << s->reason_text();
+  EXPECT_EQ(s->reason_code().to_string(), "infeasible");
+  EXPECT_NE(s->reason_text().to_string().find("swing_limit"), std::string::npos) << s->reason_text().to_string();
   // The crane never moved.
   const auto t = mes_->latest_telemetry(config_.crane.id);
   ASSERT_TRUE(t.has_value());
@@ -383,7 +398,7 @@ TEST(LoopbackDefault, ParticipantUsesOnlyLoopbackTransports) {
       ASSERT_TRUE(loaded.ok());
       config = *loaded;
     }
-    auto participant = dds::Participant::create(config, "loopback-check");
+    auto participant = dds::Participant::create(config, "loopback-check", "mes");
     ASSERT_TRUE(participant.ok()) << participant.error().message;
     const auto qos = (*participant)->get()->get_qos();
     EXPECT_FALSE(qos.transport().use_builtin_transports);

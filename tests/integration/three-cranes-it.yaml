@@ -47,7 +47,7 @@ simulator:
 controller:
   kp_npm: 700
   kd_nspm: 200
-  feedforward: true
+  mode: pd-ff-swing
   rate_hz: 500
   settle_s: 0.5
   telemetry_timeout_s: 0.25

@@ -48,8 +48,8 @@ TEST(Config, UnknownKeyIsNamedWithItsLine) {
 TEST(Config, WrongTypesAreNamed) {
   EXPECT_EQ(error_of("controller:\n  kp_npm: lots\n"),
             "plant.yaml:2: controller.kp_npm: expected a number, got 'lots'");
-  EXPECT_EQ(error_of("controller:\n  feedforward: maybe\n"),
-            "plant.yaml:2: controller.feedforward: expected true or false, got 'maybe'");
+  EXPECT_EQ(error_of("controller:\n  mode: pid\n"),
+            "plant.yaml:2: controller.mode: must be one of pd, pd-ff, pd-ff-swing, got 'pid'");
   EXPECT_EQ(error_of("planner:\n  pso:\n    swarm_size: 2.5\n"),
             "plant.yaml:3: planner.pso.swarm_size: expected an integer, got '2.5'");
   EXPECT_EQ(error_of("crane: 5\n"), "plant.yaml:1: crane: must be a mapping of keys to values");
@@ -77,6 +77,25 @@ TEST(Config, CrossFieldChecksNameTheSecondKey) {
             "plant.yaml:3: planner.tf1_max_s: must be greater than tf1_min_s (2), got 1");
 }
 
+// The stop and bound settings of interface version 3, and a plant the DDS contract can carry.
+TEST(Config, StopSettingsAndBusBounds) {
+  auto c = parse_plant_config("crane:\n  emergency_decel_mps2: 2.5\n  end_stop_overtravel_m: 0.05\n"
+                              "dispatcher:\n  max_move_s: 60\nplanner:\n  alpha_max: 50\n  alpha: 10\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.emergency_decel_mps2, 2.5);
+  EXPECT_EQ(c->crane.end_stop_overtravel_m, 0.05);
+  EXPECT_EQ(c->dispatcher.max_move_s, 60.0);
+  EXPECT_EQ(c->planner.alpha_max, 50.0);
+  EXPECT_EQ(controller_core_settings(*c).emergency_decel_mps2, 2.5);
+  EXPECT_EQ(error_of("crane:\n  emergency_decel_mps2: 0\n"),
+            "plant.yaml:2: crane.emergency_decel_mps2: must be > 0, got 0");
+  EXPECT_EQ(error_of("planner:\n  alpha_max: 10\n  alpha: 20\n"),
+            "plant.yaml:3: planner.alpha: must not exceed planner.alpha_max (10), got 20");
+  EXPECT_EQ(error_of("crane:\n  rail_max_m: 20000\n"), "plant.yaml:2: crane.rail_max_m: must be ≤ 10000, got 20000");
+  EXPECT_NE(error_of("crane:\n  id: \"a\\tb\"\n").find("crane.id: must be at most 63 bytes"), std::string::npos);
+}
+
 TEST(Config, SeveralCranes) {
   auto c = parse_plant_config(
       "cranes:\n  - id: a\n    rail_max_m: 5\n  - id: b\n    rail_max_m: 7\n  - id: c\n", "plant.yaml");
@@ -99,6 +118,19 @@ TEST(Config, SeveralCranes) {
   EXPECT_EQ(error_of("cranes:\n  - id: a\n    speed: 3\n"), "plant.yaml:3: cranes[0].speed: unknown key");
 }
 
+TEST(Config, DdsSecuritySettings) {
+  auto c = parse_plant_config("dds:\n  security: on\n  security_dir: certs\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->dds.security, "on");
+  EXPECT_EQ(c->dds.security_dir, "certs");
+  EXPECT_EQ(default_config().dds.security, "auto");
+  EXPECT_EQ(error_of("dds:\n  security: on\n"),
+            "plant.yaml:2: dds.security: 'on' needs dds.security_dir (the directory "
+            "deploy/security/make-plant-certs.sh filled)");
+  EXPECT_EQ(error_of("dds:\n  security: maybe\n"),
+            "plant.yaml:2: dds.security: must be one of auto, on, off, got 'maybe'");
+}
+
 TEST(Config, DispatcherAndSupervisionSettings) {
   auto c = parse_plant_config(
       "dispatcher:\n  queue_limit: 50\n  component_timeout_s: 0.5\ncontroller:\n  on_supervision_loss: stop\n",
@@ -111,6 +143,29 @@ TEST(Config, DispatcherAndSupervisionSettings) {
             "plant.yaml:2: controller.on_supervision_loss: must be one of finish, stop, got 'panic'");
   EXPECT_EQ(error_of("dispatcher:\n  queue_limit: 0\n"),
             "plant.yaml:2: dispatcher.queue_limit: must be in [1, 1000000], got 0");
+}
+
+TEST(Config, JobStoreIsOnByDefaultAndOffOnlyWhenSaidSo) {
+  auto c = parse_plant_config("", "plants/bay.yaml");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->dispatcher.job_store, "bay.jobs.sqlite") << "the default: next to the plant file";
+  EXPECT_EQ(c->dispatcher.retention_days, 90.0);
+  c = parse_plant_config("dispatcher:\n  job_store: /var/lib/crane/jobs.sqlite\n  retention_days: 30\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->dispatcher.job_store, "/var/lib/crane/jobs.sqlite");
+  EXPECT_EQ(c->dispatcher.retention_days, 30.0);
+  c = parse_plant_config("dispatcher:\n  job_store: none\n", "plant.yaml");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->dispatcher.job_store, "") << "none: no store";
+  EXPECT_EQ(error_of("dispatcher:\n  journal_file: j.log\n"),
+            "plant.yaml:2: dispatcher.journal_file: replaced by dispatcher.job_store (an SQLite file; see the "
+            "README, \"Operating it\")");
+  EXPECT_EQ(error_of("dispatcher:\n  retention_days: 0\n"),
+            "plant.yaml:2: dispatcher.retention_days: must be > 0, got 0");
+  // load_plant_config resolves it against the file's directory.
+  const auto shipped = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane.yaml");
+  ASSERT_TRUE(shipped.ok()) << shipped.error().message;
+  EXPECT_EQ(shipped->dispatcher.job_store, std::string(CRANE_CONFIG_DIR) + "/lab-crane.jobs.sqlite");
 }
 
 TEST(Config, SyntaxErrorsAndMissingFilesAreReported) {

@@ -119,6 +119,37 @@ TEST(Planner, PsoWithFinishIsWithinATenthOfAPercentOfTheGridOptimum) {
   }
 }
 
+// A travel below a nanometre (a subnormal number from a trolley held at 1e-310 m, found by
+// fuzz_job to keep the optimiser busy for seconds) is planned as no travel: hoist only.
+TEST(Planner, SubnormalTravelIsPlannedAsHoistOnly) {
+  CraneLimits limits;
+  limits.trolley_speed_max_mps = 1.5;
+  Task task{0.0, 3.5e-310, 2.0, 3.0, 1.5};
+  EXPECT_FALSE(task.travels());
+  const auto plan = plan_move(task, limits, PlannerSettings{});
+  ASSERT_TRUE(plan.ok()) << plan.error().message;
+  EXPECT_EQ(plan->accel.k, 0.0) << "no swing: nothing travels";
+  const Trajectory trajectory = make_trajectory(task, plan.value());
+  EXPECT_EQ(trajectory.at(trajectory.duration_s()).x_m, 0.0);
+  EXPECT_TRUE(check_trajectory(trajectory, limits).empty());
+}
+
+// A speed limit so small that the travel alone outlasts any move (fuzz_job: 1e-306 m/s) is
+// refused before the search, which would otherwise crawl through durations of 1e306 s.
+TEST(Planner, ATravelLongerThanTheLongestMoveIsRefusedAtOnce) {
+  CraneLimits limits;
+  limits.trolley_speed_max_mps = 2.8e-306;
+  PlannerSettings settings;
+  settings.alpha = 1e-307;
+  const auto plan = plan_move(Task{0.0, 10.0, 3.0, 1.5, 2.2}, limits, settings);
+  ASSERT_FALSE(plan.ok());
+  EXPECT_EQ(plan.error().code, "move_too_long") << plan.error().message;
+  settings.max_duration_s = 10.0;
+  limits.trolley_speed_max_mps = 0.3;
+  EXPECT_EQ(plan_move(Task{0.0, 10.0, 1.0, 1.0, 1.0}, limits, settings).error().code, "move_too_long")
+      << "10 m at 0.3 m/s take at least 33 s";
+}
+
 TEST(Planner, IsReproducibleForASeed) {
   const auto p = test::simulation();
   EXPECT_EQ(plan_ok(p).objective, plan_ok(p).objective);

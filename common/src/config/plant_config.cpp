@@ -1,5 +1,7 @@
 #include "crane/config/plant_config.h"
 
+#include "crane/util/text.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -18,12 +20,10 @@ struct ConfigError {
   std::string text;
 };
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(9);
-  s << v;
-  return s.str();
-}
+// The largest plant the DDS contract can describe (the bus bounds of crane_dds/validate.h).
+constexpr double kMaxPositionM = 1e4, kMaxCableM = 1e4, kMaxSpeedMps = 1e3, kMaxAlpha = 1e6;
+
+std::string fmt(double v) { return text::number(v, 9); }
 
 /// A YAML mapping whose keys are consumed one by one; whatever is left is an unknown key.
 class Section {
@@ -176,17 +176,24 @@ class Section {
 
 void read_crane(Section s, CraneConfig& c) {
   auto& l = c.limits;
-  const double big = std::numeric_limits<double>::max();
   s.text("id", c.id);
-  s.number("rail_min_m", l.rail_min_m, -big, big);
-  s.number("rail_max_m", l.rail_max_m, -big, big);
-  s.number("cable_min_m", l.cable_min_m, 0.0, big);
-  s.positive("cable_max_m", l.cable_max_m);
-  s.positive("trolley_speed_max_mps", l.trolley_speed_max_mps);
-  s.positive("hoist_speed_max_mps", l.hoist_speed_max_mps);
+  s.require(text::is_clean_text(c.id, 63, false), "id",
+            "must be at most 63 bytes of UTF-8 without control characters (a DDS crane id), got '" +
+                text::printable(c.id, 80) + "'");
+  // Within what the DDS contract carries (services/dds_common/include/crane_dds/validate.h): a
+  // plant beyond it could not be served over the bus.
+  s.number("rail_min_m", l.rail_min_m, -kMaxPositionM, kMaxPositionM);
+  s.number("rail_max_m", l.rail_max_m, -kMaxPositionM, kMaxPositionM);
+  s.number("cable_min_m", l.cable_min_m, 0.0, kMaxCableM);
+  s.positive("cable_max_m", l.cable_max_m, kMaxCableM);
+  s.positive("trolley_speed_max_mps", l.trolley_speed_max_mps, kMaxSpeedMps);
+  s.positive("hoist_speed_max_mps", l.hoist_speed_max_mps, kMaxSpeedMps);
   s.number("swing_limit_rad", l.swing_limit_rad, 0.0, std::numbers::pi / 2.0 - 1e-6, true);
-  s.number("park_position_m", c.park_position_m, -big, big);
+  s.number("park_position_m", c.park_position_m, -kMaxPositionM, kMaxPositionM);
   s.positive("park_cable_m", c.park_cable_m);
+  s.positive("emergency_decel_mps2", c.emergency_decel_mps2, 100.0);
+  s.number("end_stop_overtravel_m", c.end_stop_overtravel_m, 0.0, 10.0, true);
+  s.positive("payload_max_kg", c.payload_max_kg, 1e6);
   s.require(l.rail_min_m < l.rail_max_m, "rail_max_m",
             "must be greater than rail_min_m (" + fmt(l.rail_min_m) + "), got " + fmt(l.rail_max_m));
   s.require(l.cable_min_m < l.cable_max_m, "cable_max_m",
@@ -207,16 +214,33 @@ void read_simulator(Section s, SimulatorConfig& c) {
   s.positive("friction_epsilon_mps", c.crane.friction_epsilon_mps);
   s.number("friction_kr_ns2pm2", c.crane.friction_kr_ns2pm2, -1e9, 1e9);
   s.positive("gravity_mps2", c.crane.gravity_mps2, 100.0);
+  s.number("pendulum_offset_m", c.crane.pendulum_offset_m, 0.0, kMaxCableM);
   s.positive("step_s", c.step_s, 0.01);
   s.positive("telemetry_rate_hz", c.telemetry_rate_hz, 10000.0);
   s.positive("command_timeout_s", c.command_timeout_s, 60.0);
   s.finish();
 }
 
+void read_model(Section s, sim::CraneParams& m) {
+  s.positive("trolley_mass_kg", m.trolley_mass_kg);
+  s.positive("payload_mass_kg", m.payload_mass_kg);
+  s.number("friction_static_n", m.friction_static_n, 0.0, 1e9);
+  s.positive("friction_epsilon_mps", m.friction_epsilon_mps);
+  s.number("friction_kr_ns2pm2", m.friction_kr_ns2pm2, -1e9, 1e9);
+  s.number("pendulum_offset_m", m.pendulum_offset_m, 0.0, kMaxCableM);
+  s.finish();
+}
+
 void read_controller(Section s, ControllerConfig& c) {
   s.positive("kp_npm", c.gains.kp_npm);
   s.number("kd_nspm", c.gains.kd_nspm, 0.0, 1e12);
-  s.boolean("feedforward", c.feedforward);
+  std::string mode = control::to_string(c.mode);
+  s.choice("mode", mode, {"pd", "pd-ff", "pd-ff-swing"});
+  control::parse_control_mode(mode, c.mode);
+  s.positive("swing_damping_ratio", c.swing.damping_ratio, 5.0);
+  s.positive("swing_return_radps", c.swing.return_radps, 100.0);
+  s.positive("swing_max_accel_mps2", c.swing.max_accel_mps2, 100.0);
+  s.positive("swing_max_offset_m", c.swing.max_offset_m, 100.0);
   s.positive("rate_hz", c.rate_hz, 10000.0);
   s.number("settle_s", c.settle_s, 0.0, 3600.0);
   s.positive("telemetry_timeout_s", c.telemetry_timeout_s, 60.0);
@@ -228,18 +252,27 @@ void read_controller(Section s, ControllerConfig& c) {
 }
 
 void read_dispatcher(Section s, DispatcherConfig& d) {
-  s.text("journal_file", d.journal_file, true);
+  if (s.has("journal_file")) {
+    s.fail_at("journal_file", "replaced by dispatcher.job_store (an SQLite file; see the README, \"Operating it\")");
+  }
+  s.text("job_store", d.job_store);
+  if (d.job_store == "none") d.job_store.clear();
+  s.positive("retention_days", d.retention_days, 36500.0);
   s.integer("queue_limit", d.queue_limit, 1, 1000000);
   s.positive("component_timeout_s", d.component_timeout_s, 3600.0);
   s.positive("position_tolerance_m", d.position_tolerance_m, 1e6);
   s.positive("rest_speed_mps", d.rest_speed_mps, 1e6);
   s.positive("rest_swing_rad", d.rest_swing_rad, 1.5);
   s.number("limit_slack_m", d.limit_slack_m, 0.0, 1e6);
+  s.positive("max_move_s", d.max_move_s, 86400.0);
   s.finish();
 }
 
 void read_planner(Section s, plan::PlannerSettings& p) {
-  s.positive("alpha", p.alpha, 1e9);
+  s.positive("alpha_max", p.alpha_max, kMaxAlpha);
+  s.positive("alpha", p.alpha, kMaxAlpha);
+  s.require(p.alpha <= p.alpha_max, "alpha",
+            "must not exceed planner.alpha_max (" + fmt(p.alpha_max) + "), got " + fmt(p.alpha));
   s.boolean("finish", p.finish);
   s.optional_positive("tf1_min_s", p.tf1_min_s);
   s.optional_positive("tf1_max_s", p.tf1_max_s);
@@ -263,6 +296,10 @@ void read_planner(Section s, plan::PlannerSettings& p) {
 void read_dds(Section s, DdsConfig& d) {
   s.integer("domain_id", d.domain_id, 0, 232);
   s.text("profile_file", d.profile_file, true);
+  s.choice("security", d.security, {"auto", "on", "off"});
+  s.text("security_dir", d.security_dir, true);
+  s.require(d.security != "on" || !d.security_dir.empty(), "security",
+            "'on' needs dds.security_dir (the directory deploy/security/make-plant-certs.sh filled)");
   s.finish();
 }
 
@@ -277,6 +314,7 @@ PlantConfig default_config() {
   c.crane.limits.hoist_speed_max_mps = 2.0;
   c.controller.gains = {700.0, 200.0};
   c.planner.alpha = 5.0;
+  c.model = c.simulator.crane;
   c.cranes = {c.crane};
   return c;
 }
@@ -284,6 +322,8 @@ PlantConfig default_config() {
 Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std::string& source) {
   PlantConfig config = default_config();
   config.source = source;
+  // dispatcher.job_store absent: the documented default, next to the plant file.
+  config.dispatcher.job_store = std::filesystem::path(source).stem().string() + ".jobs.sqlite";
   try {
     const YAML::Node root = YAML::Load(yaml_text);
     if (!root || root.IsNull()) return config;
@@ -306,6 +346,8 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
     }
     config.crane = config.cranes.front();
     read_simulator(top.child("simulator"), config.simulator);
+    config.model = config.simulator.crane;
+    read_model(top.child("model"), config.model);
     read_controller(top.child("controller"), config.controller);
     read_planner(top.child("planner"), config.planner);
     read_dispatcher(top.child("dispatcher"), config.dispatcher);
@@ -339,6 +381,42 @@ Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id) {
   return config;
 }
 
+control::ControllerCoreSettings controller_core_settings(const PlantConfig& config) {
+  control::ControllerCoreSettings s;
+  s.pd.gains = config.controller.gains;
+  s.pd.mode = config.controller.mode;
+  s.pd.swing.damping_ratio = config.controller.swing.damping_ratio;
+  s.pd.swing.return_radps = config.controller.swing.return_radps;
+  s.pd.swing.max_accel_mps2 = config.controller.swing.max_accel_mps2;
+  s.pd.swing.max_offset_m = config.controller.swing.max_offset_m;
+  s.pd.model = config.model;
+  s.limits = config.crane.limits;
+  s.rate_hz = config.controller.rate_hz;
+  s.settle_s = config.controller.settle_s;
+  s.telemetry_timeout_s = config.controller.telemetry_timeout_s;
+  s.supervision_timeout_s = config.controller.supervision_timeout_s;
+  s.finish_on_supervision_loss = config.controller.on_supervision_loss == SupervisionLossPolicy::kFinishMove;
+  s.emergency_decel_mps2 = config.crane.emergency_decel_mps2;
+  s.payload_max_kg = config.crane.payload_max_kg;
+  return s;
+}
+
+sim::CraneParams true_crane(const PlantConfig& config, const ModelError& error) {
+  sim::CraneParams crane = config.simulator.crane;
+  const sim::CraneParams& model = config.model;
+  if (error.payload_scale) crane.payload_mass_kg = model.payload_mass_kg * *error.payload_scale;
+  if (error.cable_scale) {
+    crane.pendulum_offset_m = model.pendulum_offset_m;
+    crane.pendulum_scale = *error.cable_scale;
+  }
+  if (error.friction_scale) {
+    crane.friction_static_n = model.friction_static_n * *error.friction_scale;
+    crane.friction_kr_ns2pm2 = model.friction_kr_ns2pm2 * *error.friction_scale;
+    crane.friction_epsilon_mps = model.friction_epsilon_mps;
+  }
+  return crane;
+}
+
 Expected<PlantConfig> load_plant_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{"config", path + ":0: cannot open file"};
@@ -347,9 +425,9 @@ Expected<PlantConfig> load_plant_config(const std::string& path) {
   auto config = parse_plant_config(buffer.str(), path);
   if (config.ok()) {
     // Paths in the file are relative to the file.
-    auto& journal = config.value().dispatcher.journal_file;
-    if (!journal.empty() && std::filesystem::path(journal).is_relative()) {
-      journal = (std::filesystem::path(path).parent_path() / journal).lexically_normal().string();
+    auto& store = config.value().dispatcher.job_store;
+    if (!store.empty() && std::filesystem::path(store).is_relative()) {
+      store = (std::filesystem::path(path).parent_path() / store).lexically_normal().string();
     }
   }
   return config;

@@ -2,49 +2,136 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <random>
+#include <limits>
 #include <numbers>
 
 namespace crane::control {
 
-ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdController& controller,
+ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const ControllerCoreSettings& controller,
                                  const sim::CraneParams& crane, const ClosedLoopSettings& settings,
                                  const std::function<void(const ClosedLoopRecord&)>& log) {
   const auto& task = trajectory.task();
   sim::CraneState initial;
   initial.x_m = task.start_m;
   initial.cable_m = task.cable_start_m;
+  initial.theta_rad = settings.initial_swing_rad;
   sim::CraneSimulator simulator(crane, initial);
+  std::mt19937_64 noise_source(settings.noise_seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  // What the crane's telemetry said at each tick, for a delayed measurement (oldest first).
+  std::deque<Measurement> sent;
+  ControllerCoreSettings core_settings = controller;
+  core_settings.rate_hz = settings.control_rate_hz;
+  ControllerCore core(core_settings);
+  core.execute(MoveOrder{"offline", trajectory});
 
   constexpr double kDeg = 180.0 / std::numbers::pi;
   const double period = 1.0 / settings.control_rate_hz;
   const double end = trajectory.duration_s();
-  const long ticks = std::lround(std::ceil((end + settings.settle_s) / period));
   ClosedLoopResult result;
   result.duration_s = end;
   double sum_sq = 0.0;
   long tracked = 0;
-  for (long i = 0; i < ticks; ++i) {
+  std::optional<double> stop_command_s, rest_s;
+  double run_until = end + settings.settle_s;
+  // Bounded: the planned move, a stop, and the settle window after whichever ends last.
+  const long max_ticks = std::lround(std::ceil((end + 2.0 * settings.settle_s + 120.0) / period));
+  for (long i = 0; i < max_ticks; ++i) {
     const double t = i * period;
+    // A move's run lasts until the controller reports it done (the settle window, and with swing
+    // feedback until its correction is back), a stop's until the settle window after its rest.
+    if (t > run_until && (stop_command_s || core.mode() != Mode::kSettling)) break;
+    if (!stop_command_s && settings.estop_at_s && t >= *settings.estop_at_s) {
+      core.emergency_stop();
+      stop_command_s = t;
+    } else if (!stop_command_s && settings.cancel_at_s && t >= *settings.cancel_at_s) {
+      core.cancel("");
+      stop_command_s = t;
+    }
+    const sim::CraneState& state = simulator.state();
+    Measurement now;
+    now.crane_time_s = simulator.time_s();
+    now.x_m = state.x_m;
+    now.xd_mps = state.xd_mps;
+    now.cable_m = state.cable_m;
+    now.cabled_mps = state.cabled_mps;
+    now.theta_rad = state.theta_rad;
+    now.thetad_radps = state.thetad_radps;
+    now.braked = simulator.braked();
+    if (settings.sensor_noise_rad > 0.0) {
+      const double length = sim::pendulum(crane, {state.cable_m, 0.0, 0.0}).length_m;
+      now.theta_rad += settings.sensor_noise_rad * noise(noise_source);
+      now.thetad_radps += settings.sensor_noise_rad * std::sqrt(crane.gravity_mps2 / length) * noise(noise_source);
+    }
+    sent.push_back(now);
+    while (sent.size() > 1 && sent[1].crane_time_s <= now.crane_time_s - settings.telemetry_delay_s + 1e-12) {
+      sent.pop_front();
+    }
+    Measurement m = sent.front();
+    m.received_s = t;
+    const StepOutput out = core.step(t, m);
+    for (const Status& s : out.reports) {
+      if (s.refusals > 0 && result.refusal.empty()) result.refusal = s.refusal_code + ": " + s.refusal_text;
+      const bool at_rest = s.state == Reported::kStopped || (s.state == Reported::kEmergencyStop && s.trolley_at_rest);
+      if (stop_command_s && !rest_s && at_rest) {
+        rest_s = t;
+        run_until = t + settings.settle_s;
+      }
+    }
+    if (!result.refusal.empty()) break;
+    const Command command = out.command.value_or(Command{0.0, state.cable_m, 0.0, 0.0, true});
     const auto ref = trajectory.at(t);
-    const auto& state = simulator.state();
-    const double force = controller.update(ref, state.x_m, state.xd_mps);
-    if (t <= end) {
+    if (t <= end && !stop_command_s) {
       const double e = ref.x_m - state.x_m;
       sum_sq += e * e;
       ++tracked;
     }
-    if (log) log({t, ref, state, force});
-    result.max_force_n = std::max(result.max_force_n, std::abs(force));
-    simulator.advance(force, {ref.cable_m, ref.cabled_mps, ref.cabledd_mps2}, period, settings.sim_step_s);
+    if (log) log({t, ref, state, command.force_n, command.cable_m});
+    result.max_force_n = std::max(result.max_force_n, std::abs(command.force_n));
+    if (command.brake && !simulator.braked()) simulator.apply_brake();
+    if (!command.brake && simulator.braked()) simulator.release_brake();
+    simulator.advance(command.force_n, {command.cable_m, command.cabled_mps, command.cabledd_mps2}, period,
+                      settings.sim_step_s);
     const auto& next = simulator.state();
     const double swing_deg = std::abs(next.theta_rad) * kDeg;
     result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
     result.max_speed_mps = std::max(result.max_speed_mps, std::abs(next.xd_mps));
-    if (t + period >= end) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
+    const bool after = stop_command_s ? rest_s.has_value() : t + period >= end;
+    if (after) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
+  }
+  result.final_position_m = simulator.state().x_m;
+  {
+    const sim::CraneState& last = simulator.state();
+    const double length = sim::pendulum(crane, {last.cable_m, 0.0, 0.0}).length_m;
+    result.end_swing_amplitude_deg =
+        std::sqrt(last.theta_rad * last.theta_rad + last.thetad_radps * last.thetad_radps * length / crane.gravity_mps2) *
+        kDeg;
   }
   result.final_position_error_mm = std::abs(simulator.state().x_m - task.target_m) * 1e3;
   result.rms_tracking_error_mm = tracked > 0 ? std::sqrt(sum_sq / tracked) * 1e3 : 0.0;
+  if (stop_command_s) {
+    result.stop_time_s = rest_s ? *rest_s - *stop_command_s : std::numeric_limits<double>::quiet_NaN();
+  }
+  result.final_state = core.status().state;
   return result;
+}
+
+ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdController& controller,
+                                 const sim::CraneParams& crane, const ClosedLoopSettings& settings,
+                                 const std::function<void(const ClosedLoopRecord&)>& log) {
+  ControllerCoreSettings core;
+  core.pd = controller.settings();
+  // No crane limits beyond what the trajectory itself needs (its own speed, swing and cable).
+  core.limits = plan::CraneLimits{};
+  core.limits.trolley_speed_max_mps = plan::CraneLimits::kNone;
+  core.limits.hoist_speed_max_mps = plan::CraneLimits::kNone;
+  core.limits.swing_limit_rad = std::numbers::pi / 2.0 - 1e-6;
+  core.limits.gravity_mps2 = crane.gravity_mps2;
+  core.settle_s = settings.settle_s;
+  core.telemetry_timeout_s = std::numeric_limits<double>::infinity();
+  return run_closed_loop(trajectory, core, crane, settings, log);
 }
 
 }  // namespace crane::control

@@ -34,6 +34,31 @@ class Report {
   std::vector<Violation>& out_;
 };
 
+/// What the crane's limits are checked against: the extremes of the sampled trajectory.
+struct Envelope {
+  explicit Envelope(const TrajectorySample& first)
+      : min_x(first.x_m), max_x(first.x_m), min_cable(first.cable_m), max_cable(first.cable_m) {}
+  void add(const TrajectorySample& s) {
+    max_speed = std::max(max_speed, std::abs(s.xd_mps));
+    min_x = std::min(min_x, s.x_m);
+    max_x = std::max(max_x, s.x_m);
+    min_cable = std::min(min_cable, s.cable_m);
+    max_cable = std::max(max_cable, s.cable_m);
+    max_hoist = std::max(max_hoist, std::abs(s.cabled_mps));
+    max_swing = std::max(max_swing, std::abs(s.theta_rad));
+  }
+  /// The rail, the cable range and the hoist speed limit (speed and swing are reported by the
+  /// caller: their bounds differ between the method's trajectories and tabulated ones).
+  void report_crane_limits(Report& report, const CraneLimits& limits) const {
+    report.at_least("beyond_rail_min", min_x, limits.rail_min_m, "min x [m]");
+    report.at_most("beyond_rail_max", max_x, limits.rail_max_m, "max x [m]");
+    report.at_least("cable_below_min", min_cable, std::max(limits.cable_min_m, 0.0), "min L [m]");
+    report.at_most("cable_above_max", max_cable, limits.cable_max_m, "max L [m]");
+    report.at_most("hoist_speed_limit", max_hoist, limits.hoist_speed_max_mps, "max |L̇| [m/s]");
+  }
+  double max_speed = 0.0, min_x, max_x, min_cable, max_cable, max_hoist = 0.0, max_swing = 0.0;
+};
+
 }  // namespace
 
 std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits& limits,
@@ -54,6 +79,19 @@ std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits
                  "|x(ttot) − xtot| [m]");
   report.at_most("boundary_speed_start", std::abs(first.xd_mps), tol, "|ẋ(t0)| [m/s]");
   report.at_most("boundary_speed_end", std::abs(last.xd_mps), tol, "|ẋ(ttot)| [m/s]");
+
+  if (trj.tabulated()) {
+    // A reference of another method (a trapezoid, a shaped profile): the method's conditions do
+    // not apply, the crane's limits do. Every sample is checked.
+    Envelope envelope(first);
+    const double dt = 1e-3;
+    const long n = static_cast<long>(std::ceil(trj.duration_s() / dt));
+    for (long i = 0; i <= n; ++i) envelope.add(trj.at(std::min(i * dt, trj.duration_s())));
+    report.at_most("speed_limit", envelope.max_speed, limits.trolley_speed_max_mps * (1.0 + 1e-9), "max |ẋ| [m/s]");
+    envelope.report_crane_limits(report, limits);
+    report.at_most("swing_limit", envelope.max_swing, limits.swing_limit_rad, "max |θ| [rad]");
+    return out;
+  }
 
   // (8) and (10)–(12) at every stage joint, on both sides: the trajectory there, and each
   // ramp at its own two ends (the stage-1 side of tf1, the stage-3 side of tf2, ...).
@@ -99,8 +137,7 @@ std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits
   }
 
   // Dense sweep: speed limit (5), direction of motion, stage-wise sign of ẍ, crane limits.
-  double max_speed = 0.0, min_x = first.x_m, max_x = first.x_m;
-  double min_cable = first.cable_m, max_cable = first.cable_m, max_hoist = 0.0, max_swing = 0.0;
+  Envelope envelope(first);
   double worst_backward = 0.0, worst_sign1 = 0.0, worst_sign3 = 0.0;
   const auto sweep = [&](double t0, double t1, int stage) {
     if (t1 <= t0) return;
@@ -108,35 +145,25 @@ std::vector<Violation> check_trajectory(const Trajectory& trj, const CraneLimits
     for (int i = 0; i <= n; ++i) {
       const double t = t0 + (t1 - t0) * i / n;
       const auto s = trj.at(t);
-      max_speed = std::max(max_speed, std::abs(s.xd_mps));
+      envelope.add(s);
       worst_backward = std::min(worst_backward, d * s.xd_mps);
-      min_x = std::min(min_x, s.x_m);
-      max_x = std::max(max_x, s.x_m);
-      min_cable = std::min(min_cable, s.cable_m);
-      max_cable = std::max(max_cable, s.cable_m);
-      max_hoist = std::max(max_hoist, std::abs(s.cabled_mps));
-      max_swing = std::max(max_swing, std::abs(s.theta_rad));
       if (i > 0 && i < n) {
         if (stage == 1) worst_sign1 = std::min(worst_sign1, d * s.xdd_mps2);
         if (stage == 3) worst_sign3 = std::min(worst_sign3, -d * s.xdd_mps2);
       }
     }
   };
-  const bool moving = task.distance_m() > 0.0;
+  const bool moving = task.travels();
   sweep(0.0, trj.tf1_s(), moving ? 1 : 0);
   sweep(trj.tf1_s(), trj.tf2_s(), 2);
   sweep(trj.tf2_s(), trj.duration_s(), 3);
 
-  report.at_most("speed_limit", max_speed, limits.trolley_speed_max_mps, "max |ẋ| [m/s]");
+  report.at_most("speed_limit", envelope.max_speed, limits.trolley_speed_max_mps, "max |ẋ| [m/s]");
   report.at_least("moves_backwards", worst_backward, -tol, "min d·ẋ [m/s]");
   report.at_least("sign_condition_stage1_sampled", worst_sign1, 0.0, "min d·ẍ in stage 1 [m/s²]");
   report.at_least("sign_condition_stage3_sampled", worst_sign3, 0.0, "min −d·ẍ in stage 3 [m/s²]");
-  report.at_least("beyond_rail_min", min_x, limits.rail_min_m, "min x [m]");
-  report.at_most("beyond_rail_max", max_x, limits.rail_max_m, "max x [m]");
-  report.at_least("cable_below_min", min_cable, std::max(limits.cable_min_m, 0.0), "min L [m]");
-  report.at_most("cable_above_max", max_cable, limits.cable_max_m, "max L [m]");
-  report.at_most("hoist_speed_limit", max_hoist, limits.hoist_speed_max_mps, "max |L̇| [m/s]");
-  report.at_most("swing_limit", std::max(max_swing, trj.peak_swing_rad()), limits.swing_limit_rad,
+  envelope.report_crane_limits(report, limits);
+  report.at_most("swing_limit", std::max(envelope.max_swing, trj.peak_swing_rad()), limits.swing_limit_rad,
                  "max |θ| [rad]");
   return out;
 }

@@ -1,5 +1,7 @@
 #include "crane/plan/planner.h"
 
+#include "crane/util/text.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -12,19 +14,16 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kInvPhi = 0.6180339887498949;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return text::number(v); }
 
 RampShape accel_shape(const Task& task, double gravity, double duration_s, double k) {
-  return RampShape{duration_s, k, task.direction(), task.cable_start_m, task.cable_travel_m, gravity};
+  return RampShape{duration_s, k, task.direction(), task.pendulum(task.cable_start_m), task.pendulum(task.cable_travel_m),
+                   gravity};
 }
 
 RampShape decel_shape(const Task& task, double gravity, double duration_s, double k) {
-  return RampShape{duration_s, k, task.direction(), task.cable_end_m, task.cable_travel_m, gravity};
+  return RampShape{duration_s, k, task.direction(), task.pendulum(task.cable_end_m), task.pendulum(task.cable_travel_m),
+                   gravity};
 }
 
 /// Small-angle estimate of the k that gives cruise speed |v| with a constant cable:
@@ -251,8 +250,8 @@ struct SearchBox {
 
 SearchBox search_box(const Task& task, const CraneLimits& limits, const PlannerSettings& settings) {
   const double g = limits.gravity_mps2;
-  const double l_min = std::min({task.cable_start_m, task.cable_travel_m, task.cable_end_m});
-  const double l_max = std::max({task.cable_start_m, task.cable_travel_m, task.cable_end_m});
+  const double l_min = task.pendulum(std::min({task.cable_start_m, task.cable_travel_m, task.cable_end_m}));
+  const double l_max = task.pendulum(std::max({task.cable_start_m, task.cable_travel_m, task.cable_end_m}));
   const double t_hoist = 1.875 *
                          std::max(std::abs(task.cable_travel_m - task.cable_start_m),
                                   std::abs(task.cable_travel_m - task.cable_end_m)) /
@@ -276,8 +275,9 @@ Expected<Plan> plan_hoist_only(const Task& task, const CraneLimits& limits,
   Plan plan;
   const double lift = std::abs(task.cable_end_m - task.cable_start_m);
   const double duration = 1.875 * lift / limits.hoist_speed_max_mps * (1.0 + settings.strict_margin);
-  plan.accel = RampShape{duration, 0.0, 1.0, task.cable_start_m, task.cable_end_m, limits.gravity_mps2};
-  plan.decel = RampShape{0.0, 0.0, 1.0, task.cable_end_m, task.cable_end_m, limits.gravity_mps2};
+  const double from = task.pendulum(task.cable_start_m), to = task.pendulum(task.cable_end_m);
+  plan.accel = RampShape{duration, 0.0, 1.0, from, to, limits.gravity_mps2};
+  plan.decel = RampShape{0.0, 0.0, 1.0, to, to, limits.gravity_mps2};
   plan.duration_s = duration;
   plan.objective = duration;
   plan.pso_objective = duration;
@@ -309,6 +309,10 @@ std::optional<Error> apply_overrides(const JobOverrides& overrides, CraneLimits&
     if (!std::isfinite(*overrides.alpha) || !(*overrides.alpha > 0.0)) {
       return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(*overrides.alpha)};
     }
+    if (*overrides.alpha > settings.alpha_max) {
+      return Error{"bad_alpha", "alpha " + fmt(*overrides.alpha) + " s/rad exceeds the plant's planner.alpha_max " +
+                                    fmt(settings.alpha_max) + " s/rad"};
+    }
     settings.alpha = *overrides.alpha;
   }
   if (overrides.seed) settings.pso.seed = *overrides.seed;
@@ -316,7 +320,7 @@ std::optional<Error> apply_overrides(const JobOverrides& overrides, CraneLimits&
 }
 
 Trajectory make_trajectory(const Task& task, const Plan& plan) {
-  if (task.distance_m() == 0.0) {
+  if (!task.travels()) {
     return Trajectory::hoist_only(task, plan.accel.duration_s, plan.accel.gravity_mps2);
   }
   return Trajectory(task, plan.accel, plan.decel);
@@ -328,7 +332,12 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
   if (!(settings.alpha > 0.0) || !std::isfinite(settings.alpha)) {
     return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(settings.alpha)};
   }
-  if (task.distance_m() == 0.0) return plan_hoist_only(task, limits, settings);
+  if (!task.travels()) return plan_hoist_only(task, limits, settings);
+  if (const double at_speed_s = task.distance_m() / limits.trolley_speed_max_mps; !(at_speed_s <= settings.max_duration_s)) {
+    return Error{"move_too_long", "the travel of " + fmt(task.distance_m()) + " m takes " + fmt(at_speed_s) +
+                                      " s at the speed limit alone, more than the " + fmt(settings.max_duration_s) +
+                                      " s a move may last"};
+  }
 
   const bool symmetric = task.symmetric();
   const Evaluator eval(task, limits, settings.alpha, settings.strict_margin);

@@ -1,5 +1,7 @@
 #include "crane/plan/task.h"
 
+#include "crane/util/text.h"
+
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -7,16 +9,12 @@
 namespace crane::plan {
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return text::number(v); }
 
 }  // namespace
 
 double Task::distance_m() const { return std::abs(target_m - start_m); }
+bool Task::travels() const { return distance_m() >= kMinTravelM; }
 double Task::direction() const { return target_m < start_m ? -1.0 : 1.0; }
 
 std::optional<Error> validate_task(const Task& task, const CraneLimits& limits) {

@@ -25,9 +25,10 @@ Expected<config::PlantConfig> load_config(const std::string& config_file) {
   return config::load_plant_config(config_file);
 }
 
-Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantConfig& config) {
+Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantConfig& config,
+                                                           const std::string& identity) {
   std::unique_ptr<CraneClient> c(new CraneClient(config));
-  auto participant = dds::Participant::create(config, "crane-client");
+  auto participant = dds::Participant::create(config, "crane-client", identity);
   if (!participant) return participant.error();
   c->participant_ = std::move(participant).value();
   auto& p = *c->participant_;
@@ -38,10 +39,28 @@ Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantCo
       p, dds::kJobStatusTopic, [self](const crane_dds::JobStatus& s) { self->handle_status(s); });
   c->telemetry_reader_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
       p, dds::kTelemetryTopic, [self](const crane_dds::Telemetry& t) { self->handle_telemetry(t); });
+  c->controller_reader_ = std::make_unique<dds::Reader<crane_dds::ControllerStatusPubSubType>>(
+      p, dds::kControllerStatusTopic, [self](const crane_dds::ControllerStatus& s) {
+        {
+          std::lock_guard lock(self->mutex_);
+          self->controllers_[s.crane_id().to_string()] = s;
+        }
+        self->changed_.notify_all();
+      });
+  c->dispatcher_reader_ = std::make_unique<dds::Reader<crane_dds::DispatcherStatusPubSubType>>(
+      p, dds::kDispatcherStatusTopic, [self](const crane_dds::DispatcherStatus& s) {
+        {
+          std::lock_guard lock(self->mutex_);
+          self->dispatcher_ = s;
+        }
+        self->changed_.notify_all();
+      });
   return c;
 }
 
 CraneClient::~CraneClient() {
+  dispatcher_reader_.reset();
+  controller_reader_.reset();
   telemetry_reader_.reset();
   status_reader_.reset();
   stops_.reset();
@@ -52,10 +71,21 @@ void CraneClient::handle_status(const crane_dds::JobStatus& s) {
   std::optional<crane_dds::JobRequest> done;
   {
     std::lock_guard lock(mutex_);
-    history_[s.job_id()].push_back(s);
+    const std::string id = s.job_id().to_string();
+    auto& list = history_[id];
+    if (list.size() >= kHistoryPerJob) list.erase(list.begin());
+    const bool was_final = !list.empty() && dds::is_final(list.back().state());
+    list.push_back(s);
     last_status_at_ = Clock::now();
+    if (dds::is_final(s.state()) && !was_final) {
+      final_jobs_.push_back(id);
+      while (history_.size() > kHistoryJobs && !final_jobs_.empty()) {
+        history_.erase(final_jobs_.front());
+        final_jobs_.pop_front();
+      }
+    }
     if (dds::is_final(s.state())) {
-      if (auto it = pending_.find(s.job_id()); it != pending_.end()) {
+      if (auto it = pending_.find(s.job_id().to_string()); it != pending_.end()) {
         done = it->second;
         pending_.erase(it);
       }
@@ -70,7 +100,7 @@ void CraneClient::handle_status(const crane_dds::JobStatus& s) {
 void CraneClient::handle_telemetry(const crane_dds::Telemetry& t) {
   {
     std::lock_guard lock(mutex_);
-    telemetry_[t.crane_id()] = t;
+    telemetry_[t.crane_id().to_string()] = t;
     ++telemetry_count_;
   }
   changed_.notify_all();
@@ -97,7 +127,7 @@ bool CraneClient::wait_for_telemetry(double timeout_s) {
 bool CraneClient::submit(const crane_dds::JobRequest& request) {
   {
     std::lock_guard lock(mutex_);
-    pending_[request.job_id()] = request;
+    pending_[request.job_id().to_string()] = request;
   }
   return requests_->write(request);
 }
@@ -106,7 +136,7 @@ bool CraneClient::cancel(const std::string& job_id, const std::string& submitter
   crane_dds::StopCommand c;
   c.kind(crane_dds::STOP_CANCEL_JOB);
   c.job_id(job_id);
-  if (auto s = status(job_id)) c.crane_id(s->crane_id());
+  if (auto s = status(job_id)) c.crane_id(s->crane_id().to_string());
   c.submitter(submitter);
   c.issued_ns(dds::wall_ns());
   return stops_->write(c);
@@ -119,6 +149,38 @@ bool CraneClient::emergency_stop(const std::string& crane_id, const std::string&
   c.submitter(submitter);
   c.issued_ns(dds::wall_ns());
   return stops_->write(c);
+}
+
+bool CraneClient::reset(const std::string& crane_id, const std::string& submitter) {
+  crane_dds::StopCommand c;
+  c.kind(crane_dds::STOP_RESET);
+  c.crane_id(crane_id);
+  c.submitter(submitter);
+  c.issued_ns(dds::wall_ns());
+  return stops_->write(c);
+}
+
+std::optional<crane_dds::ControllerStatus> CraneClient::controller_status(const std::string& crane_id) const {
+  std::lock_guard lock(mutex_);
+  auto it = controllers_.find(crane_id);
+  if (it == controllers_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::optional<crane_dds::DispatcherStatus> CraneClient::dispatcher_status() const {
+  std::lock_guard lock(mutex_);
+  return dispatcher_;
+}
+
+bool CraneClient::wait_crane(const std::string& crane_id,
+                             const std::function<bool(const std::optional<crane_dds::ControllerStatus>&,
+                                                      const std::optional<crane_dds::DispatcherStatus>&)>& done,
+                             double timeout_s) const {
+  std::unique_lock lock(mutex_);
+  return changed_.wait_for(lock, seconds(timeout_s), [&] {
+    auto it = controllers_.find(crane_id);
+    return done(it == controllers_.end() ? std::nullopt : std::optional(it->second), dispatcher_);
+  });
 }
 
 std::optional<crane_dds::JobStatus> CraneClient::status(const std::string& job_id) const {
@@ -203,11 +265,11 @@ void CraneClient::on_status(std::function<void(const crane_dds::JobStatus&)> cal
 
 nlohmann::json to_json(const crane_dds::JobStatus& s) {
   nlohmann::json j;
-  j["job_id"] = s.job_id();
-  j["crane_id"] = s.crane_id();
+  j["job_id"] = s.job_id().to_string();
+  j["crane_id"] = s.crane_id().to_string();
   j["state"] = dds::to_string(s.state());
-  j["reason_code"] = s.reason_code();
-  j["reason_text"] = s.reason_text();
+  j["reason_code"] = s.reason_code().to_string();
+  j["reason_text"] = s.reason_text().to_string();
   j["progress"] = s.progress();
   j["queue_position"] = s.queue_position();
   j["submitted_ns"] = s.submitted_ns();
@@ -246,7 +308,7 @@ nlohmann::json to_json(const crane_dds::JobStatus& s) {
 }
 
 nlohmann::json to_json(const crane_dds::Telemetry& t) {
-  return {{"crane_id", t.crane_id()},
+  return {{"crane_id", t.crane_id().to_string()},
           {"sample_number", t.sample_number()},
           {"stamp_ns", t.stamp_ns()},
           {"time_s", t.time_s()},

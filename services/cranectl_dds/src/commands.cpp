@@ -41,7 +41,8 @@ struct Session {
   int exit_code = kOk;
 };
 
-Session open_session(const std::string& config_file, double discovery_timeout_s, std::ostream& err) {
+Session open_session(const std::string& config_file, const std::string& identity, double discovery_timeout_s,
+                     std::ostream& err) {
   Session s;
   auto config = load_config(config_file);
   if (!config) {
@@ -49,7 +50,7 @@ Session open_session(const std::string& config_file, double discovery_timeout_s,
     s.exit_code = kConfigError;
     return s;
   }
-  auto client = CraneClient::create(*config);
+  auto client = CraneClient::create(*config, identity);
   if (!client) {
     err << "cranectl: " << client.error().message << "\n";
     s.exit_code = client.error().code == "bad_domain_id" ? kConfigError : kNoSystem;
@@ -77,13 +78,13 @@ int exit_code_of(const crane_dds::JobStatus& s) {
 
 std::string progress_line(const crane_dds::JobStatus& s, const std::optional<crane_dds::Telemetry>& t) {
   std::ostringstream line;
-  line << std::fixed << std::setprecision(3) << s.job_id() << " " << std::setw(9) << std::left
+  line << std::fixed << std::setprecision(3) << s.job_id().to_string() << " " << std::setw(9) << std::left
        << dds::to_string(s.state()) << std::right;
   if (s.state() == crane_dds::JOB_QUEUED) line << " #" << s.queue_position();
   if (s.state() == crane_dds::JOB_EXECUTING)
     line << " " << std::setw(3) << std::lround(s.progress() * 100) << "%";
   // A job still running with a reason: something the operator must know (e.g. link_lost).
-  if (!dds::is_final(s.state()) && !s.reason_code().empty()) line << " [" << s.reason_code() << "]";
+  if (!dds::is_final(s.state()) && !s.reason_code().to_string().empty()) line << " [" << s.reason_code().to_string() << "]";
   if (t) {
     line << "  x " << std::setw(7) << t->trolley_position_m() << " m  v " << std::setw(6)
          << t->trolley_speed_mps() << " m/s  L " << t->cable_length_m() << " m  swing "
@@ -97,7 +98,7 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
 int cmd_submit(const SubmitOptions& o) {
   std::ostream& out = out_of(o.out);
   std::ostream& err = err_of(o.err);
-  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
   if (session.exit_code != kOk) return session.exit_code;
   CraneClient& client = *session.client;
   const config::PlantConfig& config = client.config();
@@ -110,13 +111,14 @@ int cmd_submit(const SubmitOptions& o) {
   double current_cable = config.crane.park_cable_m;
   if (!o.cable_travel_m || !o.cable_drop_m) {
     if (client.wait_for_telemetry(2.0)) {
-      if (auto t = client.latest_telemetry(r.crane_id())) current_cable = t->cable_length_m();
+      if (auto t = client.latest_telemetry(r.crane_id().to_string())) current_cable = t->cable_length_m();
     }
   }
   r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
   r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
   r.max_speed_mps(o.vmax_mps.value_or(0.0));
   r.alpha_s_per_rad(o.alpha.value_or(0.0));
+  r.payload_mass_kg(o.payload_mass_kg.value_or(0.0));
   r.priority(o.priority);
   r.submitter(default_submitter(o.submitter));
   if (!client.submit(r)) {
@@ -126,9 +128,9 @@ int cmd_submit(const SubmitOptions& o) {
 
   if (!o.wait) {
     const auto first = client.wait_status(
-        r.job_id(), [](const crane_dds::JobStatus&) { return true; }, 10.0);
+        r.job_id().to_string(), [](const crane_dds::JobStatus&) { return true; }, 10.0);
     if (!first) {
-      err << "cranectl: no answer from the dispatcher for job '" << r.job_id() << "'\n";
+      err << "cranectl: no answer from the dispatcher for job '" << r.job_id().to_string() << "'\n";
       return kNoSystem;
     }
     out << to_json(*first).dump(2) << "\n";
@@ -142,14 +144,14 @@ int cmd_submit(const SubmitOptions& o) {
   std::string logged;  // without a terminal: one line per change of state or reason
   while (std::chrono::steady_clock::now() < deadline) {
     last = client.wait_status(
-        r.job_id(), [](const crane_dds::JobStatus& s) { return dds::is_final(s.state()); }, 0.1);
+        r.job_id().to_string(), [](const crane_dds::JobStatus& s) { return dds::is_final(s.state()); }, 0.1);
     if (last) {
-      const std::string line = progress_line(*last, client.latest_telemetry(r.crane_id()));
-      const std::string change = std::string(dds::to_string(last->state())) + " " + last->reason_code();
+      const std::string line = progress_line(*last, client.latest_telemetry(r.crane_id().to_string()));
+      const std::string change = std::string(dds::to_string(last->state())) + " " + last->reason_code().to_string();
       if (tty) {
         err << "\r\033[K" << line << std::flush;
       } else if (change != logged && !dds::is_final(last->state())) {
-        err << line << (last->reason_text().empty() ? "" : ": " + last->reason_text()) << "\n";
+        err << line << (last->reason_text().to_string().empty() ? "" : ": " + last->reason_text().to_string()) << "\n";
       }
       logged = change;
       if (dds::is_final(last->state())) break;
@@ -157,11 +159,11 @@ int cmd_submit(const SubmitOptions& o) {
   }
   if (tty) err << "\n";
   if (!last || !dds::is_final(last->state())) {
-    err << "cranectl: job '" << r.job_id() << "' not finished within " << o.timeout_s << " s\n";
+    err << "cranectl: job '" << r.job_id().to_string() << "' not finished within " << o.timeout_s << " s\n";
     if (last) out << to_json(*last).dump(2) << "\n";
     return kNoSystem;
   }
-  if (!tty) err << progress_line(*last, client.latest_telemetry(r.crane_id())) << "\n";
+  if (!tty) err << progress_line(*last, client.latest_telemetry(r.crane_id().to_string())) << "\n";
   out << to_json(*last).dump(2) << "\n";
   return exit_code_of(*last);
 }
@@ -169,7 +171,7 @@ int cmd_submit(const SubmitOptions& o) {
 int cmd_status(const StatusOptions& o) {
   std::ostream& out = out_of(o.out);
   std::ostream& err = err_of(o.err);
-  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
   if (session.exit_code != kOk) return session.exit_code;
   CraneClient& client = *session.client;
   if (!o.job_id.empty()) {
@@ -210,7 +212,7 @@ int cmd_watch(const WatchOptions& o) {
     err << "cranectl: " << config.error().message << "\n";
     return kConfigError;
   }
-  auto made = CraneClient::create(*config);
+  auto made = CraneClient::create(*config, o.identity);
   if (!made) {
     err << "cranectl: " << made.error().message << "\n";
     return kNoSystem;
@@ -230,10 +232,10 @@ int cmd_watch(const WatchOptions& o) {
     csv << std::setprecision(9);
   }
   client.on_telemetry([&](const crane_dds::Telemetry& t) {
-    if (!o.crane_id.empty() && t.crane_id() != o.crane_id) return;
+    if (!o.crane_id.empty() && t.crane_id().to_string() != o.crane_id) return;
     if (!csv.is_open()) return;
     std::lock_guard lock(csv_mutex);
-    csv << t.stamp_ns() << "," << t.crane_id() << "," << t.sample_number() << "," << t.time_s() << ","
+    csv << t.stamp_ns() << "," << t.crane_id().to_string() << "," << t.sample_number() << "," << t.time_s() << ","
         << t.trolley_position_m() << "," << t.trolley_speed_mps() << "," << t.cable_length_m() << ","
         << t.cable_speed_mps() << "," << t.swing_rad() << "," << t.swing_rate_radps() << ","
         << t.applied_force_n() << "," << (t.braked() ? 1 : 0) << "\n";
@@ -241,8 +243,8 @@ int cmd_watch(const WatchOptions& o) {
   std::mutex out_mutex;
   client.on_status([&](const crane_dds::JobStatus& s) {
     std::lock_guard lock(out_mutex);
-    out << "job " << s.job_id() << " " << dds::to_string(s.state())
-        << (s.reason_code().empty() ? "" : " (" + s.reason_code() + ")") << "\n";
+    out << "job " << s.job_id().to_string() << " " << dds::to_string(s.state())
+        << (s.reason_code().to_string().empty() ? "" : " (" + s.reason_code().to_string() + ")") << "\n";
   });
 
   asio::io_context io;
@@ -296,7 +298,7 @@ int cmd_cancel(const CancelOptions& o) {
     err << "cranectl: cancel needs a job id\n";
     return kUsageError;
   }
-  Session session = open_session(o.config_file, o.discovery_timeout_s, err);
+  Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
   if (session.exit_code != kOk) return session.exit_code;
   CraneClient& client = *session.client;
   // The controller reads stop commands too; give it a moment to match.
@@ -322,6 +324,62 @@ int cmd_cancel(const CancelOptions& o) {
   }
   out << to_json(*final_status).dump(2) << "\n";
   return final_status->state() == crane_dds::JOB_CANCELLED ? kOk : kJobFailed;
+}
+
+}  // namespace crane::client
+
+namespace crane::client {
+
+int cmd_reset(const ResetOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
+  const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
+  client.wait_for_stop_readers(2, 2.0);
+  // The controller's refusal count before the reset: a new refusal is the answer to ours.
+  client.wait_crane(crane, [](const auto& c, const auto& d) { return c && d; }, 2.0);
+  const auto before = client.controller_status(crane);
+  const std::uint32_t refusals = before ? before->refusals() : 0;
+  client.reset(crane, default_submitter(o.submitter));
+  err << "cranectl: reset sent to crane '" << crane << "'\n";
+  const auto latched_at_dispatcher = [&](const std::optional<crane_dds::DispatcherStatus>& d) {
+    if (!d) return false;
+    for (const auto& c : d->emergency_stopped_cranes()) {
+      if (c == crane) return true;
+    }
+    return false;
+  };
+  bool refused = false;
+  const bool done = client.wait_crane(
+      crane,
+      [&](const std::optional<crane_dds::ControllerStatus>& c, const std::optional<crane_dds::DispatcherStatus>& d) {
+        refused = c && c->refusals() > refusals && c->refusal_code() == std::string("reset_refused");
+        const bool controller_released = c && c->state() != crane_dds::CONTROLLER_EMERGENCY_STOP;
+        return refused || (controller_released && d && !latched_at_dispatcher(d));
+      },
+      o.wait_s);
+  const auto c = client.controller_status(crane);
+  nlohmann::json j{{"crane_id", crane},
+                   {"controller_state", c ? dds::to_string(c->state()) : "unknown"},
+                   {"latched_at_dispatcher", latched_at_dispatcher(client.dispatcher_status())}};
+  if (refused) {
+    j["reset"] = "refused";
+    j["reason"] = c->refusal_text().to_string();
+    out << j.dump(2) << "\n";
+    err << "cranectl: reset refused by crane '" << crane << "': " << c->refusal_text().to_string() << "\n";
+    return kJobFailed;
+  }
+  if (!done) {
+    j["reset"] = "no_answer";
+    out << j.dump(2) << "\n";
+    err << "cranectl: crane '" << crane << "' did not confirm the reset within " << o.wait_s << " s\n";
+    return kNoSystem;
+  }
+  j["reset"] = "done";
+  out << j.dump(2) << "\n";
+  return kOk;
 }
 
 }  // namespace crane::client

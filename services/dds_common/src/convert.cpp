@@ -18,9 +18,16 @@ double mono_s() {
 }
 
 std::string process_id() {
-  char host[256] = {};
-  gethostname(host, sizeof host - 1);
-  return std::string(host) + "-" + std::to_string(getpid());
+  // A heartbeat key is a string<64>: at most 63 bytes of clean text (validate.h). The pid is kept
+  // whole; a long host name is cut, and any byte that is not printable ASCII becomes '_'.
+  char buffer[256] = {};
+  std::string host = gethostname(buffer, sizeof buffer - 1) == 0 ? std::string(buffer) : std::string();
+  if (host.empty()) host = "host";
+  for (char& c : host) {
+    if (c < 0x21 || c > 0x7e) c = '_';
+  }
+  const std::string pid = "-" + std::to_string(getpid());
+  return host.substr(0, 63 - pid.size()) + pid;
 }
 
 crane_dds::RampParameters to_idl(const plan::RampShape& s) {
@@ -158,6 +165,8 @@ const char* to_string(crane_dds::ControllerState s) {
       return "stopped";
     case crane_dds::CONTROLLER_FAULT:
       return "fault";
+    case crane_dds::CONTROLLER_EMERGENCY_STOP:
+      return "emergency_stop";
   }
   return "unknown";
 }

@@ -1,5 +1,7 @@
 #include "crane_dds/participant.h"
+#include "crane_dds/log_line.h"
 
+#include <fastdds/rtps/transport/SocketTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <unistd.h>
@@ -9,7 +11,9 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <filesystem>
-#include <iostream>
+
+#include "crane/util/text.h"
+#include "crane_dds/security.h"
 
 namespace crane::dds {
 namespace {
@@ -74,12 +78,41 @@ std::string describe_transports(const fd::DomainParticipantQos& qos) {
   return out;
 }
 
+/// True when `address` is in 127.0.0.0/8.
+bool is_loopback_address(const std::string& address) { return address.rfind("127.", 0) == 0; }
+
+/// True when a participant with `qos` can send to or listen on anything beyond 127.0.0.0/8.
+bool reaches_beyond_loopback(const fd::DomainParticipantQos& qos) {
+  if (qos.transport().use_builtin_transports) return true;
+  for (const auto& t : qos.transport().user_transports) {
+    if (std::dynamic_pointer_cast<eprosima::fastdds::rtps::SharedMemTransportDescriptor>(t)) continue;
+    auto ip = std::dynamic_pointer_cast<eprosima::fastdds::rtps::SocketTransportDescriptor>(t);
+    if (!ip || ip->interfaceWhiteList.empty()) return true;
+    for (const auto& address : ip->interfaceWhiteList) {
+      if (!is_loopback_address(address)) return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
-void report_write_error(const std::string& topic, std::uint32_t return_code) {
+void report_write_error(const std::string& topic, const std::string& reason) noexcept {
   static std::atomic<int> reported{0};
   if (reported.fetch_add(1) < 20) {
-    std::cerr << "crane-dds: write on " << topic << " refused (Fast DDS return code " << return_code << ")\n";
+    dds::LogLine(Level::kWarn) << "write on " << topic << " refused (" << reason << ")";
+  }
+}
+
+void report_invalid_sample(const std::string& topic, const Error& error) {
+  // At most 20 lines, then one line per 1000 drops: a flood of bad samples must not flood the log.
+  static std::atomic<std::uint64_t> dropped{0};
+  const std::uint64_t n = dropped.fetch_add(1) + 1;
+  if (worth_logging(n)) {
+    dds::LogLine(Level::kWarn) << "dropped an invalid sample on " << topic << " (" << n
+                               << " so far): " << text::printable(error.code, 64) << ": "
+                               << (text::is_clean_text(error.message, 512) ? error.message
+                                                                           : text::printable(error.message));
   }
 }
 
@@ -110,7 +143,7 @@ Expected<DdsSettings> resolve_dds_settings(const config::PlantConfig& config) {
 }
 
 Expected<std::unique_ptr<Participant>> Participant::create(const config::PlantConfig& config,
-                                                           const std::string& name) {
+                                                           const std::string& name, const std::string& identity) {
   auto settings = resolve_dds_settings(config);
   if (!settings) return settings.error();
   static std::mutex load_mutex;  // profile loading touches process-wide state
@@ -119,12 +152,28 @@ Expected<std::unique_ptr<Participant>> Participant::create(const config::PlantCo
   {
     std::lock_guard lock(load_mutex);
     if (auto error = load_profile(p->settings_)) return *error;
-    // PARTICIPANT_QOS_DEFAULT itself, so that the XML default profile applies.
-    p->participant_ = fd::DomainParticipantFactory::get_instance()->create_participant(
-        static_cast<fd::DomainId_t>(p->settings_.domain_id), fd::PARTICIPANT_QOS_DEFAULT);
+    auto* factory = fd::DomainParticipantFactory::get_instance();
+    // The default participant QoS is the XML default profile once load_profiles() has run.
+    if (factory->load_profiles() != ReturnCode_t::RETCODE_OK) {
+      return Error{"bad_profile", "the Fast DDS XML profiles do not load"};
+    }
+    fd::DomainParticipantQos qos;
+    factory->get_default_participant_qos(qos);
+    auto security = resolve_security(config, identity, reaches_beyond_loopback(qos));
+    if (!security) return security.error();
+    if (security->has_value()) {
+      const SecurityFiles& files = **security;
+      if (auto error = check_security_files(files)) return *error;
+      add_security_properties(qos, files);
+      p->security_ = "secured as " + files.role + " (" + files.dir + ")";
+    } else {
+      p->security_ = config.dds.security == "off" ? "unsecured (dds.security: off)" : "unsecured";
+    }
+    p->participant_ = factory->create_participant(static_cast<fd::DomainId_t>(p->settings_.domain_id), qos);
   }
   if (p->participant_ == nullptr) {
-    return Error{"dds", name + ": cannot create a DDS participant (" + p->settings_.describe() + ")"};
+    return Error{"dds", name + ": cannot create a DDS participant (" + p->settings_.describe() + ", " +
+                            p->security_ + ")"};
   }
   const fd::DomainParticipantQos qos = p->participant_->get_qos();
   p->transports_ = describe_transports(qos);

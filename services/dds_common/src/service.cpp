@@ -1,4 +1,5 @@
 #include "crane_dds/service.h"
+#include "crane_dds/log_line.h"
 
 #include <CLI/CLI.hpp>
 #include <asio/signal_set.hpp>
@@ -7,9 +8,10 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
-#include <iostream>
 #include <memory>
+#include <optional>
 
+#include "crane_dds/metrics.h"
 #include "crane_dds/participant.h"
 
 namespace crane::dds {
@@ -23,30 +25,67 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
                  "rewrite this file every second while running (container health checks test its age)");
   std::string crane_id;
   app.add_option("--crane", crane_id, "crane of the plant this service serves (default: the first)");
+  std::string metrics_address;
+  const CLI::Option* metrics_option = app.add_option(
+      "--metrics", metrics_address,
+      "serve Prometheus metrics at http://ADDR:PORT/metrics (ADDR an IPv4 address; :PORT is 127.0.0.1)");
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level,
+                 "lowest level logged: trace, debug, info (default), warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  bool log_json = false;
+  app.add_flag("--log-json", log_json,
+               "log one JSON object per line (keys ts, level, service, crane, job, msg)");
+  configure_logging({service_name});  // a bad argument is reported in this service's name
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help: the usage, on stdout
+    dds::LogLine(Level::kError) << e.what() << " (--help lists the options)";
+    return 2;
+  }
+  configure_logging({service_name, level_from_name(log_level).value_or(Level::kInfo), log_json});
+  std::optional<MetricsEndpoint> metrics_endpoint;
+  if (metrics_option->count() > 0) {
+    auto endpoint = parse_metrics_endpoint(metrics_address);
+    if (!endpoint) {
+      dds::LogLine(Level::kError) << "--metrics " << endpoint.error().message;
+      return 2;
+    }
+    metrics_endpoint = *endpoint;
   }
 
   auto config = config::load_plant_config(config_path);
   if (!config) {
-    std::cerr << "crane-" << service_name << ": " << config.error().message << "\n";
+    dds::LogLine(Level::kError) << config.error().message;
     return 2;
   }
 
   if (!crane_id.empty()) {
     config = config::select_crane(std::move(config).value(), crane_id);
     if (!config) {
-      std::cerr << "crane-" << service_name << ": --crane: " << config.error().message << "\n";
+      dds::LogLine(Level::kError) << "--crane: " << config.error().message;
       return 2;
     }
   }
 
   // The DDS settings are configuration too ($CRANE_DOMAIN_ID, dds.profile_file): exit 2.
   if (auto dds = resolve_dds_settings(*config); !dds) {
-    std::cerr << "crane-" << service_name << ": " << dds.error().message << "\n";
+    dds::LogLine(Level::kError) << dds.error().message;
     return 2;
+  }
+
+  // Before the node, which takes its metrics at construction; destroyed after it.
+  std::unique_ptr<MetricsServer> metrics_server;
+  if (metrics_endpoint) {
+    auto started = MetricsServer::start(*metrics_endpoint);
+    if (!started) {
+      dds::LogLine(Level::kError) << "--metrics: " << started.error().message;
+      return 2;
+    }
+    metrics_server = std::move(started).value();
+    dds::LogLine() << "metrics at http://" << metrics_server->address() << ":" << metrics_server->port()
+                   << "/metrics";
   }
 
   asio::io_context io;
@@ -54,12 +93,14 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   try {
     auto made = make_node(io, *config);
     if (!made) {
-      std::cerr << "crane-" << service_name << ": " << made.error().message << "\n";
+      dds::LogLine(Level::kError) << made.error().message;
       return 1;
     }
     node = std::move(made).value();
-  } catch (const std::exception& e) {
-    std::cerr << "crane-" << service_name << ": start-up failed: " << e.what() << "\n";
+  } catch (const std::runtime_error& e) {
+    // A DDS entity that could not be created (dds::Writer / dds::Reader / Participant::topic
+    // throw at this process boundary), or a journal that cannot be opened.
+    dds::LogLine(Level::kError) << "start-up failed: " << e.what();
     return 1;
   }
 
@@ -75,7 +116,7 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     return written;
   };
   if (!health_file.empty() && !touch_health()) {
-    std::cerr << "crane-" << service_name << ": --health-file: cannot write '" << health_file << "'\n";
+    dds::LogLine(Level::kError) << "--health-file: cannot write '" << health_file << "'";
     return 2;
   }
 
@@ -85,8 +126,8 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   std::function<void()> poll_stop = [&] {
     if (node->shutdown_complete() || std::chrono::steady_clock::now() >= *stop_deadline) {
       if (!node->shutdown_complete()) {
-        std::cerr << "crane-" << service_name << ": shutdown not complete after " << kShutdownBoundS
-                  << " s, stopping anyway\n";
+        dds::LogLine(Level::kWarn) << "shutdown not complete after " << kShutdownBoundS
+                                   << " s, stopping anyway";
       }
       health_timer.cancel();
       io.stop();
@@ -100,24 +141,27 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   asio::signal_set signals(io, SIGINT, SIGTERM);
   signals.async_wait([&](const std::error_code& ec, int signal) {
     if (ec) return;
-    std::cerr << "crane-" << service_name << ": signal " << signal << ", stopping\n";
+    dds::LogLine() << "signal " << signal << ", stopping";
     *stop_deadline = std::chrono::steady_clock::now() +
                      std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                          std::chrono::duration<double>(kShutdownBoundS));
     node->shutdown();
     poll_stop();
   });
-  std::cerr << "crane-" << service_name << ": running (config " << config_path << ")\n";
+  dds::LogLine() << "running (config " << config_path << ")";
   try {
     io.run();
   } catch (const std::exception& e) {
-    std::cerr << "crane-" << service_name << ": fatal: " << e.what() << "\n";
+    // Nothing is meant to throw out of an event handler (samples are validated, writes return
+    // errors): one that does is a defect. The process boundary reports it and exits 1 so that a
+    // supervisor restarts the service, instead of dying without a word.
+    dds::LogLine(Level::kError) << "fatal: " << e.what();
     node.reset();
     return 1;
   }
   node.reset();
   if (std::error_code ignored; !health_file.empty()) std::filesystem::remove(health_file, ignored);
-  std::cerr << "crane-" << service_name << ": stopped\n";
+  dds::LogLine() << "stopped";
   return 0;
 }
 

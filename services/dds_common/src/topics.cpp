@@ -23,7 +23,10 @@ void apply(Qos& qos, const TopicSpec& spec, int depth) {
   qos.resource_limits().max_samples = kMaxInstances * depth;
   qos.resource_limits().allocated_samples = std::min(depth * 4, 64);
   if (spec.large) {
-    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_REUSABLE_MEMORY_MODE;
+    // Not DYNAMIC_REUSABLE: in Fast DDS 2.9.1 a reader in that mode lost the samples written
+    // after an unregister_instance (dds::Writer::write_once unregisters every plan), which an
+    // integration test showed as the second job's plan never arriving.
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
   }
 }
 

@@ -6,10 +6,12 @@
 // Loading validates types, ranges and unknown keys. Errors read `file:line: key: reason`, with
 // `key` the full dotted path (e.g. `configs/lab.yaml:12: controller.kp_npm: must be > 0, got -3`).
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "crane/control/closed_loop.h"
+#include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
 #include "crane/plan/planner.h"
 #include "crane/plan/task.h"
@@ -23,6 +25,15 @@ struct CraneConfig {
   plan::CraneLimits limits;
   double park_position_m = 0.0;  ///< where the simulated trolley starts
   double park_cable_m = 0.4;     ///< cable length the simulated crane starts with
+  /// Trolley deceleration of an emergency stop [m/s²] (crane.emergency_decel_mps2): the
+  /// controller brakes the trolley at this rate from whatever speed it has, the hoist held.
+  double emergency_decel_mps2 = 1.0;
+  /// Rail limit switches sit this far beyond each rail end [m] (crane.end_stop_overtravel_m):
+  /// the simulated crane cuts the drive towards that end and brakes when the trolley reaches one.
+  double end_stop_overtravel_m = 0.02;
+  /// The crane's rated load [kg] (crane.payload_max_kg; default: no limit beyond the bus's 1e6):
+  /// a job naming a heavier payload is rejected "overload".
+  double payload_max_kg = 1e6;
 };
 
 struct SimulatorConfig {
@@ -40,7 +51,12 @@ enum class SupervisionLossPolicy {
 
 struct ControllerConfig {
   control::PdGains gains;
-  bool feedforward = false;
+  /// pd, pd-ff or pd-ff-swing (controller.mode; built-in default pd, both shipped plants use
+  /// pd-ff-swing).
+  control::ControlMode mode = control::ControlMode::kPd;
+  /// Swing-feedback gains (controller.swing_damping_ratio, swing_return_radps,
+  /// swing_max_accel_mps2); used in mode pd-ff-swing.
+  control::SwingFeedback swing;
   double rate_hz = 1000.0;            ///< control loop rate
   double settle_s = 3.0;              ///< time held at the target after the planned end
   double telemetry_timeout_s = 0.1;   ///< stale telemetry: command zero force, report a fault
@@ -49,18 +65,29 @@ struct ControllerConfig {
 };
 
 struct DispatcherConfig {
-  std::string journal_file;           ///< append-only job journal; empty: none (relative to YAML)
+  /// The SQLite job store (relative to the YAML file). Key absent: "<plant file stem>.jobs.sqlite"
+  /// next to the plant file; "none" (explicit): no store, kept here as "".
+  std::string job_store;
+  double retention_days = 90.0;       ///< final jobs older than this leave the store
   int queue_limit = 1000;             ///< queued jobs per crane before "queue full" rejections
   double component_timeout_s = 1.0;   ///< a planner/controller/simulator silent this long is lost
   double position_tolerance_m = 0.005;///< final position error a job may end with and succeed
   double rest_speed_mps = 0.01;       ///< trolley and cable speed below which a crane is at rest
   double rest_swing_rad = 0.0175;     ///< swing amplitude below which a crane is at rest
   double limit_slack_m = 0.005;       ///< a crane this close beyond a rail end counts as on it
+  double max_move_s = 300.0;          ///< a plan longer than this is rejected "move_too_long"
 };
 
 struct DdsConfig {
   int domain_id = 0;                  ///< overridden by $CRANE_DOMAIN_ID when set
   std::string profile_file;           ///< Fast DDS XML profile, relative to the YAML file
+  /// DDS Security: "auto" (on when security_dir is set; a profile that reaches beyond loopback
+  /// without a security_dir is refused at start-up), "on" (security_dir required) or "off" (an
+  /// explicit open bus, even on a plant network).
+  std::string security = "auto";
+  /// Directory of the plant's certificates and signed documents (deploy/security/
+  /// make-plant-certs.sh), relative to the YAML file; "" = none.
+  std::string security_dir;
 };
 
 struct PlantConfig {
@@ -70,6 +97,11 @@ struct PlantConfig {
   /// The crane this program serves: the first of `cranes` unless select_crane() chose another.
   CraneConfig crane;
   SimulatorConfig simulator;
+  /// What the controller believes about the crane (YAML `model:`): masses, friction law and
+  /// pendulum-length offset, each equal to the `simulator:` value (the crane's truth) where the
+  /// file leaves it out. The controller's feedforward and swing feedback and the planner's swing
+  /// design use it. Gravity is the simulator's.
+  sim::CraneParams model;
   ControllerConfig controller;
   plan::PlannerSettings planner;
   DispatcherConfig dispatcher;
@@ -86,6 +118,23 @@ Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id);
 /// Built-in defaults: the lab crane of the paper's experiment, the paper's PD gains, the
 /// default PSO settings, and no rail or cable limits.
 PlantConfig default_config();
+
+/// The controller core of the plant's selected crane (`config.crane`), as the controller service
+/// and `cranectl simulate` run it: gains and mode, feedforward and swing feedback on the plant's
+/// `model:`, the crane's limits,
+/// the controller's timings and supervision policy, the crane's emergency deceleration.
+control::ControllerCoreSettings controller_core_settings(const PlantConfig& config);
+
+/// A simulated crane that differs from the controller's model: each scale given makes the crane's
+/// value the model's × F (payload mass; pendulum length over the whole hoist profile; rail
+/// friction). A scale left out keeps the plant file's `simulator:` value.
+struct ModelError {
+  std::optional<double> payload_scale, cable_scale, friction_scale;
+  bool any() const { return payload_scale || cable_scale || friction_scale; }
+};
+
+/// The crane `cranectl simulate` and the robustness bench simulate for `error`.
+sim::CraneParams true_crane(const PlantConfig& config, const ModelError& error);
 
 /// Loads and validates a plant file.
 Expected<PlantConfig> load_plant_config(const std::string& path);

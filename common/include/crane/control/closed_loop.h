@@ -1,9 +1,17 @@
 #pragma once
-// Offline closed loop: a controller tracking a trajectory on the simulated crane, faster than
-// real time in one process. Used by `cranectl simulate` and by tests.
+// Offline closed loop: the deployed controller (ControllerCore) tracking a trajectory on the
+// simulated crane (sim::CraneSimulator), faster than real time in one process, with optional
+// cancel and emergency-stop commands at given move times. Used by `cranectl simulate`, by tests
+// and benchmarks. The controller sees the simulated crane's state once per control period (a
+// fresh measurement each tick, optionally late and noisy) and its command is held until the next
+// tick. The crane (`crane`) and the controller's model (controller.pd.model) are separate: a model
+// error is a difference between the two.
 
+#include <cstdint>
 #include <functional>
+#include <optional>
 
+#include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
 #include "crane/plan/trajectory.h"
 #include "crane/sim/crane_dynamics.h"
@@ -13,27 +21,50 @@ namespace crane::control {
 struct ClosedLoopSettings {
   double control_rate_hz = 1000.0;  ///< controller update rate (zero-order hold between)
   double sim_step_s = 2.5e-4;       ///< integrator step (≤ one control period)
-  double settle_s = 5.0;            ///< time simulated after the planned end
+  double settle_s = 5.0;            ///< time simulated after the planned end, or after a stop's rest
+  std::optional<double> cancel_at_s;  ///< cancel the move this long after its start
+  std::optional<double> estop_at_s;   ///< emergency-stop the crane this long after the move's start
+  double initial_swing_rad = 0.0;     ///< the payload swings this much (at rest) when the move starts
+  /// White Gaussian noise on the measured swing: σ on θ [rad] and σ·√(g/L) on θ̇ [rad/s] (the
+  /// same relative size at the pendulum's frequency); seeded, so a run is reproducible.
+  double sensor_noise_rad = 0.0;
+  std::uint64_t noise_seed = 1;
+  /// The controller sees the crane's state this late [s] (the telemetry's age on arrival).
+  double telemetry_delay_s = 0.0;
 };
 
 struct ClosedLoopResult {
   double duration_s = 0.0;              ///< planned move duration
   double max_swing_deg = 0.0;           ///< max |θ| over the whole run
-  double residual_swing_deg = 0.0;      ///< max |θ| in the settle window after the planned end
-  double final_position_error_mm = 0.0; ///< |x − xtot| at the end of the settle window
+  double residual_swing_deg = 0.0;      ///< max |θ| after the planned end (or after the stop's rest)
+  double final_position_error_mm = 0.0; ///< |x − xtot| at the end of the run
+  double final_position_m = 0.0;        ///< x at the end of the run
   double max_speed_mps = 0.0;           ///< max |ẋ|
   double rms_tracking_error_mm = 0.0;   ///< RMS of x_ref − x over the planned move
   double max_force_n = 0.0;             ///< max |F|
+  /// A stop (cancel or emergency stop) was commanded: the time from the command until the
+  /// controller reported the trolley at rest [s] (NaN when it never did within the run).
+  std::optional<double> stop_time_s;
+  double end_swing_amplitude_deg = 0.0; ///< swing amplitude √(θ² + θ̇²·L/g) at the end of the run
+  std::string refusal;                  ///< the controller refused the plan: why ("" otherwise)
+  Reported final_state = Reported::kIdle;  ///< the controller's state at the end of the run
 };
 
 /// One logged control tick.
 struct ClosedLoopRecord {
   double time_s;
-  plan::TrajectorySample ref;
+  plan::TrajectorySample ref;  ///< the move's planned reference at time_s (not a stop's)
   sim::CraneState state;
   double force_n;
+  double cable_ref_m;          ///< the hoist set-point of this tick
 };
 
+/// The deployed controller core, configured by `controller`, on the simulated crane `crane`.
+ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const ControllerCoreSettings& controller,
+                                 const sim::CraneParams& crane, const ClosedLoopSettings& settings,
+                                 const std::function<void(const ClosedLoopRecord&)>& log = {});
+
+/// Same with a plain PD(+FF) controller and no crane limits beyond the trajectory's own.
 ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdController& controller,
                                  const sim::CraneParams& crane, const ClosedLoopSettings& settings,
                                  const std::function<void(const ClosedLoopRecord&)>& log = {});

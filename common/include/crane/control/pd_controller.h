@@ -5,9 +5,12 @@
 //   F = kp·e + kd·ė + F_ff,   e = x_ref − x,  ė = ẋ_ref − ẋ
 //   F_ff = (M + m) ẍ_ref + m L cos θ_ref θ̈_ref + m L̈ sin θ_ref + 2 m L̇ θ̇_ref cos θ_ref
 //          − m L θ̇_ref² sin θ_ref + f_r(ẋ_ref)
+// with L the model's pendulum length (cable + model.pendulum_offset_m).
 //
 // Input: the reference sample and the measured trolley state. Output: trolley force [N].
 // Stateless between calls (PD on the reference derivative needs no filter state).
+
+#include <string>
 
 #include "crane/plan/trajectory.h"
 #include "crane/sim/crane_dynamics.h"
@@ -19,10 +22,31 @@ struct PdGains {
   double kd_nspm = 200.0;  ///< N·s/m
 };
 
+/// Swing feedback (controller mode pd-ff-swing), see ControllerCore: the trolley reference is
+/// corrected by δẍ = c·(θ̇ − θ̇_ref) − ω_r²·δx − 2·ω_r·δẋ with c = 2·ζ·√(g·L), L the model's
+/// pendulum length at the measured cable, so that the swing error obeys
+/// L·ë + c·ė + g·e ≈ 0 (damping ratio ζ at every cable length) while the correction δx returns
+/// to the plan at ω_r.
+struct SwingFeedback {
+  double damping_ratio = 1.0;   ///< ζ (controller.swing_damping_ratio)
+  double return_radps = 0.5;    ///< ω_r (controller.swing_return_radps)
+  double max_accel_mps2 = 1.0;  ///< |δẍ| bound (controller.swing_max_accel_mps2)
+  double max_offset_m = 0.1;    ///< beyond this |δx| the correction only returns (controller.swing_max_offset_m)
+};
+
+/// The controller's three modes, as plant files and `cranectl simulate --controller` name them.
+enum class ControlMode { kPd, kPdFf, kPdFfSwing };
+const char* to_string(ControlMode mode);  ///< "pd", "pd-ff", "pd-ff-swing"
+bool parse_control_mode(const std::string& text, ControlMode& mode);
+
 struct ControllerSettings {
   PdGains gains;
-  bool feedforward = false;
-  sim::CraneParams model;  ///< the crane model the feedforward assumes
+  ControlMode mode = ControlMode::kPd;
+  SwingFeedback swing;     ///< its gains (used in mode pd-ff-swing)
+  sim::CraneParams model;  ///< the crane model the feedforward and the swing feedback assume
+
+  bool feedforward() const { return mode != ControlMode::kPd; }
+  bool swing_feedback() const { return mode == ControlMode::kPdFfSwing; }
 };
 
 class PdController {

@@ -23,7 +23,9 @@ struct CheckSettings {
   double boundary_tolerance = 1e-9;  ///< for x, ẋ, ẍ, θ, θ̇, θ̈ at the stage joints
 };
 
-/// Returns every violated condition; an empty list means the trajectory is feasible.
+/// Returns every violated condition; an empty list means the trajectory is feasible. A tabulated
+/// trajectory (another method's reference) is checked against the boundary positions and speeds
+/// and the crane's limits only, at every millisecond.
 std::vector<Violation> check_trajectory(const Trajectory& trajectory, const CraneLimits& limits,
                                         const CheckSettings& settings = {});
 

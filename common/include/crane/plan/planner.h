@@ -26,6 +26,14 @@ namespace crane::plan {
 
 struct PlannerSettings {
   double alpha = 5.0;  ///< weight of |θ|max in F [s/rad]
+  /// Largest α a job may ask for [s/rad]: a huge α makes a move of minutes for a swing saving of
+  /// micro-radians (planner.alpha_max in the plant file).
+  double alpha_max = 1000.0;
+  /// Longest move planned [s]: a travel that takes longer than this at the speed limit alone is
+  /// refused before any search ("move_too_long"); a speed limit of 1e-300 m/s would otherwise
+  /// send the optimiser through durations of 1e300 s. The planner service sets it to the plant's
+  /// dispatcher.max_move_s.
+  double max_duration_s = 1e6;
   PsoSettings pso;
   /// Search box for T (and T3) [s] and k0 [rad/s⁶]; left empty, it is derived from the task.
   std::optional<double> tf1_min_s, tf1_max_s, k0_max;
@@ -46,7 +54,8 @@ struct Plan {
   double pso_objective = 0.0;  ///< F of the PSO result before finishing
 };
 
-/// Plans `task`. Errors: a task that fails validate_task (its code), "infeasible" with the
+/// Plans `task`. Errors: a task that fails validate_task (its code), "move_too_long" when the
+/// travel at the speed limit alone exceeds settings.max_duration_s, "infeasible" with the
 /// constraint that cannot be met, or "no_feasible_particle" when the search box holds none.
 Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
                          const PlannerSettings& settings);

@@ -6,8 +6,22 @@
 //   cos θ · ẍ + L θ̈ = −2 L̇ θ̇ − g sin θ
 //   f_r(ẋ) = f_r0 · tanh(ẋ / ε) − k_r |ẋ| ẋ
 //
+// L is the pendulum length (see CraneParams::pendulum_offset_m): the cable plus the rigging.
 // The hoist is a stiff position servo: the cable follows its set-point (L, L̇, L̈) exactly,
 // extrapolated to second order between set-points. Integration is fixed-step classical RK4.
+//
+// Optional, off unless set: rail end stops (set_end_stops) and the hoist's range
+// (set_hoist_range), modelled as a real crane's limit switches. When the trolley reaches an end
+// stop moving outward, the switch trips: the trolley is stopped at once (brake on, speed 0) and,
+// while it stays at or beyond the switch, any force pushing it further outward is cut and the
+// brake holds it (the payload swings on under it but cannot drag it); only a drive force inward
+// releases the brake, so a controller can drive it back onto the rail. end_stop() says which
+// switch the trolley is at. The hoist stops at either end of its range (the cable length
+// is held there, its speed and acceleration zero) whatever its set-point asks.
+
+#include <limits>
+#include <optional>
+#include <string>
 
 #include "crane/model/kinematics.h"
 
@@ -20,7 +34,19 @@ struct CraneParams {
   double friction_epsilon_mps = 0.01;  ///< ε
   double friction_kr_ns2pm2 = -0.5;    ///< k_r
   double gravity_mps2 = 9.81;
+  /// The pendulum is longer than the cable by the rigging and the load's centre of mass:
+  /// pendulum length = pendulum_scale · (cable + pendulum_offset_m). The scale is 1 for a real
+  /// plant; `cranectl simulate --cable-scale` sets it to make the simulated pendulum longer or
+  /// shorter than the controller's model over the whole hoist profile.
+  double pendulum_offset_m = 0.0;
+  double pendulum_scale = 1.0;
 };
+
+/// The pendulum (length and its derivatives) of a crane whose cable moves as `cable`.
+inline model::Cable pendulum(const CraneParams& params, const model::Cable& cable) {
+  return {params.pendulum_scale * (cable.length_m + params.pendulum_offset_m),
+          params.pendulum_scale * cable.speed_mps, params.pendulum_scale * cable.accel_mps2};
+}
 
 /// f_r(ẋ) [N], opposing motion.
 double rail_friction(const CraneParams& params, double trolley_speed_mps);
@@ -33,7 +59,7 @@ struct CraneState {
   double thetad_radps = 0.0;
   double cable_m = 1.0;
   double cabled_mps = 0.0;
-  double xdd_mps2 = 0.0;     ///< trolley acceleration at the state (output, for telemetry)
+  double xdd_mps2 = 0.0;  ///< trolley acceleration at the state (output, for telemetry)
 };
 
 /// Hoist set-point: the cable follows L(t) = L + L̇·(t − t_cmd) + ½·L̈·(t − t_cmd)².
@@ -43,9 +69,50 @@ struct HoistSetpoint {
   double cabledd_mps2 = 0.0;
 };
 
+/// The range a drive command must lie in to be applied to one crane (a command outside it is a
+/// broken controller or a stranger's, not a command; see drive_command_problem()).
+struct DriveLimits {
+  double max_force_n = 0.0;           ///< |F|: 50 (M + m) g, i.e. 50 g of trolley acceleration
+  double cable_min_m = 0.0;           ///< hoist set-point range [m], the crane's cable range
+  double cable_max_m = 0.0;           ///< widened by kCableSlackM (and never down to 0)
+  double max_hoist_speed_mps = 0.0;   ///< |L̇|: 2 × the crane's hoist speed limit
+  double max_hoist_accel_mps2 = 0.0;  ///< |L̈|: 10 g
+};
+
+/// Weight forces (M + m) g a trolley force may reach: an acceleration of 50 g, which no crane drive
+/// produces and no controller tracking a plan asks for.
+inline constexpr double kMaxForceWeights = 50.0;
+/// A hoist set-point may lie this far outside the crane's cable range [m] (rounding, a few cm).
+inline constexpr double kCableSlackM = 0.05;
+/// The shortest cable the simulator accepts when the crane has no positive minimum [m]: a
+/// shorter pendulum swings faster than the integrator can follow.
+inline constexpr double kMinCableM = 0.01;
+
+/// The drive limits of a crane with these parameters, cable range [cable_min_m, cable_max_m]
+/// (cable_max_m may be infinite) and hoist speed limit.
+DriveLimits drive_limits(const CraneParams& params, double cable_min_m, double cable_max_m,
+                         double hoist_speed_max_mps);
+/// Why a drive command (trolley force, hoist set-point) is outside `limits`, or nullopt when it is
+/// within them. The text names the quantity, its value and the limit.
+std::optional<std::string> drive_command_problem(double force_n, const HoistSetpoint& hoist,
+                                                 const DriveLimits& limits);
+
 class CraneSimulator {
  public:
   CraneSimulator(const CraneParams& params, const CraneState& initial);
+
+  /// Rail limit switches at `min_m` and `max_m` (min_m < max_m; -inf / +inf for none). Off by
+  /// default.
+  void set_end_stops(double min_m, double max_m);
+  /// +1 while the trolley is at or beyond the switch at the +x end, -1 at the -x end, else 0
+  /// (always 0 without end stops).
+  int end_stop() const;
+  /// Number of times a switch tripped (the trolley reached it moving outward).
+  int end_stop_trips() const { return trips_; }
+
+  /// The cable stays within [min_m, max_m] (0 < min_m < max_m, max_m may be +inf) whatever the
+  /// hoist set-point. Off by default.
+  void set_hoist_range(double min_m, double max_m);
 
   /// Advances by `duration_s` in fixed steps of at most `step_s`, the trolley force held
   /// constant and the hoist following `hoist` from the start of the interval.
@@ -62,10 +129,17 @@ class CraneSimulator {
   const CraneParams& params() const { return params_; }
 
  private:
+  int zone(double x_m) const;  // end_stop() at position x_m
+
   CraneParams params_;
   CraneState state_;
   double time_s_ = 0.0;
   bool braked_ = false;
+  double stop_min_m_ = -std::numeric_limits<double>::infinity();
+  double stop_max_m_ = std::numeric_limits<double>::infinity();
+  int trips_ = 0;
+  double hoist_min_m_ = -std::numeric_limits<double>::infinity();
+  double hoist_max_m_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace crane::sim

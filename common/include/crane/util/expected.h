@@ -26,6 +26,7 @@ class Expected {
   T& value() & { return std::get<T>(data_); }
   T&& value() && { return std::get<T>(std::move(data_)); }
   const T* operator->() const { return &std::get<T>(data_); }
+  T* operator->() { return &std::get<T>(data_); }
   const T& operator*() const { return std::get<T>(data_); }
   const Error& error() const { return std::get<Error>(data_); }
 

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <iosfwd>
 #include <map>
@@ -36,11 +37,16 @@ enum ExitCode : int {
   kNoSystem = 5,  ///< the services could not be reached in time
 };
 
+/// The identity a plant system (MES) and cranectl take on a secured bus.
+inline constexpr const char* kMesIdentity = "mes";
+
 /// One MES-side participant: writes job requests and stop commands, reads job status and
 /// telemetry. Thread-safe; status and telemetry arrive on Fast DDS threads.
 class CraneClient {
  public:
-  static Expected<std::unique_ptr<CraneClient>> create(const config::PlantConfig& config);
+  /// `identity` is the security role the client takes on a secured bus (crane_dds/security.h).
+  static Expected<std::unique_ptr<CraneClient>> create(const config::PlantConfig& config,
+                                                       const std::string& identity = kMesIdentity);
   ~CraneClient();
 
   /// Waits until a dispatcher reads our job requests and we read its status [s]. True when so.
@@ -55,6 +61,19 @@ class CraneClient {
   bool submit(const crane_dds::JobRequest& request);
   bool cancel(const std::string& job_id, const std::string& submitter);
   bool emergency_stop(const std::string& crane_id, const std::string& submitter);
+  /// Asks crane `crane_id` to release its emergency-stop latch (STOP_RESET).
+  bool reset(const std::string& crane_id, const std::string& submitter);
+
+  /// The newest status of a crane's controller, if one was received.
+  std::optional<crane_dds::ControllerStatus> controller_status(const std::string& crane_id) const;
+  /// The newest dispatcher heartbeat, if one was received.
+  std::optional<crane_dds::DispatcherStatus> dispatcher_status() const;
+  /// Waits until `done` holds for the crane's newest controller status and the newest dispatcher
+  /// heartbeat (either may be absent), or the timeout. True when it held.
+  bool wait_crane(const std::string& crane_id,
+                  const std::function<bool(const std::optional<crane_dds::ControllerStatus>&,
+                                           const std::optional<crane_dds::DispatcherStatus>&)>& done,
+                  double timeout_s) const;
 
   /// The newest status of a job, if one was received.
   std::optional<crane_dds::JobStatus> status(const std::string& job_id) const;
@@ -93,10 +112,19 @@ class CraneClient {
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_reader_;
+  std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_reader_;
+  std::unique_ptr<dds::Reader<crane_dds::DispatcherStatusPubSubType>> dispatcher_reader_;
 
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
+  /// Statuses per job, at most kHistoryPerJob each (the newest), for at most kHistoryJobs jobs
+  /// (the oldest final ones are forgotten first): a client that runs for months stays bounded.
+  static constexpr std::size_t kHistoryPerJob = 64;
+  static constexpr std::size_t kHistoryJobs = 20000;
   std::map<std::string, std::vector<crane_dds::JobStatus>> history_;
+  std::deque<std::string> final_jobs_;  // jobs whose final status arrived, oldest first
+  std::map<std::string, crane_dds::ControllerStatus> controllers_;
+  std::optional<crane_dds::DispatcherStatus> dispatcher_;
   std::map<std::string, crane_dds::JobRequest> pending_;  // submitted, not final yet
   std::map<std::string, crane_dds::Telemetry> telemetry_;
   std::uint64_t telemetry_count_ = 0;
@@ -121,6 +149,7 @@ Expected<config::PlantConfig> load_config(const std::string& config_file);
 /// accepted (no wait) or succeeded (wait).
 struct SubmitOptions {
   std::string config_file;               ///< empty: built-in defaults
+  std::string identity = kMesIdentity;   ///< security role on a secured bus
   std::string job_id;                    ///< empty: generated ("job-<host>-<pid>-<ms>")
   std::string crane_id;                  ///< empty: the plant's crane
   double target_m = 0.0;                 ///< trolley target position [m] (required)
@@ -128,6 +157,7 @@ struct SubmitOptions {
   std::optional<double> cable_drop_m;    ///< default: the crane's current cable length (L0)
   std::optional<double> vmax_mps;        ///< default: plant limit
   std::optional<double> alpha;           ///< default: plant default
+  std::optional<double> payload_mass_kg; ///< default: the plant model's payload
   int priority = 0;
   std::string submitter;  ///< default: $USER
   bool wait = false;
@@ -142,6 +172,7 @@ int cmd_submit(const SubmitOptions& options);
 /// dispatcher knows (a JSON array, in submission order). kJobFailed when JOB is unknown.
 struct StatusOptions {
   std::string config_file;
+  std::string identity = kMesIdentity;   ///< security role on a secured bus
   std::string job_id;  ///< empty: all jobs
   double discovery_timeout_s = 10.0;
   std::ostream* out = nullptr;
@@ -154,6 +185,7 @@ int cmd_status(const StatusOptions& options);
 /// file, every telemetry sample goes there.
 struct WatchOptions {
   std::string config_file;
+  std::string identity = kMesIdentity;   ///< security role on a secured bus
   std::string crane_id;   ///< empty: all cranes
   std::string csv_file;   ///< empty: no CSV
   double duration_s = 0;  ///< 0: until a signal
@@ -166,6 +198,7 @@ int cmd_watch(const WatchOptions& options);
 /// then waits up to `wait_s` for the job to reach a final state and prints its status as JSON.
 struct CancelOptions {
   std::string config_file;
+  std::string identity = kMesIdentity;   ///< security role on a secured bus
   std::string job_id;  ///< job to cancel (not with emergency)
   bool emergency = false;
   std::string crane_id;   ///< emergency: crane to stop (empty: the plant's crane)
@@ -176,5 +209,21 @@ struct CancelOptions {
   std::ostream* err = nullptr;
 };
 int cmd_cancel(const CancelOptions& options);
+
+/// `cranectl reset --crane ID`: asks the crane to release its emergency-stop latch, then waits up
+/// to `wait_s` until its controller has left CONTROLLER_EMERGENCY_STOP and the dispatcher no longer
+/// lists it. kOk when the reset took effect; kJobFailed when it was refused (the controller's
+/// reason, e.g. the trolley still moves, is printed); kNoSystem when nothing answered in time.
+struct ResetOptions {
+  std::string config_file;
+  std::string identity = kMesIdentity;   ///< security role on a secured bus
+  std::string crane_id;   ///< empty: the plant's crane
+  std::string submitter;  ///< default: $USER
+  double wait_s = 10.0;
+  double discovery_timeout_s = 10.0;
+  std::ostream* out = nullptr;
+  std::ostream* err = nullptr;
+};
+int cmd_reset(const ResetOptions& options);
 
 }  // namespace crane::client

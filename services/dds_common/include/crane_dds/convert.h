@@ -16,6 +16,7 @@ std::int64_t wall_ns();
 /// Monotonic time in seconds (for rates and timeouts inside one process).
 double mono_s();
 /// This process as "<host>-<pid>": the key of a component's heartbeat (planner, dispatcher).
+/// At most 63 bytes of printable ASCII (a string<64>): a long host name is cut, the pid kept.
 std::string process_id();
 
 crane_dds::RampParameters to_idl(const plan::RampShape& shape);

@@ -8,8 +8,12 @@
 //
 // Writer<T> and Reader<T> own one DataWriter / DataReader, keep the matched count, and check
 // every entity they create (construction throws std::runtime_error on failure: a process
-// boundary). A Reader hands every valid sample to its callback, on a Fast DDS thread. Entities
-// must be destroyed before their participant (declare the participant first).
+// boundary). A Reader checks every sample it takes with dds::validate() (crane_dds/validate.h)
+// and hands only the valid ones to its on_sample hook, on a Fast DDS thread; an invalid one is
+// counted, logged (rate-limited, escaped) and given to on_invalid when that hook is set. All hooks
+// are fixed at construction, before the listener can fire. Writer::write never throws: a sample
+// Fast DDS refuses or cannot serialise is a false return, logged. Entities must be destroyed
+// before their participant (declare the participant first).
 
 #include <algorithm>
 #include <atomic>
@@ -24,18 +28,22 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <fastcdr/exceptions/Exception.h>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "crane/config/plant_config.h"
 #include "crane/util/expected.h"
+#include "crane_dds/safe_type.h"
 #include "crane_dds/topics.h"
+#include "crane_dds/validate.h"
 
 namespace crane::dds {
 
@@ -55,10 +63,13 @@ const std::string& builtin_loopback_profile();
 
 class Participant {
  public:
-  /// Creates the participant. `name` (e.g. "crane-dispatcher") is for messages only: the
-  /// participant is created with PARTICIPANT_QOS_DEFAULT itself, which carries no name.
-  static Expected<std::unique_ptr<Participant>> create(const config::PlantConfig& config,
-                                                       const std::string& name);
+  /// Creates the participant with the XML profile's default QoS. `name` (e.g.
+  /// "crane-dispatcher") is for messages only. `identity` is the security role it takes when the
+  /// plant file secures the bus (crane_dds/security.h: the security files are checked first, and
+  /// a bad one is an error naming the file); a profile that reaches beyond loopback without
+  /// dds.security_dir is refused unless dds.security is off.
+  static Expected<std::unique_ptr<Participant>> create(const config::PlantConfig& config, const std::string& name,
+                                                       const std::string& identity);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -73,13 +84,16 @@ class Participant {
   const DdsSettings& settings() const { return settings_; }
   /// The transports in use, e.g. "SHM + UDPv4[127.0.0.1]".
   const std::string& transports() const { return transports_; }
-  /// settings().describe() plus the transports.
-  std::string describe() const { return settings_.describe() + ", " + transports_; }
+  /// "secured as ROLE (DIR)" or "unsecured".
+  const std::string& security() const { return security_; }
+  /// settings().describe() plus the transports and the security.
+  std::string describe() const { return settings_.describe() + ", " + transports_ + ", " + security_; }
 
  private:
   Participant() = default;
   DdsSettings settings_;
   std::string transports_;
+  std::string security_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -88,7 +102,7 @@ class Participant {
 };
 
 /// Logs a refused write (rate-limited per process).
-void report_write_error(const std::string& topic, std::uint32_t return_code);
+void report_write_error(const std::string& topic, const std::string& reason) noexcept;
 
 /// Counts matches and lets a caller wait for them.
 class MatchCounter {
@@ -122,7 +136,7 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   using Sample = typename PubSubType::type;
 
   Writer(Participant& participant, const TopicSpec& spec, const EndpointTiming& timing = {})
-      : participant_(participant) {
+      : participant_(participant), topic_name_(spec.name) {
     auto* topic = participant.topic<PubSubType>(spec.name);
     writer_ = participant.publisher()->create_datawriter(topic, writer_qos(spec, timing), this,
                                                          eprosima::fastdds::dds::StatusMask::all());
@@ -135,12 +149,50 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  /// Writes one sample; false (with the reason on stderr) when Fast DDS refuses it.
-  bool write(const Sample& sample) {
-    const ReturnCode_t rc = writer_->write(const_cast<Sample*>(&sample), eprosima::fastdds::dds::HANDLE_NIL);
-    if (rc == ReturnCode_t::RETCODE_OK) return true;
-    report_write_error(writer_->get_topic()->get_name(), rc());
+  /// Writes one sample; false (with the reason on stderr, rate-limited) when Fast DDS refuses it
+  /// or cannot serialise it. Never throws.
+  bool write(const Sample& sample) noexcept {
+    try {
+      const ReturnCode_t rc = writer_->write(const_cast<Sample*>(&sample), eprosima::fastdds::dds::HANDLE_NIL);
+      if (rc == ReturnCode_t::RETCODE_OK) return true;
+      report_write_error(topic_name_, "Fast DDS return code " + std::to_string(rc()));
+    } catch (const eprosima::fastcdr::exception::Exception& e) {
+      // Serialisation overflow (a sample larger than the type's bound): refused, not fatal.
+      report_write_error(topic_name_, std::string("serialisation failed: ") + e.what());
+    } catch (const std::bad_alloc&) {
+      report_write_error(topic_name_, "out of memory");
+    }
     return false;
+  }
+  /// Writes a sample whose instance (job id) is written once or a few times and then never
+  /// again (a plan request, a plan), and unregisters the instance written before it (when that
+  /// was another one): the writer frees an instance once every matched reader has acknowledged
+  /// its unregistration, and the readers once they have taken it. Without this, Fast DDS 2.9
+  /// keeps every key a volatile writer ever wrote registered, and after max_instances (20 000)
+  /// distinct job ids every further write fails. One write late, not at once: the previous job's
+  /// sample has been acknowledged long since, so its unregistration is the instance's only entry;
+  /// unregistering right after writing leaves both entries side by side, and Fast DDS 2.9.1's
+  /// acknowledgement handler then skips freeing a share of them (a soak run grew by ~8 MB per
+  /// 1 000 jobs that way). Never throws.
+  bool write_once(const Sample& sample) noexcept {
+    if (!write(sample)) return false;
+    try {
+      // (register_instance of a registered key returns its handle; lookup_instance does not
+      // answer for a writer in Fast DDS 2.9.)
+      const auto handle = writer_->register_instance(const_cast<Sample*>(&sample));
+      std::lock_guard lock(once_mutex_);
+      if (previous_ && previous_handle_ != handle) {
+        const ReturnCode_t rc = writer_->unregister_instance(&*previous_, previous_handle_);
+        if (rc != ReturnCode_t::RETCODE_OK) {
+          report_write_error(topic_name_, "unregister: Fast DDS return code " + std::to_string(rc()));
+        }
+      }
+      previous_ = sample;
+      previous_handle_ = handle;
+    } catch (const std::exception& e) {
+      report_write_error(topic_name_, std::string("unregister failed: ") + e.what());
+    }
+    return true;  // the sample itself is written
   }
   int matched() const { return matched_.count(); }
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
@@ -174,32 +226,58 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
 
  private:
   Participant& participant_;
+  const std::string topic_name_;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   MatchCounter matched_;
   mutable std::mutex readers_mutex_;
+  std::mutex once_mutex_;           ///< write_once's previous instance
+  std::optional<Sample> previous_;  ///< the instance write_once wrote last (unregistered later)
+  eprosima::fastrtps::rtps::InstanceHandle_t previous_handle_;
   std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> readers_;  // matched readers
 };
+
+/// What a Reader calls, all on Fast DDS threads. Every hook is optional.
+template <typename Sample>
+struct ReaderHooks {
+  using Handle = eprosima::fastrtps::rtps::InstanceHandle_t;
+  /// A valid sample, with the handle of the writer that sent it (SampleInfo::publication_handle).
+  std::function<void(const Sample&, const Handle&)> on_sample;
+  /// A sample that failed dds::validate(), with the reason (already counted and logged).
+  std::function<void(const Sample&, const Error&)> on_invalid;
+  /// A requested deadline was missed for the instance with this handle.
+  std::function<void(const Handle&)> on_deadline_missed;
+  /// A writer lost its liveliness (its handle).
+  std::function<void(const Handle&)> on_liveliness_lost;
+};
+
+/// The rate limit of every repeated log line of a service: the first 20 occurrences, then every
+/// 1000th, so that a flood of bad input cannot flood the log (`n` counts from 1).
+inline bool worth_logging(std::uint64_t n) { return n <= 20 || n % 1000 == 0; }
+
+/// Logs a dropped (invalid) sample: topic, reason, escaped; rate-limited per process.
+void report_invalid_sample(const std::string& topic, const Error& error);
 
 template <typename PubSubType>
 class Reader : public eprosima::fastdds::dds::DataReaderListener {
  public:
   using Sample = typename PubSubType::type;
+  using Hooks = ReaderHooks<Sample>;
   using Callback = std::function<void(const Sample&)>;
   /// The sample with the handle of the writer that sent it (SampleInfo::publication_handle).
   using SourcedCallback = std::function<void(const Sample&, const eprosima::fastrtps::rtps::InstanceHandle_t&)>;
-  /// A requested deadline was missed for the instance with this handle, or a writer lost its
-  /// liveliness (its handle). Called on a Fast DDS thread.
-  using HandleCallback = std::function<void(const eprosima::fastrtps::rtps::InstanceHandle_t&)>;
 
   Reader(Participant& participant, const TopicSpec& spec, Callback on_sample, const EndpointTiming& timing = {})
       : Reader(participant, spec,
-               SourcedCallback([cb = std::move(on_sample)](const Sample& s, const auto&) {
-                 if (cb) cb(s);
-               }),
+               Hooks{[cb = std::move(on_sample)](const Sample& s, const auto&) {
+                       if (cb) cb(s);
+                     },
+                     {}, {}, {}},
                timing) {}
   Reader(Participant& participant, const TopicSpec& spec, SourcedCallback on_sample,
          const EndpointTiming& timing = {})
-      : participant_(participant), on_sample_(std::move(on_sample)) {
+      : Reader(participant, spec, Hooks{std::move(on_sample), {}, {}, {}}, timing) {}
+  Reader(Participant& participant, const TopicSpec& spec, Hooks hooks, const EndpointTiming& timing = {})
+      : participant_(participant), hooks_(std::move(hooks)), topic_name_(spec.name) {
     auto* topic = participant.topic<PubSubType>(spec.name);
     reader_ = participant.subscriber()->create_datareader(topic, reader_qos(spec, timing), this,
                                                           eprosima::fastdds::dds::StatusMask::all());
@@ -216,28 +294,53 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
-  /// Set before samples flow (not thread-safe against the callbacks themselves).
-  void on_deadline_missed(HandleCallback callback) { deadline_missed_ = std::move(callback); }
-  void on_liveliness_lost(HandleCallback callback) { liveliness_lost_ = std::move(callback); }
   /// Writers of this topic currently alive (liveliness QoS), as Fast DDS reports them.
   int alive_writers() const { return alive_.load(); }
+  /// Samples dropped by validation since the reader was created.
+  std::uint64_t invalid_samples() const { return invalid_.load(); }
 
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     Sample sample;
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data && on_sample_) on_sample_(sample, info.publication_handle);
+      if (!info.valid_data) continue;
+      if (auto error = validate(sample)) {
+        invalid_.fetch_add(1);
+        report_invalid_sample(topic_name_, *error);
+        if (hooks_.on_invalid) hooks_.on_invalid(sample, *error);
+        continue;
+      }
+      if (hooks_.on_sample) hooks_.on_sample(sample, info.publication_handle);
     }
   }
   void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
                                     const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& status) override {
-    if (deadline_missed_) deadline_missed_(status.last_instance_handle);
+    if (hooks_.on_deadline_missed) hooks_.on_deadline_missed(status.last_instance_handle);
   }
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                              const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
     alive_.store(status.alive_count);
-    if (status.not_alive_count_change > 0 && liveliness_lost_) liveliness_lost_(status.last_publication_handle);
+    if (status.not_alive_count_change > 0 && hooks_.on_liveliness_lost) {
+      hooks_.on_liveliness_lost(status.last_publication_handle);
+    }
   }
+  /// Samples Fast DDS refused or lost below this reader (e.g. a payload larger than the type's
+  /// bound): counted and logged as invalid samples are, so that no drop goes unseen.
+  void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
+                          const eprosima::fastdds::dds::SampleRejectedStatus& status) override {
+    if (status.total_count_change <= 0) return;
+    invalid_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
+    report_invalid_sample(topic_name_, Error{"rejected", "refused by the DDS layer (" +
+                                                             std::to_string(status.total_count) + " in all)"});
+  }
+  void on_sample_lost(eprosima::fastdds::dds::DataReader*,
+                      const eprosima::fastdds::dds::SampleLostStatus& status) override {
+    if (status.total_count_change <= 0) return;
+    lost_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
+  }
+  /// Samples the DDS layer reports lost (best-effort gaps, or refused before delivery).
+  std::uint64_t lost_samples() const { return lost_.load(); }
+
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
     matched_.update(info.current_count);
@@ -245,9 +348,11 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
 
  private:
   Participant& participant_;
-  SourcedCallback on_sample_;
-  HandleCallback deadline_missed_, liveliness_lost_;
+  const Hooks hooks_;
+  const std::string topic_name_;
   std::atomic<int> alive_{0};
+  std::atomic<std::uint64_t> invalid_{0};
+  std::atomic<std::uint64_t> lost_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   MatchCounter matched_;
 };
@@ -256,7 +361,9 @@ template <typename PubSubType>
 eprosima::fastdds::dds::Topic* Participant::topic(const std::string& topic_name) {
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(topic_name); it != topics_.end()) return it->second;
-  eprosima::fastdds::dds::TypeSupport type(new PubSubType());
+  // SafePubSubType: a payload that cannot be deserialised is refused, never thrown out of Fast
+  // DDS's receive thread (crane_dds/safe_type.h).
+  eprosima::fastdds::dds::TypeSupport type(new SafePubSubType<PubSubType>());
   if (participant_->find_type(type.get_type_name()).empty()) {
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("cannot register type " + type.get_type_name());

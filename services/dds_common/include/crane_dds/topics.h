@@ -15,7 +15,7 @@ struct TopicSpec {
   bool transient;    ///< TRANSIENT_LOCAL (true) or VOLATILE
   int writer_depth;  ///< KEEP_LAST depth per instance on the writer
   int reader_depth;  ///< KEEP_LAST depth per instance on the reader
-  bool large;        ///< samples of varying, possibly large size (dynamic payload memory)
+  bool large;        ///< samples of varying, possibly large size (payloads grow as needed)
 };
 
 /// MES -> dispatcher. Reliable; transient-local so a request written before the dispatcher has

@@ -14,6 +14,7 @@ crane:
   swing_limit_rad: 0.25
   park_position_m: 0.0
   park_cable_m: 3.0
+  payload_max_kg: 5000
 
 simulator:
   trolley_mass_kg: 1500
@@ -29,7 +30,11 @@ simulator:
 controller:
   kp_npm: 162000
   kd_nspm: 54000
-  feedforward: true
+  mode: pd-ff-swing              # pd | pd-ff (PD + model feedforward) | pd-ff-swing (plus swing feedback)
+  swing_damping_ratio: 1.0       # ζ of the swing error under swing feedback (default 1.0)
+  swing_return_radps: 0.5        # rate the feedback's trolley correction returns to the plan (default 0.5)
+  swing_max_accel_mps2: 1.0      # largest trolley acceleration the swing feedback adds (default 1.0)
+  swing_max_offset_m: 0.5        # beyond this from the plan the swing feedback only returns (default 0.1)
   rate_hz: 500
   settle_s: 5.0
 

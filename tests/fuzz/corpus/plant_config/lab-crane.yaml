@@ -14,7 +14,7 @@ crane:
   park_position_m: 0.0           # where the (simulated) trolley starts
   park_cable_m: 0.4              # cable length it starts with
 
-simulator:                       # crane dynamics (method.md, "Crane dynamics")
+simulator:                       # the crane's truth: its dynamics (method.md, "Crane dynamics")
   trolley_mass_kg: 7.0           # M
   payload_mass_kg: 1.025         # m
   friction_static_n: 4.4         # f_r0 in f_r = f_r0·tanh(ẋ/ε) − k_r·|ẋ|·ẋ
@@ -24,11 +24,25 @@ simulator:                       # crane dynamics (method.md, "Crane dynamics")
   step_s: 0.00025                # RK4 integrator step
   telemetry_rate_hz: 500         # telemetry publication rate of the simulator service
   command_timeout_s: 0.1         # simulator brakes when actuator commands stop this long
+  pendulum_offset_m: 0.0         # pendulum length = cable + this (rigging, load's centre of mass)
+
+model:                           # what the controller and the planner believe; a key left out
+                                 # equals the simulator's value
+  trolley_mass_kg: 7.0
+  payload_mass_kg: 1.025         # a job may name its own payload (JobRequest.payload_mass_kg)
+  friction_static_n: 4.4
+  friction_epsilon_mps: 0.01
+  friction_kr_ns2pm2: -0.5
+  pendulum_offset_m: 0.0
 
 controller:
   kp_npm: 700                    # PD gains of the paper's experiment
   kd_nspm: 200
-  feedforward: true              # add the model-based force along the plan (masses, swing, friction)
+  mode: pd-ff-swing              # pd | pd-ff (PD + model feedforward) | pd-ff-swing (plus swing feedback)
+  swing_damping_ratio: 1.0       # ζ of the swing error under swing feedback (default 1.0)
+  swing_return_radps: 0.5        # rate the feedback's trolley correction returns to the plan (default 0.5)
+  swing_max_accel_mps2: 1.0      # largest trolley acceleration the swing feedback adds (default 1.0)
+  swing_max_offset_m: 0.2        # beyond this from the plan the swing feedback only returns (default 0.1)
   rate_hz: 1000                  # control loop rate
   settle_s: 3.0                  # time held at the target after the planned end
 

@@ -1,0 +1,244 @@
+#pragma once
+// The controller of one crane, free of DDS: a state machine stepped once per control tick.
+//
+// In:  step(now, measurement): the newest measurement of the crane (its telemetry, with the
+//      local time it arrived), once per control period; now is this process's monotonic clock [s].
+//      Commands between ticks: execute(order), cancel(job), emergency_stop(), reset(),
+//      shutdown(), heard_supervisor(now). They take effect at the next step, so within one
+//      control period of their arrival.
+// Out: step() returns the actuator command for this tick (trolley force, hoist set-point, brake)
+//      and the statuses to publish now (one per state change, in order); status() is the current
+//      report at any time.
+//
+// Modes (what the crane does):
+//   Idle           holds the trolley where the last move ended and damps any swing (below)
+//   Tracking       follows the plan of the running job (PD, optional feedforward, optional
+//                  swing feedback: see "Swing feedback" below)
+//   Settling       planned move over, holds the target for settle_s (with swing feedback, until
+//                  its correction is back within 1 mm of the target, at most 6/ω_r longer);
+//                  then Done -> Idle
+//   Stopping       a cancel (or shutdown, or loss of supervision under policy "stop"): a
+//                  swing-free stop ramp from the reference's current speed, swing angle and its
+//                  first two derivatives (plan::StopRamp), or the plan's own deceleration when it
+//                  is already decelerating; then Stopped -> Idle once the trolley is at rest
+//   EmergencyStop  latched: braking at emergency_decel_mps2 from the measured speed, the hoist
+//                  held, then holding the trolley at rest; overrides every other mode (tracking,
+//                  settling, a stop ramp, fault, supervision loss, a plan just arrived); left only
+//                  by reset() once the trolley is at rest; plans are refused while latched
+//   Fault          telemetry stale (telemetry_timeout_s) or not finite: zero trolley force, hoist
+//                  held, the move abandoned; Idle again when telemetry returns (an emergency stop
+//                  during a fault commands the holding brake instead: there is no feedback to
+//                  brake with)
+//
+// A plan is executed only after the core has checked it against this crane's limits
+// (plan::check_trajectory: rail, Vmax, cable range, hoist speed, swing limit, the sign and
+// boundary conditions) and found that it starts where the trolley and the cable are. A refused
+// plan leaves the mode as it was and is reported (refusals, refused_job_id, refusal_*).
+// Soft limits: whatever the reference, the commanded reference stays on the rail and within
+// Vmax·(1 + speed_margin); a measured trolley beyond the rail by rail_margin_m or faster than
+// that bound during a move triggers a protective stop (braking as for an emergency stop, not
+// latched), and the move ends stopped.
+//
+// Idle hold with swing damping: the reference trolley acceleration is
+// c·θ̇ − ω²·(x_ref − x_hold) − 2ω·ẋ_ref with c = 2ζ·√(g·L): with L·θ̈ + ẍ + g·θ = 0 (small swing,
+// fixed cable) that is θ̈ + (c/L)·θ̇ + (g/L)·θ = 0, a swing dying out with damping ratio ζ, while
+// the reference drifts back to the hold point at the much slower ω, within the rail.
+//
+// Swing feedback (mode pd-ff-swing; settings.pd.swing): while tracking, settling and stopping, the
+// same idea acts on the swing error e = θ − θ_ref (the plan's θ is what the model predicts): the
+// reference gains a correction δx with δẍ = c·ė − ω_r²·δx − 2ω_r·δẋ, c = 2ζ·√(g·L) for the
+// model's pendulum length L at the measured cable. With the trolley following its reference,
+// L·ë + c·ė + g·e = 0: the swing the model did not predict (a wrong length, mass or friction, a
+// swing present at the start) dies out with damping ratio ζ at every cable length, and δx returns
+// to the plan at ω_r. When the settle window ends the idle hold takes the correction over.
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "crane/control/pd_controller.h"
+#include "crane/plan/stop_ramp.h"
+#include "crane/plan/task.h"
+#include "crane/plan/trajectory.h"
+
+namespace crane::control {
+
+/// The crane's measured state (its telemetry), SI.
+struct Measurement {
+  double crane_time_s = 0.0;  ///< the crane's own clock
+  double x_m = 0.0, xd_mps = 0.0;
+  double cable_m = 1.0, cabled_mps = 0.0;
+  double theta_rad = 0.0, thetad_radps = 0.0;
+  bool braked = false;
+  int end_stop = 0;           ///< +1 / −1: at a rail limit switch
+  double received_s = 0.0;    ///< local monotonic time the sample arrived
+};
+
+/// A plan handed over for execution: the trajectory rebuilt from the plan's parameters.
+struct MoveOrder {
+  std::string job_id;
+  plan::Trajectory trajectory;
+  /// The load [kg] the feedforward assumes for this move and after it (the load is still on the
+  /// hook); 0 = the model's payload.
+  double payload_mass_kg = 0.0;
+};
+
+enum class Mode { kIdle, kTracking, kSettling, kStopping, kEmergencyStop, kFault };
+/// What a status reports: the modes, plus the one-sample transitions Done and Stopped.
+enum class Reported { kIdle, kTracking, kSettling, kDone, kStopping, kStopped, kFault, kEmergencyStop };
+enum class MoveEnd { kNone, kCompleted, kStopped, kAbandoned };
+
+const char* to_string(Reported state);
+
+struct ControllerCoreSettings {
+  ControllerSettings pd;                ///< gains, feedforward, the model it assumes
+  plan::CraneLimits limits;             ///< this crane's limits (rail, Vmax, cable, hoist, swing)
+  double rate_hz = 1000.0;              ///< control rate (for the one-period bounds)
+  double settle_s = 3.0;                ///< held at the target after the planned end
+  double telemetry_timeout_s = 0.1;     ///< older telemetry is stale: fault
+  double supervision_timeout_s = 1.0;   ///< no supervisor heard this long: supervision lost
+  bool finish_on_supervision_loss = true;  ///< false: stop swing-free
+  double emergency_decel_mps2 = 1.0;    ///< trolley deceleration of an emergency stop
+  double start_tolerance_m = 0.02;      ///< a plan must start this close to the trolley and cable
+  double speed_margin = 0.1;            ///< soft speed limit Vmax·(1 + margin)
+  double rail_margin_m = 0.01;          ///< soft rail limit: this far beyond the rail stops the crane
+  double rest_speed_mps = 0.005;        ///< trolley at rest below this speed
+  double stop_hold_s = 0.5;             ///< held after a stop ramp before the stop is complete
+  double order_wait_s = 5.0;            ///< a plan waits this long for the first telemetry
+  double payload_max_kg = 1e6;          ///< the crane's rated load: a heavier order is refused
+  std::size_t remembered_jobs = 1024;   ///< job ids kept to refuse a repeat
+};
+
+/// The actuator command of one tick.
+struct Command {
+  double force_n = 0.0;
+  double cable_m = 1.0, cabled_mps = 0.0, cabledd_mps2 = 0.0;  ///< hoist set-point
+  bool brake = false;                                          ///< holding brake on
+};
+
+struct Status {
+  Reported state = Reported::kIdle;
+  std::string job_id;                 ///< job of the running (or stopping) move, "" when none
+  double move_time_s = 0.0, move_duration_s = 0.0;
+  double tracking_error_m = 0.0, max_tracking_error_m = 0.0;
+  bool supervised = false;
+  double max_swing_rad = 0.0, residual_swing_rad = 0.0;
+  std::string last_job_id;
+  MoveEnd last_job_end = MoveEnd::kNone;
+  double last_job_end_position_m = 0.0;
+  bool trolley_at_rest = false;
+  std::uint32_t refusals = 0;
+  std::string refused_job_id, refusal_code, refusal_text;
+};
+
+struct StepOutput {
+  std::optional<Command> command;  ///< nothing before the first measurement
+  std::vector<Status> reports;     ///< statuses to publish now, in order (state changes)
+  std::vector<std::string> log;    ///< lines for the service log
+};
+
+class ControllerCore {
+ public:
+  explicit ControllerCore(const ControllerCoreSettings& settings);
+
+  void execute(MoveOrder order);
+  void cancel(const std::string& job_id);  ///< "" = whatever runs
+  void emergency_stop();
+  void reset();
+  void shutdown();                       ///< stop a running move swing-free; refuse new ones
+  void heard_supervisor(double now);
+
+  StepOutput step(double now, const std::optional<Measurement>& latest);
+
+  const Status& status() const { return status_; }
+  Mode mode() const { return mode_; }
+  bool busy() const { return mode_ == Mode::kTracking || mode_ == Mode::kSettling || mode_ == Mode::kStopping; }
+  /// Shutdown may complete: nothing moves under this controller's command.
+  bool quiescent() const;
+  /// The crane's clock as this core sees it (newest telemetry time carried forward) [s].
+  double crane_clock_s() const { return crane_now_s_; }
+
+ private:
+  struct Move {
+    std::string job_id;
+    plan::Trajectory trajectory;
+    double start_s = 0.0;  ///< crane clock at t = 0
+  };
+  /// The reference of a stop: a StopRamp, or the tail of the move's own plan.
+  struct Stop {
+    double start_s = 0.0;       ///< crane clock when it began
+    std::optional<plan::StopRamp> ramp;
+    std::optional<Move> plan_tail;  ///< the plan itself is the stop (already decelerating)
+    double end_s = 0.0;         ///< crane clock the reference is at rest
+    plan::TrajectorySample at(double clock) const;
+  };
+  /// The braking reference of an emergency (or protective) stop.
+  struct Brake {
+    double start_s = 0.0, x0_m = 0.0, v0_mps = 0.0, cable_m = 1.0, decel_mps2 = 1.0;
+    plan::TrajectorySample at(double clock) const;
+    double end_s() const;
+  };
+
+  void process_commands(const Measurement* m, StepOutput& out);
+  void begin_move(MoveOrder order, const Measurement& m, StepOutput& out);
+  std::optional<std::string> check_order(const MoveOrder& order, const Measurement& m) const;
+  void refuse(const std::string& job_id, const std::string& code, const std::string& text, StepOutput& out);
+  void begin_stop(const char* why, StepOutput& out);
+  void begin_brake(const Measurement* m, bool latch, const std::string& why, StepOutput& out);
+  void enter_fault(StepOutput& out);
+  void end_move(MoveEnd end, double x_m, StepOutput& out);
+  void set_mode(Mode mode, StepOutput& out);
+  void report(Reported state, StepOutput& out);
+  void remember(const std::string& job_id);
+  plan::TrajectorySample hold_reference(const Measurement& m, double clock);
+  /// Swing feedback (settings.pd.swing): adds the correction to the reference of this tick.
+  void correct_for_swing(plan::TrajectorySample& ref, const Measurement& m, double clock);
+  bool swing_returned() const;  ///< the correction is back at the plan (1 mm, 1 mm/s)
+  double swing_return_bound_s() const;  ///< longest wait for it after the settle window
+  void reset_hold(double x_m, double cable_m);
+  double update_clock(double now, const Measurement& m);
+
+  ControllerCoreSettings settings_;
+  PdController pd_;
+  Mode mode_ = Mode::kIdle;
+  Status status_;
+
+  // commands received since the last step
+  std::optional<MoveOrder> pending_order_;
+  double pending_order_since_s_ = -1.0;
+  std::optional<std::string> pending_cancel_;
+  bool pending_estop_ = false, pending_reset_ = false, pending_shutdown_ = false;
+  bool shutting_down_ = false;
+
+  std::optional<Move> move_;
+  std::optional<Stop> stop_;
+  std::optional<Brake> brake_;
+  bool latched_ = false;           ///< emergency stop latched (Brake is then an e-stop)
+  bool brake_reached_rest_ = false;
+  std::string stopping_job_;       ///< job of the move a stop / brake is ending
+
+  // supervision
+  double last_supervisor_s_ = -1.0;
+
+  // clock and measurement bookkeeping
+  bool seen_crane_ = false;
+  double crane_now_s_ = 0.0, last_sample_time_s_ = 0.0, last_step_s_ = -1.0;
+  double hold_x_m_ = 0.0, hold_cable_m_ = 1.0;
+  double hold_ref_x_m_ = 0.0, hold_ref_v_mps_ = 0.0, hold_ref_clock_s_ = -1.0;
+  double fault_cable_m_ = 1.0;
+  double last_x_m_ = 0.0;  ///< newest measured trolley position, fresh or not
+
+  /// The swing feedback's correction of the reference (δx, δẋ) and the clock of its last update.
+  struct SwingCorrection {
+    double x_m = 0.0, v_mps = 0.0, clock_s = -1.0;
+  };
+  SwingCorrection swing_;
+
+  std::deque<std::string> finished_order_;  ///< remembered job ids, oldest first (bounded)
+  std::set<std::string> finished_;
+};
+
+}  // namespace crane::control

@@ -1,0 +1,270 @@
+#pragma once
+// The dispatcher's job life cycle for every crane of a plant, free of DDS and of clocks: events
+// in, effects out (crane/dispatch/effects.h). The DDS node (services/dispatcher) maps samples to
+// these calls and the effects to writes; tests drive it with a fake clock.
+//
+// In:  on_request (a JobRequest), on_invalid_request (one the transport's validation refused, its
+//      job id echoable), on_plan (the planner's answer), on_controller_report, on_telemetry,
+//      on_stop (cancel / emergency stop / reset), on_planner_heartbeat, on_component_lost
+//      (liveliness, by writer handle in the node), tick (every ~20 ms, with the Links only the
+//      transport knows), on_lookup (the job store's answer to a LookupJob), restore (the store's
+//      records at start-up). Every call gets the time.
+// Out: the Effects of the event: statuses, plan requests, plan hand-overs, stop commands, store
+//      records and lookups, log lines. heartbeat() is the content of the 10 Hz DispatcherStatus.
+// State: per job its request, status and Phase; per crane (lane) its queue (priority, then
+//      arrival), the job it runs, its components' health (newest telemetry, controller report,
+//      liveliness), the measurements of the running move, and its emergency-stop latch.
+//
+// Phases of a job (one at a time; `public_state` maps a phase to the JobState it publishes):
+//   Queued        accepted, in its crane's queue                                  QUEUED
+//   AwaitingRest  the crane's turn: waits for the crane at rest and a planner      PLANNING
+//                 whose reader is matched, then sends the plan request
+//   Planning      plan request sent, waits for the plan                           PLANNING
+//   HandingOver   feasible plan in hand, waits for the controller's reader        PLANNING
+//   Executing     start record written, plan handed over, the controller tracks   EXECUTING
+//   Stopping      a cancel / emergency stop of the running move: waits until the  EXECUTING
+//                 controller reports the trolley at rest (reason_code "stopping")
+//   OutOfContact  controller and telemetry both silent during the move            EXECUTING
+//                 (reason_code "link_lost"): waits for contact, then the controller's report
+//                 says how the move ended
+//   Succeeded / Failed / Rejected / Cancelled                                      final
+//
+// Transitions (reason codes in brackets):
+//   new          -> Queued | Rejected [bad_job_id bad_crane_id bad_field unknown_crane
+//                   emergency_stopped not_finite bad_speed_limit bad_alpha beyond_rail
+//                   cable_out_of_range ... queue_full]   (an id that cannot be echoed: dropped)
+//   Queued       -> AwaitingRest (crane free, components up, controller idle, not latched)
+//                 | Cancelled [cancelled emergency_stop]
+//   AwaitingRest -> Planning | Rejected [crane_not_at_rest (kRestWaitS), task codes]
+//                 | Failed [planner_unreachable (kLinkWaitS), *_lost] | Cancelled
+//   Planning     -> HandingOver | Rejected [planner's code, move_too_long] | AwaitingRest (retry)
+//                 | Failed [planner_timeout, *_lost] | Cancelled
+//   HandingOver  -> Executing | Failed [controller_unreachable (kLinkWaitS), *_lost] | Cancelled
+//   Executing    -> Succeeded | Failed [tolerance no_telemetry controller_timeout simulator_lost
+//                   controller_lost plan_rejected_by_controller] | Stopping | OutOfContact
+//                 | Cancelled [stopped] (the controller reports its own stop, at rest)
+//   Stopping     -> Cancelled [cancelled emergency_stop stopped] (trolley at rest, outcome
+//                   measured) | Failed [stop_not_confirmed (kStopConfirmS), *_lost] | OutOfContact
+//   OutOfContact -> Executing | Stopping | Succeeded | Failed [supervision_lost controller_lost
+//                   simulator_lost tolerance] | Cancelled
+// A final job keeps its status; a repeated job id gets it back and never runs twice.
+//
+// Emergency stop (StopCommand kEmergency for a crane or "" = all): latches the crane until a
+// kReset for it, which is accepted only while the crane's telemetry shows the trolley at rest.
+// While latched: queued jobs and a job that has not moved are Cancelled [emergency_stop], a
+// moving one goes Stopping, new jobs are Rejected [emergency_stopped], and the crane is listed in
+// heartbeat().emergency_stopped_cranes. A controller reporting kEmergencyStop latches the crane too
+// (except within kResetGraceS after an accepted reset: the controller resets on the same command),
+// and no job starts on a crane whose controller reports kEmergencyStop. The latch is stored.
+//
+// Job store (when enabled): an accept record per queued job, a start record before each
+// hand-over, a final record per final job (rejections included), estop / reset records.
+// restore() replays what the store returns (live jobs, latches, the newest final jobs): final
+// jobs keep their status, accepted jobs are queued again, started ones fail
+// [dispatcher_restarted] (never run again: the move may have happened), latches are set again;
+// every status is re-published.
+//
+// Memory: the live jobs, plus the newest kRetainedFinalStatuses final jobs (whose statuses the
+// status topic keeps). An older final job is forgotten here; with the store enabled a request
+// for an id the core does not hold is looked up in the store first (LookupJob, answered by
+// on_lookup): a known id gets its stored status back and never runs twice, for as long as the
+// store keeps it (dispatcher.retention_days). Without a store a forgotten id is a new job.
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "crane/config/plant_config.h"
+#include "crane/dispatch/effects.h"
+#include "crane/dispatch/types.h"
+#include "crane/util/expected.h"
+
+namespace crane::dispatch {
+
+enum class Phase {
+  kQueued,
+  kAwaitingRest,
+  kPlanning,
+  kHandingOver,
+  kExecuting,
+  kStopping,
+  kOutOfContact,
+  kSucceeded,
+  kFailed,
+  kRejected,
+  kCancelled,
+};
+const char* to_string(Phase phase);
+JobState public_state(Phase phase);
+
+class DispatcherCore {
+ public:
+  static constexpr double kRestWaitS = 10.0;     ///< crane not at rest within: rejected
+  static constexpr double kPlanTimeoutS = 10.0;  ///< per plan request attempt
+  static constexpr int kPlanAttempts = 2;
+  static constexpr double kStopConfirmS = 15.0;  ///< a stop the controller never confirms: failed
+  /// A live planner whose reader never matches, a controller whose execute reader never
+  /// matches: the job fails planner_unreachable / controller_unreachable after this long.
+  static constexpr double kLinkWaitS = 10.0;
+  /// After an accepted reset, a controller still reporting its emergency stop this long
+  /// (it resets on the same command) does not latch the crane again.
+  static constexpr double kResetGraceS = 1.0;
+  /// A cancel / emergency stop repeated to a controller still tracking the job after this long.
+  static constexpr double kStopRepeatS = 0.5;
+  /// Progress statuses of an executing job, at most this often.
+  static constexpr double kProgressPeriodS = 0.2;
+  /// Final jobs kept in memory and their statuses on the transient-local status topic (older
+  /// ones: RetireStatus, and forgotten).
+  static constexpr std::size_t kRetainedFinalStatuses = 1000;
+  /// Requests waiting for a store lookup; beyond it a new id is rejected "dispatcher_busy".
+  static constexpr std::size_t kMaxPendingLookups = 10000;
+
+  /// `store`: emit store records and look unknown ids up (dispatcher.job_store set).
+  DispatcherCore(const config::PlantConfig& config, bool store);
+
+  /// Rebuilds the jobs from the store's records (in arrival order) at start-up.
+  Effects restore(const std::vector<std::string>& records, Now now);
+  /// The store's answer to LookupJob{job_id}: the job's final record, or nullopt (unknown).
+  Effects on_lookup(const std::string& job_id, const std::optional<std::string>& final_record, Now now);
+  /// The store could not answer LookupJob{job_id}: the request is rejected "job_store_error" and
+  /// not remembered (a retry is looked up again); it never runs without the answer.
+  Effects on_lookup_failed(const std::string& job_id, const Error& error, Now now);
+
+  Effects on_request(const JobRequest& request, Now now);
+  /// A request the transport's validation refused with `error` (its job id echoable): rejected
+  /// with the error's code and message, unless the id is known (then its status is re-sent).
+  Effects on_invalid_request(const JobRequest& request, const Error& error, Now now);
+  Effects on_plan(const Plan& plan, Now now);
+  Effects on_controller_report(const ControllerReport& report, Now now);
+  Effects on_telemetry(const TelemetrySummary& telemetry, Now now);
+  Effects on_stop(const StopCommand& stop, Now now);
+  Effects on_planner_heartbeat(const std::string& planner_id, Now now);
+  Effects on_component_lost(const std::string& crane_id, Component component, Now now);
+  Effects tick(Now now, const Links& links);
+  /// The adapter is about to hand over the plan of `job_id` (a HandOverPlan effect whose journal
+  /// record is now durable). False: do not, the job has moved on meanwhile (a stop came first,
+  /// or it failed): the plan must never reach the controller.
+  bool on_hand_over(const std::string& job_id, Now now);
+
+  HeartbeatInfo heartbeat() const;
+
+  // Observers (tests, logs).
+  const JobStatus* status(const std::string& job_id) const;
+  std::optional<Phase> phase(const std::string& job_id) const;
+  bool emergency_stopped(const std::string& crane_id) const;
+  std::size_t jobs() const { return jobs_.size(); }
+  std::size_t pending_lookups() const { return lookups_.size(); }
+
+ private:
+  struct StopRequest {
+    StopKind kind = StopKind::kCancelJob;
+    std::string code, text;   ///< the final reason once the trolley is at rest
+    double at_s = 0.0;        ///< when the stop was received
+    double repeated_s = 0.0;  ///< when it was last repeated to the controller
+  };
+  struct Job {
+    JobRequest request;
+    JobStatus status;
+    Phase phase = Phase::kQueued;
+    std::uint64_t order = 0;
+    double max_speed_mps = 0.0;  ///< resolved against the plant
+    double alpha = 0.0;          ///< resolved against the plant
+    double phase_start_s = 0.0;  ///< monotonic, when the current phase (or attempt) began
+    int plan_attempts = 0;
+    bool controller_seen = false;  ///< the controller reported this job
+    double last_controller_s = 0.0;
+    double last_progress_s = 0.0;
+    std::uint32_t refusals_at_handover = 0;
+    std::optional<Plan> plan;
+    std::optional<StopRequest> stop;
+    double out_of_contact_s = 0.0;  ///< OutOfContact: when the loss was noticed
+    double contact_back_s = 0.0;    ///< OutOfContact: when both streams came back (0: not yet)
+  };
+  struct Metrics {
+    std::uint32_t samples = 0;
+    double last_sample_s = 0.0, max_gap_s = 0.0;
+    double max_swing = 0.0, residual_swing = 0.0, max_speed = 0.0;
+    bool settling = false;
+  };
+  struct Latch {
+    std::int64_t since_ns = 0;
+    std::string by;  ///< who (or what) set it
+  };
+  struct Lane {
+    config::CraneConfig crane;
+    bool simulator_lost = false, controller_lost = false;  ///< liveliness, until the next sample
+    bool controller_seen = false;
+    double controller_s = 0.0;  ///< monotonic, newest controller report
+    ControllerReport controller;
+    std::optional<TelemetrySummary> latest;
+    double latest_s = 0.0;
+    std::uint64_t non_finite_samples = 0;
+    std::string waiting_for;         ///< what the queue waits for (logged on change)
+    std::vector<std::string> queue;  ///< waiting jobs, in run order
+    std::string active;              ///< the job past Queued and not final, "" when free
+    Metrics metrics;
+    std::optional<Latch> latch;
+    double reset_s = -1e300;  ///< monotonic, the last accepted reset
+  };
+
+  // intake
+  /// A request for an id not in memory: looked up in the store first (true), or not (false).
+  bool look_up(const JobRequest& request, const std::optional<Error>& invalid, Now now, Effects& out);
+  void take_new(const JobRequest& request, Now now, Effects& out);
+  void take_invalid(const JobRequest& request, const Error& error, Now now, Effects& out);
+  Effects admit(Job& job, Now now);
+  std::optional<Error> validate(const JobRequest& request, Job& job) const;
+  // scheduling
+  void pump(Lane& lane, Now now, Effects& out);
+  void advance(Lane& lane, Job& job, Now now, Effects& out);
+  void advance_awaiting_rest(Lane& lane, Job& job, Now now, Effects& out);
+  void advance_handing_over(Lane& lane, Job& job, Now now, Effects& out);
+  void advance_moving(Lane& lane, Job& job, Now now, Effects& out);
+  bool check_components(Lane& lane, Job& job, Now now, Effects& out);
+  std::string missing_component(const Lane& lane, bool need_planner, double now) const;
+  bool crane_unreachable(const Lane& lane, double now) const;
+  void reconcile_contact(Lane& lane, Job& job, Now now, Effects& out);
+  void follow_report(Lane& lane, Job& job, Now now, Effects& out);
+  /// Ends a move the controller reports over (`end`) with its final state; `lost_for`: after a
+  /// loss of contact (texts say so; a stop without a cancel is the supervision-loss policy).
+  void conclude(Lane& lane, Job& job, MoveEnd end, Now now, Effects& out, const std::string* lost_for = nullptr);
+  // stopping
+  void stop_job(Lane& lane, Job& job, StopKind kind, const std::string& code, const std::string& text, Now now,
+                Effects& out);
+  void latch(Lane& lane, const std::string& by, Now now, Effects& out);
+  void reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
+  // endings
+  void fill_outcome(const Lane& lane, Job& job) const;
+  void finish(Lane* lane, Job& job, Phase phase, const std::string& code, const std::string& text, Now now,
+              Effects& out);
+  void set_phase(Job& job, Phase phase, double now);
+  void publish(const Job& job, Effects& out) const;
+  void publish_queue_positions(Lane& lane, Effects& out);
+  void sort_queue(Lane& lane);
+  void log(const std::string& lane, const std::string& line, Effects& out) const;
+  // store
+  void record(const std::string& lane, Expected<std::string> record, Effects& out);
+  void remember_final(const std::string& job_id, Effects& out);
+  Lane* lane_of(const std::string& crane_id);
+  const Lane* lane_of(const std::string& crane_id) const;
+  std::string lane_key(const std::string& crane_id) const;
+
+  config::PlantConfig config_;
+  bool store_ = false;
+  std::map<std::string, Job> jobs_;  ///< live jobs and the newest final ones (final_order_)
+  struct PendingLookup {
+    JobRequest request;
+    std::optional<Error> invalid;  ///< the transport's validation refused it
+  };
+  std::map<std::string, PendingLookup> lookups_;  ///< job id -> the request waiting for the store
+  std::map<std::string, Lane> lanes_;
+  std::map<std::string, double> planner_beats_;  ///< planner id -> monotonic time of its last beat
+  Links links_;                                   ///< as of the last tick
+  std::uint64_t next_order_ = 0;
+  std::deque<std::string> final_order_;  ///< final jobs in memory and on the status topic, oldest first
+};
+
+}  // namespace crane::dispatch

@@ -1,0 +1,204 @@
+#include "crane/dispatch/journal_records.h"
+
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+#include "crane/util/text.h"
+
+namespace crane::dispatch {
+namespace {
+
+using nlohmann::json;
+
+constexpr std::size_t kIdBytes = 63;
+constexpr std::size_t kTextBytes = 255;
+
+/// A double as JSON: a number, or "nan" / "inf" / "-inf".
+json number(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+double number_of(const json& j) {
+  if (j.is_string()) {
+    const auto& s = j.get_ref<const std::string&>();
+    if (s == "nan") return std::numeric_limits<double>::quiet_NaN();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+    throw std::invalid_argument("not a number: '" + text::printable(s, 32) + "'");
+  }
+  return j.get<double>();  // throws json::type_error unless a number
+}
+
+Expected<std::string> dump(const json& j) {
+  try {
+    // Invalid UTF-8 (which the core never stores, but a record must never make it throw) is
+    // replaced rather than thrown on.
+    return j.dump(-1, ' ', false, json::error_handler_t::replace);
+  } catch (const json::exception& e) {
+    return Error{"bad_record", std::string("cannot encode journal record: ") + e.what()};
+  }
+}
+
+json request_json(const JobRequest& r) {
+  return {{"job_id", r.job_id},
+          {"crane_id", r.crane_id},
+          {"target_m", number(r.target_position_m)},
+          {"cable_travel_m", number(r.cable_travel_m)},
+          {"cable_drop_m", number(r.cable_drop_m)},
+          {"vmax_mps", number(r.max_speed_mps)},
+          {"alpha", number(r.alpha_s_per_rad)},
+          {"priority", r.priority},
+          {"submitter", r.submitter},
+          {"payload_kg", number(r.payload_mass_kg)}};
+}
+
+/// An id read back: clean text within its bound (a hand-edited or hostile journal must not put
+/// anything into a status that the bus would not accept).
+std::string id_of(const json& j, bool allow_empty) {
+  std::string s = j.get<std::string>();
+  if (auto problem = text::text_problem(s, kIdBytes, allow_empty)) {
+    throw std::invalid_argument("id '" + text::printable(s, 64) + "': " + *problem);
+  }
+  return s;
+}
+
+/// A text read back, made printable and fit to its bound.
+std::string text_of(const json& j, std::size_t bound) {
+  const std::string s = j.get<std::string>();
+  return text::fit(text::is_clean_text(s, bound) ? s : text::printable(s, bound), bound);
+}
+
+JobRequest request_of(const json& j) {
+  JobRequest r;
+  r.job_id = id_of(j.at("job_id"), false);
+  r.crane_id = id_of(j.at("crane_id"), true);
+  r.target_position_m = number_of(j.at("target_m"));
+  r.cable_travel_m = number_of(j.at("cable_travel_m"));
+  r.cable_drop_m = number_of(j.at("cable_drop_m"));
+  r.max_speed_mps = number_of(j.at("vmax_mps"));
+  r.alpha_s_per_rad = number_of(j.at("alpha"));
+  r.priority = j.at("priority").get<std::int32_t>();
+  r.submitter = text_of(j.at("submitter"), kIdBytes);
+  // Journals written before interface version 4 carry no payload: the plant model's.
+  if (j.contains("payload_kg")) r.payload_mass_kg = number_of(j.at("payload_kg"));
+  return r;
+}
+
+JournalRecord decode(const json& j) {
+  JournalRecord out;
+  const std::string e = j.at("e").get<std::string>();
+  if (e == "start") {
+    out.kind = JournalRecord::Kind::kStart;
+    out.job_id = id_of(j.at("job_id"), false);
+    out.ns = j.at("started_ns").get<std::int64_t>();
+    return out;
+  }
+  if (e == "estop" || e == "reset") {
+    out.kind = e == "estop" ? JournalRecord::Kind::kEmergencyStop : JournalRecord::Kind::kReset;
+    out.crane_id = id_of(j.at("crane_id"), false);
+    out.ns = j.at("ns").get<std::int64_t>();
+    if (e == "estop" && j.contains("by")) out.by = text_of(j.at("by"), kTextBytes);
+    return out;
+  }
+  if (e != "accept" && e != "final") throw std::invalid_argument("unknown event '" + text::printable(e, 32) + "'");
+  out.request = request_of(j.at("request"));
+  out.ns = j.at("submitted_ns").get<std::int64_t>();
+  if (e == "accept") {
+    out.kind = JournalRecord::Kind::kAccept;
+    return out;
+  }
+  out.kind = JournalRecord::Kind::kFinal;
+  JobStatus& st = out.status;
+  const int state = j.at("state").get<int>();
+  if (state < static_cast<int>(JobState::kSucceeded) || state > static_cast<int>(JobState::kCancelled)) {
+    throw std::invalid_argument("final record with state " + std::to_string(state));
+  }
+  st.state = static_cast<JobState>(state);
+  st.reason_code = text_of(j.at("reason_code"), kIdBytes);
+  st.reason_text = text_of(j.at("reason_text"), kTextBytes);
+  st.submitted_ns = out.ns;
+  st.started_ns = j.at("started_ns").get<std::int64_t>();
+  st.finished_ns = j.at("finished_ns").get<std::int64_t>();
+  st.start_position_m = number_of(j.at("start_m"));
+  st.progress = number_of(j.at("progress"));
+  if (j.contains("plan")) {
+    const json& a = j.at("plan");
+    st.plan = {true,
+               number_of(a.at(0)),
+               number_of(a.at(1)),
+               number_of(a.at(2)),
+               number_of(a.at(3)),
+               number_of(a.at(4)),
+               number_of(a.at(5))};
+  }
+  if (j.contains("outcome")) {
+    const json& a = j.at("outcome");
+    st.outcome = {true,
+                  number_of(a.at(0)),
+                  number_of(a.at(1)),
+                  number_of(a.at(2)),
+                  number_of(a.at(3)),
+                  number_of(a.at(4)),
+                  a.at(5).get<std::uint32_t>(),
+                  number_of(a.at(6))};
+  }
+  return out;
+}
+
+}  // namespace
+
+Expected<std::string> encode_accept(const JobRequest& request, std::int64_t submitted_ns) {
+  return dump({{"e", "accept"}, {"request", request_json(request)}, {"submitted_ns", submitted_ns}});
+}
+
+Expected<std::string> encode_start(const std::string& job_id, std::int64_t started_ns) {
+  return dump({{"e", "start"}, {"job_id", job_id}, {"started_ns", started_ns}});
+}
+
+Expected<std::string> encode_final(const JobRequest& request, const JobStatus& st) {
+  json j = {{"e", "final"},
+            {"request", request_json(request)},
+            {"state", static_cast<int>(st.state)},
+            {"reason_code", st.reason_code},
+            {"reason_text", st.reason_text},
+            {"submitted_ns", st.submitted_ns},
+            {"started_ns", st.started_ns},
+            {"finished_ns", st.finished_ns},
+            {"start_m", number(st.start_position_m)},
+            {"progress", number(st.progress)}};
+  if (st.plan.valid) {
+    const auto& p = st.plan;
+    j["plan"] = json::array({number(p.duration_s), number(p.peak_swing_rad), number(p.cruise_speed_mps),
+                 number(p.objective),  number(p.tf1_s),          number(p.tf2_s)});
+  }
+  if (st.outcome.valid) {
+    const auto& o = st.outcome;
+    j["outcome"] = json::array({number(o.final_position_m),   number(o.final_position_error_m), number(o.max_swing_rad),
+                    number(o.residual_swing_rad), number(o.max_speed_mps),          o.telemetry_samples,
+                    number(o.telemetry_gap_max_s)});
+  }
+  return dump(j);
+}
+
+Expected<std::string> encode_emergency_stop(const std::string& crane_id, std::int64_t ns, const std::string& by) {
+  return dump({{"e", "estop"}, {"crane_id", crane_id}, {"ns", ns}, {"by", by}});
+}
+
+Expected<std::string> encode_reset(const std::string& crane_id, std::int64_t ns) {
+  return dump({{"e", "reset"}, {"crane_id", crane_id}, {"ns", ns}});
+}
+
+Expected<JournalRecord> decode_record(std::string_view payload) {
+  try {
+    return decode(json::parse(payload.begin(), payload.end()));
+  } catch (const json::exception& e) {  // parse_error, type_error (wrong type), out_of_range (missing)
+    return Error{"bad_record", text::printable(e.what(), 200)};
+  } catch (const std::invalid_argument& e) {  // a value out of its domain (number_of, id_of, state)
+    return Error{"bad_record", text::printable(e.what(), 200)};
+  }
+}
+
+}  // namespace crane::dispatch

@@ -1,0 +1,472 @@
+#include "crane_dds/validate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <limits>
+#include <sstream>
+#include <string_view>
+#include <utility>
+
+#include "crane/plan/planner.h"
+#include "crane/util/text.h"
+#include "crane_dds/convert.h"
+
+namespace crane::dds {
+namespace {
+
+using namespace bounds;
+
+/// Checks the fields of one sample in order and keeps the first failure. Every check is a no-op
+/// once a field has failed, so a validate() function reads as the list of its fields.
+class Checker {
+ public:
+  explicit Checker(const char* type) : type_(type) {}
+
+  /// A bounded IDL string: clean text, at most N - 1 bytes (see validate.h, the N-1 rule).
+  template <std::size_t N>
+  void text(const char* field, const eprosima::fastrtps::fixed_string<N>& value, bool allow_empty,
+            const char* code = "bad_field") {
+    text(field, std::string_view(value.c_str()), N, allow_empty, code);
+  }
+  void text(const char* field, std::string_view value, std::size_t bound, bool allow_empty,
+            const char* code = "bad_field") {
+    if (error_) return;
+    const auto problem = crane::text::text_problem(value, bound - 1, allow_empty);
+    if (!problem) return;
+    std::string what;
+    if (*problem == "empty") {
+      what = "must not be empty";
+    } else if (*problem == "too_long") {
+      what = std::to_string(value.size()) + " bytes, at most " + std::to_string(bound - 1) +
+             " allowed (a string<" + std::to_string(bound) + "> at its bound may have been cut)";
+    } else if (*problem == "invalid_utf8") {
+      what = "not valid UTF-8";
+    } else {
+      what = "holds a control character";
+    }
+    fail(code, field, what + ": '" + crane::text::printable(value, 40) + "'");
+  }
+
+  /// A finite number in [lo, hi].
+  void number(const char* field, double value, double lo, double hi) {
+    if (error_ || !finite(field, value)) return;
+    if (!(value >= lo && value <= hi))
+      fail("bad_field", field, fmt(value) + " is outside [" + fmt(lo) + ", " + fmt(hi) + "]");
+  }
+  /// A finite number in (0, hi].
+  void positive(const char* field, double value, double hi) {
+    if (error_ || !finite(field, value)) return;
+    if (!(value > 0.0 && value <= hi))
+      fail("bad_field", field, fmt(value) + " is outside (0, " + fmt(hi) + "]");
+  }
+  /// |value| <= bound.
+  void magnitude(const char* field, double value, double bound) { number(field, value, -bound, bound); }
+  /// A finite number in [0, hi).
+  void below(const char* field, double value, double hi) {
+    if (error_ || !finite(field, value)) return;
+    if (!(value >= 0.0 && value < hi))
+      fail("bad_field", field, fmt(value) + " is outside [0, " + fmt(hi) + ")");
+  }
+  /// |value| < bound.
+  void magnitude_below(const char* field, double value, double bound) {
+    if (error_ || !finite(field, value)) return;
+    if (!(std::abs(value) < bound))
+      fail("bad_field", field, "|" + fmt(value) + "| is not below " + fmt(bound));
+  }
+  /// Any finite number (the fields of a part marked not valid).
+  bool finite(const char* field, double value) {
+    if (error_) return false;
+    if (std::isfinite(value)) return true;
+    fail("bad_field", field, "not a finite number (" + fmt(value) + ")");
+    return false;
+  }
+  /// Every one of `fields` finite.
+  void finite_all(std::initializer_list<std::pair<const char*, double>> fields) {
+    for (const auto& [field, value] : fields) finite(field, value);
+  }
+  /// An integer in [lo, hi] (counters, enums, priorities).
+  void integer(const char* field, long long value, long long lo, long long hi) {
+    if (error_) return;
+    if (value < lo || value > hi) {
+      fail("bad_field", field,
+           std::to_string(value) + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+  }
+  /// An IDL enum (fixed underlying type uint32_t: any 32-bit value can arrive).
+  void enumeration(const char* field, std::uint32_t value, std::uint32_t last) {
+    if (error_) return;
+    if (value > last)
+      fail("bad_field", field,
+           std::to_string(value) + " is not a value of the enum (0.." + std::to_string(last) + ")");
+  }
+  /// A counter that starts at 1.
+  void counter(const char* field, std::uint64_t value) {
+    if (error_) return;
+    if (value == 0) fail("bad_field", field, "0, counts from 1");
+  }
+  /// A wall-clock stamp: >= 0, at most kFutureStampNs ahead of this host's clock.
+  void stamp(const char* field, std::int64_t ns) {
+    if (error_) return;
+    if (ns < 0) {
+      fail("bad_field", field, std::to_string(ns) + " ns is before 1970");
+    } else if (ns > wall_ns() + kFutureStampNs) {
+      fail("bad_field", field, std::to_string(ns) + " ns is more than 24 h ahead of this host's clock");
+    }
+  }
+  void require(bool condition, const char* field, const std::string& what) {
+    if (!error_ && !condition) fail("bad_field", field, what);
+  }
+
+  /// Fields checked from now on belong to element `index` of the sequence `sequence`.
+  void element(const char* sequence, std::size_t index) {
+    sequence_ = sequence;
+    index_ = index;
+  }
+  void end_element() { sequence_ = nullptr; }
+
+  bool failed() const { return error_.has_value(); }
+  std::optional<Error> result() { return std::move(error_); }
+
+  static std::string fmt(double v) {
+    std::ostringstream s;
+    s.precision(9);
+    s << v;
+    return s.str();
+  }
+
+ private:
+  void fail(const char* code, const char* field, const std::string& what) {
+    std::string name = type_;
+    name += '.';
+    if (sequence_ != nullptr) {
+      name += sequence_;
+      name += '[' + std::to_string(index_) + ']';
+      if (*field != '\0') name += '.';
+    }
+    name += field;
+    // At most 255 bytes: the message fits a reason_text (string<256>) as it is.
+    error_ = Error{code, crane::text::fit(name + ": " + what, kTextBytes)};
+  }
+
+  const char* type_;
+  const char* sequence_ = nullptr;
+  std::size_t index_ = 0;
+  std::optional<Error> error_;
+};
+
+void check_ramp(Checker& c, const char* prefix, const crane_dds::RampParameters& r) {
+  const std::string p(prefix);
+  const std::string duration = p + ".duration_s", k = p + ".k", direction = p + ".direction",
+                    from = p + ".cable_from_m", to = p + ".cable_to_m", gravity = p + ".gravity_mps2";
+  c.number(duration.c_str(), r.duration_s(), 0.0, kDurationS);
+  c.require(
+      r.duration_s() == 0.0 || r.duration_s() >= kMinRampS, duration.c_str(),
+      Checker::fmt(r.duration_s()) + " s: a ramp lasts 0 or at least " + Checker::fmt(kMinRampS) + " s");
+  c.number(k.c_str(), r.k(), 0.0, std::numeric_limits<double>::max());
+  c.require(r.direction() == 1.0 || r.direction() == -1.0, direction.c_str(),
+            Checker::fmt(r.direction()) + ", must be exactly +1 or -1");
+  c.positive(from.c_str(), r.cable_from_m(), kCableM);
+  c.positive(to.c_str(), r.cable_to_m(), kCableM);
+  c.positive(gravity.c_str(), r.gravity_mps2(), kGravityMps2);
+  if (c.failed()) return;
+  const double t3 = r.duration_s() * r.duration_s() * r.duration_s();
+  const double peak = r.k() * t3 * t3 / 64.0;  // |theta|max of the ramp
+  c.require(peak < kPlannedSwingRad, k.c_str(),
+            "the ramp's peak swing k T^6 / 64 = " + Checker::fmt(peak) + " rad is not below pi/2");
+}
+
+void check_ramp_finite(Checker& c, const char* prefix, const crane_dds::RampParameters& r) {
+  const std::string p(prefix);
+  const std::string duration = p + ".duration_s", k = p + ".k", direction = p + ".direction",
+                    from = p + ".cable_from_m", to = p + ".cable_to_m", gravity = p + ".gravity_mps2";
+  c.finite_all({{duration.c_str(), r.duration_s()},
+                {k.c_str(), r.k()},
+                {direction.c_str(), r.direction()},
+                {from.c_str(), r.cable_from_m()},
+                {to.c_str(), r.cable_to_m()},
+                {gravity.c_str(), r.gravity_mps2()}});
+}
+
+/// Two stage times agree when they differ by at most 1e-3 relative (1e-3 s for short ones).
+bool agree(double a, double b) {
+  return std::abs(a - b) <= 1e-3 * std::max(1.0, std::max(std::abs(a), std::abs(b)));
+}
+
+/// The trajectory a feasible plan defines exists and matches the plan's own stage times.
+void check_trajectory_of(Checker& c, const crane_dds::Plan& p) {
+  if (c.failed()) return;
+  const plan::Trajectory trajectory = plan::make_trajectory(task_of(p), core_plan(p));
+  const double tf1 = trajectory.tf1_s(), tf2 = trajectory.tf2_s(), total = trajectory.duration_s();
+  const bool sane = std::isfinite(tf1) && std::isfinite(tf2) && std::isfinite(total) && tf1 >= 0.0 &&
+                    tf2 >= tf1 && total >= tf2 && total <= kDurationS;
+  c.require(sane && agree(tf1, p.tf1_s()) && agree(tf2, p.tf2_s()) && agree(total, p.duration_s()),
+            "duration_s",
+            "the ramps define stage times " + Checker::fmt(tf1) + ", " + Checker::fmt(tf2) + ", " +
+                Checker::fmt(total) + " s, the plan states " + Checker::fmt(p.tf1_s()) + ", " +
+                Checker::fmt(p.tf2_s()) + ", " + Checker::fmt(p.duration_s()) + " s");
+}
+
+void check_point(Checker& c, const crane_dds::TrajectoryPoint& q) {
+  c.number("time_s", q.time_s(), 0.0, kDurationS);
+  c.magnitude("x_m", q.x_m(), kPositionM);
+  c.magnitude("xd_mps", q.xd_mps(), kSpeedMps);
+  c.magnitude("xdd_mps2", q.xdd_mps2(), kAccelMps2);
+  c.magnitude_below("theta_rad", q.theta_rad(), kPlannedSwingRad);
+  c.magnitude("thetad_radps", q.thetad_radps(), kSwingRateRadps);
+  c.positive("cable_m", q.cable_m(), kCableM);
+  c.magnitude("cabled_mps", q.cabled_mps(), kSpeedMps);
+  c.magnitude("cabledd_mps2", q.cabledd_mps2(), kAccelMps2);
+}
+
+}  // namespace
+
+std::optional<Error> validate(const crane_dds::JobRequest& s) {
+  Checker c("JobRequest");
+  c.text("job_id", s.job_id(), false, "bad_job_id");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  c.positive("cable_drop_m", s.cable_drop_m(), kCableM);
+  c.number("max_speed_mps", s.max_speed_mps(), 0.0, kSpeedMps);   // 0 = plant limit
+  c.number("alpha_s_per_rad", s.alpha_s_per_rad(), 0.0, kAlpha);  // 0 = plant default
+  c.integer("priority", s.priority(), -kPriority, kPriority);
+  c.text("submitter", s.submitter(), true);
+  c.number("payload_mass_kg", s.payload_mass_kg(), 0.0, kPayloadKg);  // 0 = plant model's
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::JobStatus& s) {
+  Checker c("JobStatus");
+  c.text("job_id", s.job_id(), false, "bad_job_id");
+  c.text("crane_id", s.crane_id(), true, "bad_crane_id");  // "" when the request's was unusable
+  c.enumeration("state", s.state(), crane_dds::JOB_CANCELLED);
+  c.text("reason_code", s.reason_code(), true);
+  c.text("reason_text", s.reason_text(), true);
+  c.number("progress", s.progress(), 0.0, 1.0);
+  c.integer("queue_position", s.queue_position(), 0, kJobCount);
+  c.stamp("submitted_ns", s.submitted_ns());
+  c.stamp("started_ns", s.started_ns());
+  c.stamp("finished_ns", s.finished_ns());
+  c.magnitude("start_position_m", s.start_position_m(), kPositionM);
+  c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+  const auto& plan = s.plan();
+  if (plan.valid()) {
+    c.number("plan.duration_s", plan.duration_s(), 0.0, kDurationS);
+    c.below("plan.peak_swing_rad", plan.peak_swing_rad(), kPlannedSwingRad);
+    c.number("plan.cruise_speed_mps", plan.cruise_speed_mps(), 0.0, kSpeedMps);
+    c.number("plan.objective", plan.objective(), 0.0, kObjective);
+    c.number("plan.tf1_s", plan.tf1_s(), 0.0, kDurationS);
+    c.number("plan.tf2_s", plan.tf2_s(), 0.0, kDurationS);
+  } else {
+    c.finite_all({{"plan.duration_s", plan.duration_s()},
+                  {"plan.peak_swing_rad", plan.peak_swing_rad()},
+                  {"plan.cruise_speed_mps", plan.cruise_speed_mps()},
+                  {"plan.objective", plan.objective()},
+                  {"plan.tf1_s", plan.tf1_s()},
+                  {"plan.tf2_s", plan.tf2_s()}});
+  }
+  const auto& outcome = s.outcome();
+  if (outcome.valid()) {
+    c.magnitude("outcome.final_position_m", outcome.final_position_m(), kPositionM);
+    c.number("outcome.final_position_error_m", outcome.final_position_error_m(), 0.0, 2 * kPositionM);
+    c.number("outcome.max_swing_rad", outcome.max_swing_rad(), 0.0, kMeasuredSwingRad);
+    c.number("outcome.residual_swing_rad", outcome.residual_swing_rad(), 0.0, kMeasuredSwingRad);
+    c.number("outcome.max_speed_mps", outcome.max_speed_mps(), 0.0, kSpeedMps);
+    c.number("outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s(), 0.0, kDurationS);
+  } else {
+    c.finite_all({{"outcome.final_position_m", outcome.final_position_m()},
+                  {"outcome.final_position_error_m", outcome.final_position_error_m()},
+                  {"outcome.max_swing_rad", outcome.max_swing_rad()},
+                  {"outcome.residual_swing_rad", outcome.residual_swing_rad()},
+                  {"outcome.max_speed_mps", outcome.max_speed_mps()},
+                  {"outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s()}});
+  }
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::StopCommand& s) {
+  Checker c("StopCommand");
+  c.text("crane_id", s.crane_id(), true, "bad_crane_id");  // "" = every crane
+  c.enumeration("kind", s.kind(), crane_dds::STOP_RESET);
+  // A cancel names its job; the other kinds carry no job ("" or an informational id).
+  c.text("job_id", s.job_id(), s.kind() != crane_dds::STOP_CANCEL_JOB, "bad_job_id");
+  c.text("submitter", s.submitter(), true);
+  c.stamp("issued_ns", s.issued_ns());
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::PlanRequest& s) {
+  Checker c("PlanRequest");
+  c.text("job_id", s.job_id(), false, "bad_job_id");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.magnitude("start_position_m", s.start_position_m(), kPositionM);
+  c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+  c.positive("cable_start_m", s.cable_start_m(), kCableM);
+  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  c.positive("cable_end_m", s.cable_end_m(), kCableM);
+  c.positive("max_speed_mps", s.max_speed_mps(), kSpeedMps);   // resolved: never 0
+  c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);  // resolved: never 0
+  c.integer("attempt", s.attempt(), 1, kMaxAttempt);
+  c.positive("payload_mass_kg", s.payload_mass_kg(), kPayloadKg);  // resolved: never 0
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::Plan& s) {
+  Checker c("Plan");
+  c.text("job_id", s.job_id(), false, "bad_job_id");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.text("reason_code", s.reason_code(), true);
+  c.text("reason_text", s.reason_text(), true);
+  // The task as planned (echoed from the request, so in range whether feasible or not).
+  c.magnitude("start_position_m", s.start_position_m(), kPositionM);
+  c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+  c.positive("cable_start_m", s.cable_start_m(), kCableM);
+  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  c.positive("cable_end_m", s.cable_end_m(), kCableM);
+  c.positive("max_speed_mps", s.max_speed_mps(), kSpeedMps);
+  c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);
+  c.positive("payload_mass_kg", s.payload_mass_kg(), kPayloadKg);
+  c.integer("evaluations", s.evaluations(), 0, std::numeric_limits<std::int32_t>::max());
+  c.number("planning_time_s", s.planning_time_s(), 0.0, kDurationS);
+  c.integer("samples.size", static_cast<long long>(s.samples().size()), 0,
+            static_cast<long long>(kPlanSamples));
+  if (!s.feasible()) {
+    // Nothing is run from an infeasible plan: its parameters only need to be numbers.
+    check_ramp_finite(c, "accel", s.accel());
+    check_ramp_finite(c, "decel", s.decel());
+    c.finite_all({{"objective", s.objective()},
+                  {"duration_s", s.duration_s()},
+                  {"peak_swing_rad", s.peak_swing_rad()},
+                  {"cruise_speed_mps", s.cruise_speed_mps()},
+                  {"tf1_s", s.tf1_s()},
+                  {"tf2_s", s.tf2_s()},
+                  {"sample_period_s", s.sample_period_s()}});
+  } else {
+    check_ramp(c, "accel", s.accel());
+    check_ramp(c, "decel", s.decel());
+    c.number("objective", s.objective(), 0.0, kObjective);
+    c.number("duration_s", s.duration_s(), 0.0, kDurationS);
+    c.below("peak_swing_rad", s.peak_swing_rad(), kPlannedSwingRad);
+    c.number("cruise_speed_mps", s.cruise_speed_mps(), 0.0, kSpeedMps);
+    c.number("tf1_s", s.tf1_s(), 0.0, kDurationS);
+    c.number("tf2_s", s.tf2_s(), 0.0, kDurationS);
+    c.positive("sample_period_s", s.sample_period_s(), kDurationS);
+    const bool moving = s.start_position_m() != s.target_position_m();
+    const double travel = s.target_position_m() < s.start_position_m() ? -1.0 : 1.0;
+    c.require(!moving || s.accel().direction() == travel, "accel.direction",
+              "does not point towards the target");
+    c.require(!moving || s.decel().direction() == travel, "decel.direction",
+              "does not point towards the target");
+    c.require(!moving || s.accel().duration_s() > 0.0, "accel.duration_s",
+              "0 for a plan that moves the trolley");
+    c.require(!moving || s.decel().duration_s() > 0.0, "decel.duration_s",
+              "0 for a plan that moves the trolley");
+    check_trajectory_of(c, s);
+  }
+  double previous = 0.0;
+  for (std::size_t i = 0; i < s.samples().size() && !c.failed(); ++i) {
+    const auto& point = s.samples()[i];
+    c.element("samples", i);
+    check_point(c, point);
+    c.require(point.time_s() >= previous, "time_s", "earlier than the sample before it");
+    previous = point.time_s();
+  }
+  c.end_element();
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::Telemetry& s) {
+  Checker c("Telemetry");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.counter("sample_number", s.sample_number());
+  c.stamp("stamp_ns", s.stamp_ns());
+  c.number("time_s", s.time_s(), 0.0, kCraneClockS);
+  c.magnitude("trolley_position_m", s.trolley_position_m(), kPositionM);
+  c.magnitude("trolley_speed_mps", s.trolley_speed_mps(), kSpeedMps);
+  c.positive("cable_length_m", s.cable_length_m(), kCableM);
+  c.magnitude("cable_speed_mps", s.cable_speed_mps(), kSpeedMps);
+  c.magnitude("swing_rad", s.swing_rad(), kMeasuredSwingRad);
+  c.magnitude("swing_rate_radps", s.swing_rate_radps(), kSwingRateRadps);
+  c.magnitude("applied_force_n", s.applied_force_n(), kForceN);
+  c.integer("end_stop", s.end_stop(), -1, 1);
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::ActuatorCommand& s) {
+  Checker c("ActuatorCommand");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.counter("command_number", s.command_number());
+  c.stamp("stamp_ns", s.stamp_ns());
+  if (s.brake()) {
+    // A brake command holds trolley and hoist: its force and set-point are ignored (a controller
+    // without feedback may not know the cable length), so they need only be numbers.
+    c.finite_all({{"trolley_force_n", s.trolley_force_n()},
+                  {"hoist_cable_m", s.hoist_cable_m()},
+                  {"hoist_cable_speed_mps", s.hoist_cable_speed_mps()},
+                  {"hoist_cable_accel_mps2", s.hoist_cable_accel_mps2()}});
+    return c.result();
+  }
+  c.magnitude("trolley_force_n", s.trolley_force_n(), kForceN);
+  c.positive("hoist_cable_m", s.hoist_cable_m(), kCableM);
+  c.magnitude("hoist_cable_speed_mps", s.hoist_cable_speed_mps(), kSpeedMps);
+  c.magnitude("hoist_cable_accel_mps2", s.hoist_cable_accel_mps2(), kAccelMps2);
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::ControllerStatus& s) {
+  Checker c("ControllerStatus");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.text("job_id", s.job_id(), true, "bad_job_id");  // "" when idle
+  c.enumeration("state", s.state(), crane_dds::CONTROLLER_EMERGENCY_STOP);
+  c.stamp("stamp_ns", s.stamp_ns());
+  // Timed from the start of a move, a stop or an emergency brake, which may stay latched for
+  // weeks: a clock, not a move's duration.
+  c.number("move_time_s", s.move_time_s(), 0.0, kCraneClockS);
+  c.number("move_duration_s", s.move_duration_s(), 0.0, kDurationS);
+  c.number("settle_s", s.settle_s(), 0.0, kDurationS);
+  c.magnitude("tracking_error_m", s.tracking_error_m(), 2 * kPositionM);
+  c.number("max_tracking_error_m", s.max_tracking_error_m(), 0.0, 2 * kPositionM);
+  c.positive("rate_hz", s.rate_hz(), 1e5);
+  c.number("max_swing_rad", s.max_swing_rad(), 0.0, kMeasuredSwingRad);
+  c.number("residual_swing_rad", s.residual_swing_rad(), 0.0, kMeasuredSwingRad);
+  c.text("last_job_id", s.last_job_id(), true);
+  c.enumeration("last_job_end", s.last_job_end(), crane_dds::MOVE_END_ABANDONED);
+  c.magnitude("last_job_end_position_m", s.last_job_end_position_m(), kPositionM);
+  c.text("refused_job_id", s.refused_job_id(), true);
+  c.text("refusal_code", s.refusal_code(), true);
+  c.text("refusal_text", s.refusal_text(), true);
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::PlannerStatus& s) {
+  Checker c("PlannerStatus");
+  c.text("planner_id", s.planner_id(), false);
+  c.stamp("stamp_ns", s.stamp_ns());
+  c.counter("beat", s.beat());
+  c.text("job_id", s.job_id(), true, "bad_job_id");  // "" when idle
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::DispatcherStatus& s) {
+  Checker c("DispatcherStatus");
+  c.text("dispatcher_id", s.dispatcher_id(), false);
+  c.stamp("stamp_ns", s.stamp_ns());
+  c.counter("beat", s.beat());
+  c.integer("jobs_active", s.jobs_active(), 0, kJobCount);
+  c.integer("jobs_queued", s.jobs_queued(), 0, kJobCount);
+  const auto& cranes = s.emergency_stopped_cranes();
+  c.integer("emergency_stopped_cranes.size", static_cast<long long>(cranes.size()), 0,
+            static_cast<long long>(kStoppedCranes));
+  for (std::size_t i = 0; i < cranes.size() && !c.failed(); ++i) {
+    c.element("emergency_stopped_cranes", i);
+    c.text("", cranes[i], false, "bad_crane_id");
+  }
+  c.end_element();
+  return c.result();
+}
+
+bool echoable_id(const std::string& id) { return crane::text::is_clean_text(id, kIdBytes, false); }
+
+}  // namespace crane::dds

@@ -1,0 +1,135 @@
+#include "dispatcher_convert.h"
+
+#include <memory>
+
+namespace crane::services {
+
+dispatch::JobRequest from_idl(const crane_dds::JobRequest& r) {
+  dispatch::JobRequest out;
+  out.job_id = r.job_id().to_string();
+  out.crane_id = r.crane_id().to_string();
+  out.target_position_m = r.target_position_m();
+  out.cable_travel_m = r.cable_travel_m();
+  out.cable_drop_m = r.cable_drop_m();
+  out.max_speed_mps = r.max_speed_mps();
+  out.alpha_s_per_rad = r.alpha_s_per_rad();
+  out.priority = r.priority();
+  out.submitter = r.submitter().to_string();
+  out.payload_mass_kg = r.payload_mass_kg();
+  return out;
+}
+
+std::optional<dispatch::StopCommand> from_idl(const crane_dds::StopCommand& s) {
+  if (s.kind() > crane_dds::STOP_RESET) return std::nullopt;
+  dispatch::StopCommand out;
+  out.crane_id = s.crane_id().to_string();
+  out.kind = static_cast<dispatch::StopKind>(s.kind());
+  out.job_id = s.job_id().to_string();
+  out.submitter = s.submitter().to_string();
+  out.issued_ns = s.issued_ns();
+  return out;
+}
+
+dispatch::Plan from_idl(const crane_dds::Plan& p) {
+  dispatch::Plan out;
+  out.job_id = p.job_id().to_string();
+  out.crane_id = p.crane_id().to_string();
+  out.feasible = p.feasible();
+  out.reason_code = p.reason_code().to_string();
+  out.reason_text = p.reason_text().to_string();
+  out.summary = {true, p.duration_s(), p.peak_swing_rad(), p.cruise_speed_mps(), p.objective(), p.tf1_s(), p.tf2_s()};
+  out.payload = std::make_shared<const crane_dds::Plan>(p);
+  return out;
+}
+
+std::optional<dispatch::ControllerReport> from_idl(const crane_dds::ControllerStatus& s) {
+  if (s.state() > crane_dds::CONTROLLER_EMERGENCY_STOP || s.last_job_end() > crane_dds::MOVE_END_ABANDONED) {
+    return std::nullopt;
+  }
+  dispatch::ControllerReport out;
+  out.crane_id = s.crane_id().to_string();
+  out.job_id = s.job_id().to_string();
+  out.state = static_cast<dispatch::ControllerState>(s.state());
+  out.move_time_s = s.move_time_s();
+  out.move_duration_s = s.move_duration_s();
+  out.max_swing_rad = s.max_swing_rad();
+  out.residual_swing_rad = s.residual_swing_rad();
+  out.last_job_id = s.last_job_id().to_string();
+  out.last_job_end = static_cast<dispatch::MoveEnd>(s.last_job_end());
+  out.last_job_end_position_m = s.last_job_end_position_m();
+  out.trolley_at_rest = s.trolley_at_rest();
+  out.supervised = s.supervised();
+  out.refusals = s.refusals();
+  out.refused_job_id = s.refused_job_id().to_string();
+  out.refusal_code = s.refusal_code().to_string();
+  out.refusal_text = s.refusal_text().to_string();
+  return out;
+}
+
+dispatch::TelemetrySummary from_idl(const crane_dds::Telemetry& t) {
+  return {t.crane_id().to_string(), t.trolley_position_m(), t.trolley_speed_mps(), t.cable_length_m(),
+          t.cable_speed_mps(),      t.swing_rad(),          t.swing_rate_radps()};
+}
+
+crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
+  // The core keeps ids below 64 and texts below 256 bytes, cut at character boundaries.
+  crane_dds::JobStatus out;
+  out.job_id(s.job_id);
+  out.crane_id(s.crane_id);
+  out.state(static_cast<crane_dds::JobState>(s.state));
+  out.reason_code(s.reason_code);
+  out.reason_text(s.reason_text);
+  out.progress(s.progress);
+  out.queue_position(s.queue_position);
+  out.submitted_ns(s.submitted_ns);
+  out.started_ns(s.started_ns);
+  out.finished_ns(s.finished_ns);
+  out.start_position_m(s.start_position_m);
+  out.target_position_m(s.target_position_m);
+  auto& p = out.plan();
+  p.valid(s.plan.valid);
+  p.duration_s(s.plan.duration_s);
+  p.peak_swing_rad(s.plan.peak_swing_rad);
+  p.cruise_speed_mps(s.plan.cruise_speed_mps);
+  p.objective(s.plan.objective);
+  p.tf1_s(s.plan.tf1_s);
+  p.tf2_s(s.plan.tf2_s);
+  auto& o = out.outcome();
+  o.valid(s.outcome.valid);
+  o.final_position_m(s.outcome.final_position_m);
+  o.final_position_error_m(s.outcome.final_position_error_m);
+  o.max_swing_rad(s.outcome.max_swing_rad);
+  o.residual_swing_rad(s.outcome.residual_swing_rad);
+  o.max_speed_mps(s.outcome.max_speed_mps);
+  o.telemetry_samples(s.outcome.telemetry_samples);
+  o.telemetry_gap_max_s(s.outcome.telemetry_gap_max_s);
+  return out;
+}
+
+crane_dds::PlanRequest to_idl(const dispatch::PlanRequest& r) {
+  crane_dds::PlanRequest out;
+  out.job_id(r.job_id);
+  out.crane_id(r.crane_id);
+  out.start_position_m(r.start_position_m);
+  out.target_position_m(r.target_position_m);
+  out.cable_start_m(r.cable_start_m);
+  out.cable_travel_m(r.cable_travel_m);
+  out.cable_end_m(r.cable_end_m);
+  out.max_speed_mps(r.max_speed_mps);
+  out.alpha_s_per_rad(r.alpha_s_per_rad);
+  out.attempt(r.attempt);
+  out.payload_mass_kg(r.payload_mass_kg);
+  return out;
+}
+
+crane_dds::StopCommand to_idl(const dispatch::StopCommand& s) {
+  crane_dds::StopCommand out;
+  out.crane_id(s.crane_id);
+  out.kind(static_cast<crane_dds::StopKind>(s.kind));
+  out.job_id(s.job_id);
+  out.submitter(s.submitter);
+  out.issued_ns(s.issued_ns);
+  return out;
+}
+
+}  // namespace crane::services
