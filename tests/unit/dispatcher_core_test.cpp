@@ -454,6 +454,21 @@ TEST(DispatcherCore, CraneNotAtRestIsRejectedAfterTheRestWait) {
   EXPECT_EQ(h.status("wait").reason_code, "crane_not_at_rest");
 }
 
+// Telemetry at rest is not enough: the controller's idle hold may still be bringing the trolley
+// back after damping a swing, and a plan made now would start where the trolley no longer is.
+TEST(DispatcherCore, PlanningWaitsUntilTheControllerAlsoReportsRest) {
+  Harness h;
+  h.controller("a", ControllerState::kIdle, "", false);
+  h.submit(request("wait"));
+  EXPECT_EQ(h.core().phase("wait"), Phase::kAwaitingRest);
+  h.advance(1.0);
+  EXPECT_EQ(h.core().phase("wait"), Phase::kAwaitingRest);
+  EXPECT_TRUE(h.plan_requests().empty());
+  h.controller("a", ControllerState::kIdle, "", true);
+  h.advance(0.02);
+  EXPECT_EQ(h.core().phase("wait"), Phase::kPlanning);
+}
+
 TEST(DispatcherCore, PlannerAliveButNeverMatchedDoesNotBlockTheQueue) {
   Harness h;
   h.links().planner_reader_matched["p"] = false;
@@ -955,7 +970,11 @@ TEST(JournalRecords, EncodingAndDecodingNeverThrow) {
   for (const char* bad : {"", "{", "[]", "null", R"({"e":"final"})", R"({"e":"start","job_id":7})",
                                 R"({"e":"accept","request":{"job_id":"x\u0001"},"submitted_ns":1})",
                                 R"({"e":"final","request":{},"state":99})", R"({"e":"estop","crane_id":""})",
-                                "\xff\xfe"}) {
+                                "\xff\xfe",
+                                // integers beyond their type: JSON reads the first as a float
+                                R"({"e":"start","job_id":"j","started_ns":1700000000000009999999999999999999})",
+                                R"({"e":"start","job_id":"j","started_ns":1.5e300})",
+                                R"({"e":"reset","crane_id":"c","ns":18446744073709551615})"}) {
     const auto d = decode_record(bad);
     EXPECT_FALSE(d.ok()) << bad;
     if (!d.ok()) {

@@ -32,6 +32,24 @@ double number_of(const json& j) {
   return j.get<double>();  // throws json::type_error unless a number
 }
 
+/// An integer of type T: a JSON integer within T's range. A float (JSON reads an integer literal
+/// beyond 64 bits as one) or an integer out of range is refused: converting either is undefined.
+template <typename T>
+T integer_of(const json& j) {
+  if (j.is_number_unsigned()) {
+    const auto v = j.get<std::uint64_t>();
+    if (v <= static_cast<std::uint64_t>(std::numeric_limits<T>::max())) return static_cast<T>(v);
+  } else if (j.is_number_integer()) {
+    const auto v = j.get<std::int64_t>();
+    if (v >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+        (v < 0 || static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(std::numeric_limits<T>::max()))) {
+      return static_cast<T>(v);
+    }
+  }
+  throw std::invalid_argument("not an integer in range: " +
+                              text::printable(j.dump(-1, ' ', false, json::error_handler_t::replace), 32));
+}
+
 Expected<std::string> dump(const json& j) {
   try {
     // Invalid UTF-8 (which the core never stores, but a record must never make it throw) is
@@ -80,7 +98,7 @@ JobRequest request_of(const json& j) {
   r.cable_drop_m = number_of(j.at("cable_drop_m"));
   r.max_speed_mps = number_of(j.at("vmax_mps"));
   r.alpha_s_per_rad = number_of(j.at("alpha"));
-  r.priority = j.at("priority").get<std::int32_t>();
+  r.priority = integer_of<std::int32_t>(j.at("priority"));
   r.submitter = text_of(j.at("submitter"), kIdBytes);
   // Journals written before interface version 4 carry no payload: the plant model's.
   if (j.contains("payload_kg")) r.payload_mass_kg = number_of(j.at("payload_kg"));
@@ -93,26 +111,26 @@ JournalRecord decode(const json& j) {
   if (e == "start") {
     out.kind = JournalRecord::Kind::kStart;
     out.job_id = id_of(j.at("job_id"), false);
-    out.ns = j.at("started_ns").get<std::int64_t>();
+    out.ns = integer_of<std::int64_t>(j.at("started_ns"));
     return out;
   }
   if (e == "estop" || e == "reset") {
     out.kind = e == "estop" ? JournalRecord::Kind::kEmergencyStop : JournalRecord::Kind::kReset;
     out.crane_id = id_of(j.at("crane_id"), false);
-    out.ns = j.at("ns").get<std::int64_t>();
+    out.ns = integer_of<std::int64_t>(j.at("ns"));
     if (e == "estop" && j.contains("by")) out.by = text_of(j.at("by"), kTextBytes);
     return out;
   }
   if (e != "accept" && e != "final") throw std::invalid_argument("unknown event '" + text::printable(e, 32) + "'");
   out.request = request_of(j.at("request"));
-  out.ns = j.at("submitted_ns").get<std::int64_t>();
+  out.ns = integer_of<std::int64_t>(j.at("submitted_ns"));
   if (e == "accept") {
     out.kind = JournalRecord::Kind::kAccept;
     return out;
   }
   out.kind = JournalRecord::Kind::kFinal;
   JobStatus& st = out.status;
-  const int state = j.at("state").get<int>();
+  const int state = integer_of<int>(j.at("state"));
   if (state < static_cast<int>(JobState::kSucceeded) || state > static_cast<int>(JobState::kCancelled)) {
     throw std::invalid_argument("final record with state " + std::to_string(state));
   }
@@ -120,8 +138,8 @@ JournalRecord decode(const json& j) {
   st.reason_code = text_of(j.at("reason_code"), kIdBytes);
   st.reason_text = text_of(j.at("reason_text"), kTextBytes);
   st.submitted_ns = out.ns;
-  st.started_ns = j.at("started_ns").get<std::int64_t>();
-  st.finished_ns = j.at("finished_ns").get<std::int64_t>();
+  st.started_ns = integer_of<std::int64_t>(j.at("started_ns"));
+  st.finished_ns = integer_of<std::int64_t>(j.at("finished_ns"));
   st.start_position_m = number_of(j.at("start_m"));
   st.progress = number_of(j.at("progress"));
   if (j.contains("plan")) {
@@ -142,7 +160,7 @@ JournalRecord decode(const json& j) {
                   number_of(a.at(2)),
                   number_of(a.at(3)),
                   number_of(a.at(4)),
-                  a.at(5).get<std::uint32_t>(),
+                  integer_of<std::uint32_t>(a.at(5)),
                   number_of(a.at(6))};
   }
   return out;
