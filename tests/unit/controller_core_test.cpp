@@ -203,6 +203,37 @@ TEST(ControllerCore, EmergencyStopOverridesTrackingAndLatchesUntilReset) {
   EXPECT_LT(std::abs(h.sim.state().theta_rad), 0.5 * kDeg);
 }
 
+// The idle hold damps a swing by moving the trolley, then brings it back. Only once that is over
+// does the controller report the trolley at rest: a plan made from the position it reports then
+// still starts within the start tolerance when it arrives seconds later.
+TEST(ControllerCore, IdleHoldReportsRestOnlyOnceItNoLongerMovesTheTrolley) {
+  Harness h;
+  h.core.execute({"paper", paper_move()});
+  h.run(1.5);  // cruise at 0.3 m/s
+  h.core.emergency_stop();
+  ASSERT_TRUE(h.run_until([&] { return h.core.status().trolley_at_rest; }, 2.0));
+  ASSERT_GT(std::abs(h.sim.state().theta_rad) + std::abs(h.sim.state().thetad_radps), 1.0 * kDeg)
+      << "the stop left no swing to damp";
+  h.core.reset();
+  h.step();
+  ASSERT_EQ(h.core.mode(), Mode::kIdle);
+  const double reset_x = h.sim.state().x_m;
+  double farthest_m = 0.0;  // how far the hold moved the trolley
+  ASSERT_TRUE(h.run_until(
+      [&] {
+        farthest_m = std::max(farthest_m, std::abs(h.sim.state().x_m - reset_x));
+        return h.core.status().trolley_at_rest;
+      },
+      20.0));
+  EXPECT_GT(farthest_m, 0.02) << "the hold did not have to move the trolley: the test shows nothing";
+  const double rest_x = h.sim.state().x_m;
+  for (int i = 0; i < 5000; ++i) {
+    h.step();
+    ASSERT_LT(std::abs(h.sim.state().x_m - rest_x), config::controller_core_settings(lab_plant()).start_tolerance_m)
+        << "the trolley moved on after the controller said it was at rest";
+  }
+}
+
 TEST(ControllerCore, EmergencyStopOverridesACancelsStopRamp) {
   Harness h;
   const plan::Trajectory move = paper_move(0.0, 0.9, 100.0);

@@ -243,7 +243,8 @@ StepOutput ControllerCore::step(double now, const std::optional<Measurement>& la
   ref.xd_mps = std::clamp(ref.xd_mps, -soft_speed, soft_speed);
 
   status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps &&
-                            (mode_ == Mode::kIdle || (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
+                            ((mode_ == Mode::kIdle && hold_settled(*m)) ||
+                             (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
   if (mode_ == Mode::kFault) {
     // No (fresh) telemetry: nothing to feed back. Zero trolley force (the holding brake while an
     // emergency stop is latched), hoist held.
@@ -606,6 +607,18 @@ double ControllerCore::swing_return_bound_s() const {
 
 bool ControllerCore::swing_returned() const {
   return std::abs(swing_.x_m) <= kSwingReturnedM && std::abs(swing_.v_mps) <= kSwingReturnedM;
+}
+
+bool ControllerCore::hold_settled(const Measurement& m) const {
+  // The swing the hold has yet to damp, as the payload's horizontal excursion L·A: damping it
+  // moves the trolley by about as much.
+  const sim::CraneParams& model = settings_.pd.model;
+  const double length = std::max(sim::pendulum(model, {m.cable_m, 0.0, 0.0}).length_m, 0.05);
+  const double omega = std::sqrt(model.gravity_mps2 / length);
+  const double amplitude_rad = std::hypot(m.theta_rad, m.thetad_radps / omega);
+  return length * amplitude_rad <= 0.5 * settings_.start_tolerance_m &&
+         std::abs(hold_ref_x_m_ - hold_x_m_) <= 0.25 * settings_.start_tolerance_m &&
+         std::abs(hold_ref_v_mps_) < settings_.rest_speed_mps;
 }
 
 plan::TrajectorySample ControllerCore::hold_reference(const Measurement& m, double clock) {

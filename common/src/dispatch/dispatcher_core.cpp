@@ -549,11 +549,16 @@ void DispatcherCore::advance(Lane& lane, Job& job, Now now, Effects& out) {
 void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effects& out) {
   const double waited = now.mono_s - job.phase_start_s;
   const TelemetrySummary& t = *lane.latest;  // check_components(): there is fresh telemetry
-  if (!at_rest(t, config_.simulator.crane.gravity_mps2, config_.dispatcher)) {
+  // Both must say so: the telemetry (speed and swing below the rest bounds) and the controller,
+  // whose idle hold may still be damping a swing and bringing the trolley back. A plan made while
+  // the hold still moves the trolley would start where the trolley no longer is.
+  const bool controller_at_rest = lane.controller.trolley_at_rest;
+  if (!at_rest(t, config_.simulator.crane.gravity_mps2, config_.dispatcher) || !controller_at_rest) {
     if (waited > kRestWaitS) {
       finish(&lane, job, Phase::kRejected, "crane_not_at_rest",
              "crane not at rest within " + num(kRestWaitS) + " s (speed " + num(t.trolley_speed_mps) +
-                 " m/s, swing " + num(t.swing_rad) + " rad, swing rate " + num(t.swing_rate_radps) + " rad/s)",
+                 " m/s, swing " + num(t.swing_rad) + " rad, swing rate " + num(t.swing_rate_radps) + " rad/s" +
+                 (controller_at_rest ? ")" : "; its controller's hold still moves the trolley)"),
              now, out);
     }
     return;

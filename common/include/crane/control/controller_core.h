@@ -197,6 +197,10 @@ class ControllerCore {
   /// Swing feedback (settings.pd.swing): adds the correction to the reference of this tick.
   void correct_for_swing(plan::TrajectorySample& ref, const Measurement& m, double clock);
   bool swing_returned() const;  ///< the correction is back at the plan (1 mm, 1 mm/s)
+  /// The idle hold has no swing left to damp (the payload's excursion within half the start
+  /// tolerance) and is back at its hold point (within a quarter) and slow: a plan made from the
+  /// trolley's position now still starts within the start tolerance when it arrives.
+  bool hold_settled(const Measurement& m) const;
   double swing_return_bound_s() const;  ///< longest wait for it after the settle window
   void reset_hold(double x_m, double cable_m);
   double update_clock(double now, const Measurement& m);
