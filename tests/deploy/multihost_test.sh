@@ -173,13 +173,13 @@ log "2. link control <-> crane cut at x = $(latest | awk '{print $2}') m"
 
 reported() { grep -q "job 'mh-cut': link_lost" "$work/control/dispatcher.log"; }
 wait_until 5 "the dispatcher to report the lost link" reported
-# Measured from the stamp of the dispatcher's own log line, not from when this script saw it: the
-# dispatcher declares the link lost after component_timeout of silence and acts on its next
-# 20 ms tick; 0.1 s allows for that tick and for scheduling on a loaded machine.
-stamp=$(grep -m1 "job 'mh-cut': link_lost" "$work/control/dispatcher.log" | cut -d' ' -f1)
+# Measured from the stamp of the dispatcher's own log line, not from when this script saw it (a
+# loaded machine delays the script's polling). The dispatcher declares the link lost after half
+# of component_timeout of silence, on its next 20 ms tick: within component_timeout.
+stamp=$(grep -m1 "job 'mh-cut': link_lost" "$work/control/dispatcher.log" | awk '{ print $1 }')  # (cut is this script's link cutter)
 detect=$(awk -v r="$(date -d "$stamp" +%s.%N)" -v c="$t_cut" 'BEGIN { printf "%.3f", r - c }')
-bound=$(awk -v c="$component_timeout" 'BEGIN { print c + 0.1 }')
-log "   dispatcher reported link_lost ${detect} s after the cut (bound ${bound} s: timeout ${component_timeout} s + tick)"
+bound=$component_timeout
+log "   dispatcher reported link_lost ${detect} s after the cut (bound ${bound} s)"
 holds "$detect" "$bound" 'a <= b' || fail "lost link reported after $detect s > $bound s"
 grep -q "supervision lost" "$work/crane/controller.log" ||
   wait_until 5 "the controller to notice the loss of supervision" grep -q "supervision lost" "$work/crane/controller.log"
