@@ -24,6 +24,11 @@ constexpr double kSwingReturnPeriods = 6.0;
 
 std::string num(double v) { return text::number(v); }
 
+/// The model's pendulum length at this cable (never below 5 cm, where the formulas would blow up).
+double pendulum_length_m(const sim::CraneParams& model, double cable_m) {
+  return std::max(sim::pendulum(model, {cable_m, 0.0, 0.0}).length_m, 0.05);
+}
+
 bool finite(const Measurement& m) {
   return std::isfinite(m.crane_time_s) && std::isfinite(m.x_m) && std::isfinite(m.xd_mps) &&
          std::isfinite(m.cable_m) && m.cable_m > 0.0 && std::isfinite(m.cabled_mps) && std::isfinite(m.theta_rad) &&
@@ -580,7 +585,7 @@ void ControllerCore::correct_for_swing(plan::TrajectorySample& ref, const Measur
   const double dt = swing_.clock_s < 0.0 ? 0.0 : std::clamp(clock - swing_.clock_s, 0.0, 0.01);
   swing_.clock_s = clock;
   const sim::CraneParams& model = settings_.pd.model;
-  const double length = std::max(sim::pendulum(model, {m.cable_m, 0.0, 0.0}).length_m, 0.05);
+  const double length = pendulum_length_m(model, m.cable_m);
   const double c = 2.0 * fb.damping_ratio * std::sqrt(model.gravity_mps2 * length);
   const double w = fb.return_radps;
   double damping = c * (m.thetad_radps - ref.thetad_radps);
@@ -613,7 +618,7 @@ bool ControllerCore::hold_settled(const Measurement& m) const {
   // The swing the hold has yet to damp, as the payload's horizontal excursion L·A: damping it
   // moves the trolley by about as much.
   const sim::CraneParams& model = settings_.pd.model;
-  const double length = std::max(sim::pendulum(model, {m.cable_m, 0.0, 0.0}).length_m, 0.05);
+  const double length = pendulum_length_m(model, m.cable_m);
   const double omega = std::sqrt(model.gravity_mps2 / length);
   const double amplitude_rad = std::hypot(m.theta_rad, m.thetad_radps / omega);
   return length * amplitude_rad <= 0.5 * settings_.start_tolerance_m &&
