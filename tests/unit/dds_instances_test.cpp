@@ -50,8 +50,13 @@ TEST(DdsInstances, APlainWriterRunsOutOfInstancesAndWriteOnceDoesNot) {
   for (int i = 0; i < kMoreThanMaxInstances + 100; ++i) {
     written += once.write_once(request(i)) ? 1 : 0;
     if (i % 10 == 0) once.write_once(request(i));
+    if (i % 1000 == 0) once.retire_acknowledged();  // a node's tick
   }
   EXPECT_EQ(written, kMoreThanMaxInstances + 100) << "write_once must free each job id's instance";
+  // No reader: everything written counts as acknowledged, so every queued instance goes.
+  EXPECT_GT(once.retiring(), 0u);
+  once.retire_acknowledged();
+  EXPECT_EQ(once.retiring(), 0u);
 }
 
 }  // namespace

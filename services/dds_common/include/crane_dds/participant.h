@@ -19,6 +19,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -37,6 +38,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "crane/config/plant_config.h"
@@ -165,15 +167,17 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
     return false;
   }
   /// Writes a sample whose instance (job id) is written once or a few times and then never
-  /// again (a plan request, a plan), and unregisters the instance written before it (when that
-  /// was another one): the writer frees an instance once every matched reader has acknowledged
-  /// its unregistration, and the readers once they have taken it. Without this, Fast DDS 2.9
-  /// keeps every key a volatile writer ever wrote registered, and after max_instances (20 000)
-  /// distinct job ids every further write fails. One write late, not at once: the previous job's
-  /// sample has been acknowledged long since, so its unregistration is the instance's only entry;
-  /// unregistering right after writing leaves both entries side by side, and Fast DDS 2.9.1's
-  /// acknowledgement handler then skips freeing a share of them (a soak run grew by ~8 MB per
-  /// 1 000 jobs that way). Never throws.
+  /// again (a plan request, a plan; keyed by job_id alone), and queues the instance for unregistration: the writer frees
+  /// an instance once every matched reader has acknowledged its unregistration, and the readers
+  /// once they have taken it. Without this, Fast DDS 2.9 keeps every key a volatile writer ever
+  /// wrote registered, and after max_instances (20 000) distinct job ids every further write
+  /// fails. The queued instances are unregistered by retire_acknowledged(), and only once every
+  /// matched reader has acknowledged everything written: Fast DDS 2.9.1 frees an unregistered
+  /// instance's entries only when nothing else in the writer's history is still unacknowledged
+  /// (its acknowledgement handler skips them otherwise, and they stay for good: a soak run kept
+  /// most executed plans that way, ~9 kB per job and up to a full plan's payload). More than
+  /// kMaxRetiring queued (a reader that never acknowledges) unregisters the oldest at once.
+  /// Never throws.
   bool write_once(const Sample& sample) noexcept {
     if (!write(sample)) return false;
     try {
@@ -181,19 +185,43 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
       // answer for a writer in Fast DDS 2.9.)
       const auto handle = writer_->register_instance(const_cast<Sample*>(&sample));
       std::lock_guard lock(once_mutex_);
-      if (previous_ && previous_handle_ != handle) {
-        const ReturnCode_t rc = writer_->unregister_instance(&*previous_, previous_handle_);
-        if (rc != ReturnCode_t::RETCODE_OK) {
-          report_write_error(topic_name_, "unregister: Fast DDS return code " + std::to_string(rc()));
-        }
+      if (std::none_of(retiring_.begin(), retiring_.end(), [&](const auto& r) { return r.second == handle; })) {
+        Sample key;  // the key alone (a plan's samples need not wait in the queue)
+        key.job_id(sample.job_id());
+        retiring_.emplace_back(std::move(key), handle);
       }
-      previous_ = sample;
-      previous_handle_ = handle;
+      if (retiring_.size() > kMaxRetiring) {
+        unregister(retiring_.front());
+        retiring_.pop_front();
+      }
     } catch (const std::exception& e) {
       report_write_error(topic_name_, std::string("unregister failed: ") + e.what());
     }
     return true;  // the sample itself is written
   }
+  /// Unregisters the instances write_once() queued, when every matched reader has acknowledged
+  /// every sample (checked without waiting); otherwise leaves them for a later call. Call it
+  /// periodically (a node's tick). Never throws.
+  void retire_acknowledged() noexcept {
+    try {
+      std::lock_guard lock(once_mutex_);
+      if (retiring_.empty()) return;
+      if (writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 0)) != ReturnCode_t::RETCODE_OK) {
+        return;
+      }
+      for (const auto& r : retiring_) unregister(r);
+      retiring_.clear();
+    } catch (const std::exception& e) {
+      report_write_error(topic_name_, std::string("unregister failed: ") + e.what());
+    }
+  }
+  /// Instances write_once() has queued and retire_acknowledged() has not yet unregistered.
+  std::size_t retiring() const {
+    std::lock_guard lock(once_mutex_);
+    return retiring_.size();
+  }
+  /// Most instances write_once() keeps queued for retire_acknowledged().
+  static constexpr std::size_t kMaxRetiring = 256;
   int matched() const { return matched_.count(); }
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
   /// True when a reader of the participant (process) that `remote` belongs to is matched;
@@ -230,9 +258,15 @@ class Writer : public eprosima::fastdds::dds::DataWriterListener {
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
   MatchCounter matched_;
   mutable std::mutex readers_mutex_;
-  std::mutex once_mutex_;           ///< write_once's previous instance
-  std::optional<Sample> previous_;  ///< the instance write_once wrote last (unregistered later)
-  eprosima::fastrtps::rtps::InstanceHandle_t previous_handle_;
+  using Retiring = std::pair<Sample, eprosima::fastrtps::rtps::InstanceHandle_t>;
+  void unregister(const Retiring& r) {
+    const ReturnCode_t rc = writer_->unregister_instance(const_cast<Sample*>(&r.first), r.second);
+    if (rc != ReturnCode_t::RETCODE_OK) {
+      report_write_error(topic_name_, "unregister: Fast DDS return code " + std::to_string(rc()));
+    }
+  }
+  mutable std::mutex once_mutex_;  ///< guards retiring_
+  std::deque<Retiring> retiring_;  ///< written by write_once, not yet unregistered
   std::vector<eprosima::fastrtps::rtps::InstanceHandle_t> readers_;  // matched readers
 };
 
