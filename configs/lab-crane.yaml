@@ -27,6 +27,7 @@ simulator:                       # the crane's truth: its dynamics (method.md, "
   step_s: 0.00025                # RK4 integrator step
   telemetry_rate_hz: 500         # telemetry publication rate of the simulator service
   command_timeout_s: 0.1         # simulator brakes when actuator commands stop this long
+  monitor_rate_hz: 50            # down-sampled telemetry for the dispatcher (crane/telemetry_monitor)
   pendulum_offset_m: 0.0         # pendulum length = cable + this (rigging, load's centre of mass)
 
 model:                           # what the controller and the planner believe; a key left out
@@ -56,6 +57,7 @@ planner:
   alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]
   alpha_max: 1000                # largest α a job may ask for (default 1000)
   finish: true                   # land on the active constraint after PSO
+  workers: 0                     # plans computed at once by the planner service (0: one per core)
   # tf1_min_s / tf1_max_s / k0_max: PSO search box; derived from the job when left out
   pso:
     swarm_size: 20

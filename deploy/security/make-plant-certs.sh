@@ -46,18 +46,19 @@ say() { echo "make-plant-certs: $*"; }
 # What each role publishes and subscribes (the services' writers and readers).
 declare -A publish subscribe
 publish[dispatcher]="crane/job_status crane/plan_request crane/execute crane/dispatcher_status crane/stop_command"
-subscribe[dispatcher]="crane/job_request crane/stop_command crane/plan crane/planner_status crane/controller_status crane/telemetry"
+subscribe[dispatcher]="crane/job_request crane/stop_command crane/plan crane/planner_status crane/controller_status crane/telemetry_monitor"
 publish[planner]="crane/plan crane/planner_status"
 subscribe[planner]="crane/plan_request"
 publish[controller]="crane/actuator_command crane/controller_status"
 subscribe[controller]="crane/execute crane/stop_command crane/telemetry crane/dispatcher_status"
-publish[simulator]="crane/telemetry"
+publish[simulator]="crane/telemetry crane/telemetry_monitor"
 subscribe[simulator]="crane/actuator_command"
 publish[mes]="crane/job_request crane/stop_command"
-subscribe[mes]="crane/job_status crane/telemetry crane/controller_status crane/dispatcher_status"
+subscribe[mes]="crane/job_status crane/telemetry crane/telemetry_monitor crane/controller_status crane/dispatcher_status"
 roles="dispatcher planner controller simulator mes"
 topics="crane/job_request crane/job_status crane/stop_command crane/plan_request crane/plan crane/execute
-        crane/controller_status crane/planner_status crane/dispatcher_status crane/telemetry crane/actuator_command"
+        crane/controller_status crane/planner_status crane/dispatcher_status crane/telemetry crane/telemetry_monitor
+        crane/actuator_command"
 
 # Signs $1 (XML) into $2 as S/MIME, the form Fast DDS 2.9 reads (smime -sign -text).
 sign() {

@@ -69,20 +69,91 @@ Expected<std::unique_ptr<dds::Node>> ControllerNode::create(asio::io_context& io
                                                             const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-controller", "controller");
   if (!participant) return participant.error();
-  dds::LogLine().crane(config.crane.id)
-      << "crane '" << config.crane.id << "', " << (*participant)->describe() << ", "
-      << config.controller.rate_hz << " Hz, kp " << config.controller.gains.kp_npm << " kd "
-      << config.controller.gains.kd_nspm << ", mode " << control::to_string(config.controller.mode)
-      << ", emergency deceleration " << config.crane.emergency_decel_mps2 << " m/s²";
+  std::string cranes;
+  for (const auto& c : config.hosted) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
+  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << cranes << ", "
+                 << (*participant)->describe() << ", " << config.controller.rate_hz << " Hz, kp "
+                 << config.controller.gains.kp_npm << " kd " << config.controller.gains.kd_nspm << ", mode "
+                 << control::to_string(config.controller.mode) << ", emergency deceleration "
+                 << config.crane.emergency_decel_mps2 << " m/s²";
   return std::unique_ptr<dds::Node>(new ControllerNode(io, config, std::move(participant).value()));
 }
 
 ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& config,
                                std::unique_ptr<dds::Participant> participant)
+    : participant_(std::move(participant)) {
+  // The crane's drives expect a command at least every simulator.command_timeout_s.
+  commands_ = std::make_unique<ControlledCrane::CommandWriter>(
+      *participant_, dds::kActuatorCommandTopic, dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
+  status_ = std::make_unique<ControlledCrane::StatusWriter>(
+      *participant_, dds::kControllerStatusTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
+  for (const auto& c : config.hosted) {
+    config::PlantConfig own = config;
+    own.crane = c;
+    own.hosted = {c};
+    cranes_.push_back(std::make_unique<ControlledCrane>(io, own, *commands_, *status_, supervision_));
+    by_id_[c.id] = cranes_.back().get();
+  }
+  // Telemetry: the newest sample of each crane. Its age is judged by the core every tick (the
+  // deadline is requested too, so that a writer that cannot keep it does not match).
+  telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
+      *participant_, dds::kTelemetryTopic,
+      [this](const crane_dds::Telemetry& t) {
+        if (auto* c = crane(t.crane_id().c_str())) c->on_telemetry(t);
+      },
+      dds::EndpointTiming{config.controller.telemetry_timeout_s, 0.0});
+  execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
+      *participant_, dds::kExecuteTopic,
+      dds::Reader<crane_dds::PlanPubSubType>::SourcedCallback([this](const crane_dds::Plan& p, const Handle& w) {
+        if (auto* c = crane(p.crane_id().c_str())) c->on_execute(p, w);
+      }));
+  dispatcher_ = std::make_unique<dds::Reader<crane_dds::DispatcherStatusPubSubType>>(
+      *participant_, dds::kDispatcherStatusTopic,
+      dds::Reader<crane_dds::DispatcherStatusPubSubType>::SourcedCallback(
+          [this](const crane_dds::DispatcherStatus&, const Handle& w) {
+            supervision_.heard(eprosima::fastrtps::rtps::iHandle2GUID(w).guidPrefix, dds::mono_s());
+          }),
+      dds::EndpointTiming{config.controller.supervision_timeout_s, 0.0});
+  stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
+      *participant_, dds::kStopCommandTopic, [this](const crane_dds::StopCommand& s) {
+        const std::string_view id = s.crane_id().c_str();
+        if (id.empty()) {
+          for (auto& c : cranes_) c->on_stop(s);  // every crane
+        } else if (auto* c = crane(id)) {
+          c->on_stop(s);
+        }
+      });
+}
+
+ControllerNode::~ControllerNode() {
+  // Readers first: their callbacks use the cranes.
+  stops_.reset();
+  dispatcher_.reset();
+  execute_.reset();
+  telemetry_.reset();
+}
+
+ControlledCrane* ControllerNode::crane(std::string_view id) const {
+  const auto it = by_id_.find(id);
+  return it == by_id_.end() ? nullptr : it->second;
+}
+
+void ControllerNode::shutdown() {
+  for (auto& c : cranes_) c->shutdown();
+}
+
+bool ControllerNode::shutdown_complete() const {
+  return std::all_of(cranes_.begin(), cranes_.end(), [](const auto& c) { return c->quiescent(); });
+}
+
+ControlledCrane::ControlledCrane(asio::io_context& io, const config::PlantConfig& config, CommandWriter& commands,
+                                 StatusWriter& status, const Supervision& supervision)
     : io_(io),
       config_(config),
       core_(config::controller_core_settings(config)),
-      participant_(std::move(participant)),
+      commands_(commands),
+      status_(status),
+      supervision_(supervision),
       timer_(io),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.controller.rate_hz))),
@@ -95,53 +166,26 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
                                            {{"crane", config.crane.id}})),
       swing_(dds::metrics().gauge("crane_swing_radians", "Newest measured payload swing angle.",
                                   {{"crane", config.crane.id}})) {
-  // The crane's drives expect a command at least every simulator.command_timeout_s.
-  commands_ = std::make_unique<dds::Writer<crane_dds::ActuatorCommandPubSubType>>(
-      *participant_, dds::kActuatorCommandTopic, dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
-  status_ = std::make_unique<dds::Writer<crane_dds::ControllerStatusPubSubType>>(
-      *participant_, dds::kControllerStatusTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
-  // Telemetry: the newest sample of this crane. Its age is judged by the core every tick (the
-  // deadline is requested too, so that a writer that cannot keep it does not match).
-  telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
-      *participant_, dds::kTelemetryTopic,
-      [this](const crane_dds::Telemetry& t) {
-        if (t.crane_id() != config_.crane.id) return;
-        const control::Measurement m = measurement_of(t, dds::mono_s());
-        std::lock_guard lock(mutex_);
-        latest_ = m;
-      },
-      dds::EndpointTiming{config.controller.telemetry_timeout_s, 0.0});
-  execute_ = std::make_unique<dds::Reader<crane_dds::PlanPubSubType>>(
-      *participant_, dds::kExecuteTopic,
-      dds::Reader<crane_dds::PlanPubSubType>::SourcedCallback([this](const crane_dds::Plan& p, const Handle& w) {
-        asio::post(io_, [this, p, w] { on_execute(p, w); });
-      }));
-  dispatcher_ = std::make_unique<dds::Reader<crane_dds::DispatcherStatusPubSubType>>(
-      *participant_, dds::kDispatcherStatusTopic,
-      dds::Reader<crane_dds::DispatcherStatusPubSubType>::SourcedCallback(
-          [this](const crane_dds::DispatcherStatus&, const Handle& w) {
-            std::lock_guard lock(mutex_);
-            supervisor_heard_s_ = dds::mono_s();
-            supervisor_ = eprosima::fastrtps::rtps::iHandle2GUID(w).guidPrefix;
-          }),
-      dds::EndpointTiming{config.controller.supervision_timeout_s, 0.0});
-  stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
-      *participant_, dds::kStopCommandTopic,
-      [this](const crane_dds::StopCommand& s) { asio::post(io_, [this, s] { on_stop(s); }); });
   next_tick_ = std::chrono::steady_clock::now();
   schedule();
 }
 
-ControllerNode::~ControllerNode() {
-  // Readers first: their callbacks use the node.
-  stops_.reset();
-  dispatcher_.reset();
-  execute_.reset();
-  telemetry_.reset();
+void ControlledCrane::on_telemetry(const crane_dds::Telemetry& t) {
+  const control::Measurement m = measurement_of(t, dds::mono_s());
+  std::lock_guard lock(mutex_);
+  latest_ = m;
 }
 
-void ControllerNode::on_execute(const crane_dds::Plan& p, const Handle& writer) {
-  if (p.crane_id() != config_.crane.id || !p.feasible()) return;
+void ControlledCrane::on_execute(const crane_dds::Plan& p, const Handle& writer) {
+  asio::post(io_, [this, p, writer] { execute(p, writer); });
+}
+
+void ControlledCrane::on_stop(const crane_dds::StopCommand& s) {
+  asio::post(io_, [this, s] { stop(s); });
+}
+
+void ControlledCrane::execute(const crane_dds::Plan& p, const Handle& writer) {
+  if (!p.feasible()) return;
   // Executed only when it comes from the live supervising dispatcher. A plan can overtake that
   // dispatcher's first heartbeat (both are new at start-up): it waits a moment for it.
   waiting_plan_ = WaitingPlan{p, eprosima::fastrtps::rtps::iHandle2GUID(writer).guidPrefix,
@@ -149,15 +193,12 @@ void ControllerNode::on_execute(const crane_dds::Plan& p, const Handle& writer) 
   check_waiting_plan();
 }
 
-void ControllerNode::check_waiting_plan() {
+void ControlledCrane::check_waiting_plan() {
   if (!waiting_plan_) return;
-  bool from_supervisor = false;
   const double now = dds::mono_s();
-  {
-    std::lock_guard lock(mutex_);
-    from_supervisor = supervisor_heard_s_ >= 0.0 && now - supervisor_heard_s_ <= config_.controller.supervision_timeout_s &&
-                      waiting_plan_->writer == supervisor_;
-  }
+  const auto [heard_s, supervisor] = supervision_.latest();
+  const bool from_supervisor = heard_s >= 0.0 && now - heard_s <= config_.controller.supervision_timeout_s &&
+                               waiting_plan_->writer == supervisor;
   const crane_dds::Plan& p = waiting_plan_->plan;
   if (from_supervisor) {
     // The plan's ramps are in the model's pendulum lengths (the planner's plant file): a planner
@@ -179,7 +220,7 @@ void ControllerNode::check_waiting_plan() {
   }
 }
 
-void ControllerNode::on_stop(const crane_dds::StopCommand& s) {
+void ControlledCrane::stop(const crane_dds::StopCommand& s) {
   const std::string crane = s.crane_id().to_string();
   const bool own = crane == config_.crane.id;
   switch (s.kind()) {
@@ -195,7 +236,7 @@ void ControllerNode::on_stop(const crane_dds::StopCommand& s) {
   }
 }
 
-void ControllerNode::schedule() {
+void ControlledCrane::schedule() {
   next_tick_ += period_;
   const auto now = std::chrono::steady_clock::now();
   if (now - next_tick_ > period_) ++late_ticks_;
@@ -206,18 +247,16 @@ void ControllerNode::schedule() {
   });
 }
 
-void ControllerNode::tick() {
+void ControlledCrane::tick() {
   const std::chrono::duration<double> lateness = std::chrono::steady_clock::now() - next_tick_;
   tick_lateness_.observe(std::max(0.0, lateness.count()));
   const double now = dds::mono_s();
   std::optional<control::Measurement> latest;
-  double heard = -1.0;
   {
     std::lock_guard lock(mutex_);
     latest = latest_;
-    heard = supervisor_heard_s_;
   }
-  if (heard >= 0.0) core_.heard_supervisor(heard);
+  if (const double heard = supervision_.latest().first; heard >= 0.0) core_.heard_supervisor(heard);
   check_waiting_plan();
   const control::StepOutput out = core_.step(now, latest);
   for (const auto& line : out.log) log(line);
@@ -233,7 +272,7 @@ void ControllerNode::tick() {
     c.hoist_cable_speed_mps(out.command->cabled_mps);
     c.hoist_cable_accel_mps2(out.command->cabledd_mps2);
     c.brake(out.command->brake);
-    commands_->write(c);
+    commands_.write(c);
   }
   for (const auto& status : out.reports) publish(status);
   const bool busy = core_.busy() || core_.mode() == control::Mode::kEmergencyStop;
@@ -241,7 +280,7 @@ void ControllerNode::tick() {
   schedule();
 }
 
-void ControllerNode::publish(const control::Status& st) {
+void ControlledCrane::publish(const control::Status& st) {
   last_status_s_ = dds::mono_s();
   crane_dds::ControllerStatus s;
   s.crane_id(config_.crane.id);
@@ -266,10 +305,10 @@ void ControllerNode::publish(const control::Status& st) {
   s.refused_job_id(st.refused_job_id);
   s.refusal_code(st.refusal_code);
   s.refusal_text(text::fit(st.refusal_text, 255));
-  status_->write(s);
+  status_.write(s);
 }
 
-void ControllerNode::log(const std::string& line) const {
+void ControlledCrane::log(const std::string& line) const {
   // The core's lines carry no level: dds::level_of_message reads it from their words.
   dds::LogLine(dds::level_of_message(line)).crane(config_.crane.id) << text::printable(line, 512);
 }

@@ -1,15 +1,18 @@
 #pragma once
-// Controller node: the DDS adapter of one crane's controller core (crane::control::ControllerCore,
-// common/include/crane/control/controller_core.h, where the modes, stops and checks live). It
-// steps the core at controller.rate_hz on an Asio steady timer from the newest telemetry and
-// turns its output into samples.
+// Controller node: the DDS adapter of the controller cores (crane::control::ControllerCore,
+// common/include/crane/control/controller_core.h, where the modes, stops and checks live) of the
+// cranes the process hosts (`--crane ID`, `--cranes ID,ID,...|all`; PlantConfig::hosted), one
+// ControlledCrane each. Each steps its own core at controller.rate_hz on its own Asio steady
+// timer from its crane's newest telemetry and turns the core's output into samples. One
+// participant serves them all: one writer and one reader per topic; a sample is handed to its
+// crane by crane id, so a fault, an e-stop or stale telemetry on one crane touches only that one.
 //
-// In:  crane/telemetry (own crane; already validated by dds::Reader), crane/execute (a plan for
-//      this crane, accepted only from the writer of its live supervising dispatcher: the
+// In:  crane/telemetry (hosted cranes; already validated by dds::Reader), crane/execute (a plan
+//      for a hosted crane, accepted only from the writer of its live supervising dispatcher: the
 //      participant whose crane/dispatcher_status heartbeat it hears; the trajectory is rebuilt
 //      from the plan's parameters and checked by the core), crane/stop_command (cancel, emergency
-//      stop of this crane or of all cranes, reset of this crane), crane/dispatcher_status
-//      (supervision).
+//      stop of one crane or of all cranes, reset of one crane), crane/dispatcher_status
+//      (supervision, shared by the cranes of the process).
 // Out: crane/actuator_command every tick, crane/controller_status on every state change and at
 //      20 Hz while busy, 5 Hz otherwise.
 // Threads: the DDS callbacks only store the newest sample or post to the event loop; nothing is
@@ -20,10 +23,14 @@
 //      newest measured swing angle).
 
 #include <asio/steady_timer.hpp>
+#include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "crane/config/plant_config.h"
 #include "crane/control/controller_core.h"
@@ -34,22 +41,51 @@
 
 namespace crane::services {
 
-class ControllerNode : public dds::Node {
+/// Who supervises the cranes of a controller process: the newest dispatcher heartbeat.
+class Supervision {
  public:
-  static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
-  ControllerNode(asio::io_context& io, const config::PlantConfig& config,
-                 std::unique_ptr<dds::Participant> participant);
-  ~ControllerNode() override;
-
-  /// SIGTERM / SIGINT: a running move is stopped swing-free, and the service exits once nothing
-  /// moves under its command (bounded by dds::kShutdownBoundS).
-  void shutdown() override { core_.shutdown(); }
-  bool shutdown_complete() const override { return core_.quiescent(); }
+  using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
+  void heard(const Prefix& writer, double now_s) {
+    std::lock_guard lock(mutex_);
+    heard_s_ = now_s;
+    supervisor_ = writer;
+  }
+  /// mono_s() of the newest heartbeat (-1 before any) and the participant that sent it.
+  std::pair<double, Prefix> latest() const {
+    std::lock_guard lock(mutex_);
+    return {heard_s_, supervisor_};
+  }
 
  private:
+  mutable std::mutex mutex_;
+  double heard_s_ = -1.0;
+  Prefix supervisor_;
+};
+
+/// One crane's control loop in a controller process.
+class ControlledCrane {
+ public:
   using Handle = eprosima::fastrtps::rtps::InstanceHandle_t;
+  using CommandWriter = dds::Writer<crane_dds::ActuatorCommandPubSubType>;
+  using StatusWriter = dds::Writer<crane_dds::ControllerStatusPubSubType>;
+
+  /// `config.crane` is the crane controlled. The writers and `supervision` outlive the crane.
+  ControlledCrane(asio::io_context& io, const config::PlantConfig& config, CommandWriter& commands,
+                  StatusWriter& status, const Supervision& supervision);
+
+  /// Newest telemetry of this crane (DDS thread).
+  void on_telemetry(const crane_dds::Telemetry& t);
+  /// A plan for this crane and the handle of its writer (DDS thread; posted to the loop).
   void on_execute(const crane_dds::Plan& plan, const Handle& writer);
+  /// A stop command that names this crane or every crane (DDS thread; posted to the loop).
   void on_stop(const crane_dds::StopCommand& stop);
+
+  void shutdown() { core_.shutdown(); }
+  bool quiescent() const { return core_.quiescent(); }
+
+ private:
+  void execute(const crane_dds::Plan& plan, const Handle& writer);
+  void stop(const crane_dds::StopCommand& stop);
   /// Hands the waiting plan to the core once its writer is the live supervisor, or drops it.
   void check_waiting_plan();
   void schedule();
@@ -58,23 +94,17 @@ class ControllerNode : public dds::Node {
   void log(const std::string& line) const;
 
   asio::io_context& io_;
-  config::PlantConfig config_;
+  const config::PlantConfig config_;
   control::ControllerCore core_;
-  std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Writer<crane_dds::ActuatorCommandPubSubType>> commands_;
-  std::unique_ptr<dds::Writer<crane_dds::ControllerStatusPubSubType>> status_;
-  std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
-  std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> execute_;
-  std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
-  std::unique_ptr<dds::Reader<crane_dds::DispatcherStatusPubSubType>> dispatcher_;
+  CommandWriter& commands_;
+  StatusWriter& status_;
+  const Supervision& supervision_;
   asio::steady_timer timer_;
   std::chrono::steady_clock::time_point next_tick_;
   std::chrono::steady_clock::duration period_;
 
-  mutable std::mutex mutex_;                   // guards the three below (written on DDS threads)
+  mutable std::mutex mutex_;                    // guards latest_ (written on a DDS thread)
   std::optional<control::Measurement> latest_;  // newest telemetry of this crane
-  double supervisor_heard_s_ = -1.0;           // mono_s() of the newest dispatcher heartbeat
-  eprosima::fastrtps::rtps::GuidPrefix_t supervisor_;  // participant of that heartbeat's writer
 
   std::uint64_t command_number_ = 0;
   std::uint32_t late_ticks_ = 0;
@@ -91,6 +121,35 @@ class ControllerNode : public dds::Node {
 
   dds::Histogram tick_lateness_;
   dds::Gauge tracking_error_, swing_;
+};
+
+class ControllerNode : public dds::Node {
+ public:
+  static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
+  ControllerNode(asio::io_context& io, const config::PlantConfig& config,
+                 std::unique_ptr<dds::Participant> participant);
+  ~ControllerNode() override;
+
+  /// SIGTERM / SIGINT: every running move is stopped swing-free, and the service exits once
+  /// nothing moves under its command (bounded by dds::kShutdownBoundS).
+  void shutdown() override;
+  bool shutdown_complete() const override;
+
+ private:
+  using Handle = ControlledCrane::Handle;
+  /// The hosted crane with this id, or nullptr.
+  ControlledCrane* crane(std::string_view id) const;
+
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<ControlledCrane::CommandWriter> commands_;
+  std::unique_ptr<ControlledCrane::StatusWriter> status_;
+  Supervision supervision_;
+  std::vector<std::unique_ptr<ControlledCrane>> cranes_;
+  std::map<std::string, ControlledCrane*, std::less<>> by_id_;  // fixed once constructed
+  std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
+  std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> execute_;
+  std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Reader<crane_dds::DispatcherStatusPubSubType>> dispatcher_;
 };
 
 }  // namespace crane::services

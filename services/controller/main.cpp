@@ -1,6 +1,6 @@
-// crane-controller --config FILE: the trolley tracking controller (see controller_node.h).
+// crane-controller --config FILE [--crane ID | --cranes ID,ID,...|all]: the cranes' tracking controllers (see controller_node.h).
 #include "controller_node.h"
 
 int main(int argc, char** argv) {
-  return crane::dds::service_main(argc, argv, "controller", &crane::services::ControllerNode::create);
+  return crane::dds::service_main(argc, argv, "controller", &crane::services::ControllerNode::create, true);
 }

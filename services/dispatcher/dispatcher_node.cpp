@@ -89,8 +89,9 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
                                                     },
                                                     {}, {}, lost},
       live);
+  // The down-sampled stream (simulator.monitor_rate_hz), not every sample of every crane.
   telemetry_ = std::make_unique<dds::Reader<crane_dds::TelemetryPubSubType>>(
-      *participant_, dds::kTelemetryTopic,
+      *participant_, dds::kTelemetryMonitorTopic,
       dds::ReaderHooks<crane_dds::Telemetry>{[this](const crane_dds::Telemetry& t, const Handle& w) {
                                                post([this, t = from_idl(t), w, at = now()] {
                                                  telemetry_writers_[t.crane_id] = w;
@@ -287,6 +288,9 @@ void DispatcherNode::tick() {
     it = t.mono_s - it->second.seen_s > kForgetPlannerS ? planner_writers_.erase(it) : std::next(it);
   }
   effects_.push(core_.tick(t, links()));
+  // The plan requests and plans handed over, unregistered once delivered (dds::Writer::write_once).
+  plan_requests_->retire_acknowledged();
+  execute_->retire_acknowledged();
   schedule_tick();
 }
 

@@ -14,9 +14,37 @@ Expected<std::unique_ptr<dds::Node>> SimulatorNode::create(asio::io_context& io,
                                                            const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-simulator", "simulator");
   if (!participant) return participant.error();
-  dds::LogLine().crane(config.crane.id) << "crane '" << config.crane.id << "', " << (*participant)->describe()
-                                        << ", telemetry " << config.simulator.telemetry_rate_hz << " Hz";
+  std::string cranes;
+  for (const auto& c : config.hosted) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
+  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << cranes << ", "
+                 << (*participant)->describe() << ", telemetry " << config.simulator.telemetry_rate_hz
+                 << " Hz, monitor every " << config.simulator.monitor_every() << " samples";
   return std::unique_ptr<dds::Node>(new SimulatorNode(io, config, std::move(participant).value()));
+}
+
+SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
+                             std::unique_ptr<dds::Participant> participant)
+    : participant_(std::move(participant)) {
+  // Telemetry offers the deadline the controller requests, and liveliness for the dispatcher.
+  const dds::EndpointTiming timing{config.controller.telemetry_timeout_s, dds::kComponentLivelinessS};
+  telemetry_ = std::make_unique<SimulatedCrane::TelemetryWriter>(*participant_, dds::kTelemetryTopic, timing);
+  monitor_ = std::make_unique<SimulatedCrane::TelemetryWriter>(*participant_, dds::kTelemetryMonitorTopic, timing);
+  for (const auto& crane : config.hosted) {
+    config::PlantConfig own = config;
+    own.crane = crane;
+    own.hosted = {crane};
+    cranes_.push_back(std::make_unique<SimulatedCrane>(io, own, *telemetry_, *monitor_));
+    by_id_[crane.id] = cranes_.back().get();
+  }
+  // The reader requests the deadline the controller offers (a mismatch shows in DDS tools);
+  // whether commands have stopped is judged in each crane's tick() on its own clock.
+  commands_ = std::make_unique<dds::Reader<crane_dds::ActuatorCommandPubSubType>>(
+      *participant_, dds::kActuatorCommandTopic,
+      [this](const crane_dds::ActuatorCommand& c) {
+        const auto it = by_id_.find(std::string_view(c.crane_id().c_str()));
+        if (it != by_id_.end()) it->second->on_command(c);
+      },
+      dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
 }
 
 namespace {
@@ -28,11 +56,11 @@ sim::CraneState initial_state(const config::PlantConfig& config) {
 }
 }  // namespace
 
-SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
-                             std::unique_ptr<dds::Participant> participant)
-    : io_(io),
-      config_(config),
-      participant_(std::move(participant)),
+SimulatedCrane::SimulatedCrane(asio::io_context& io, const config::PlantConfig& config,
+                               TelemetryWriter& telemetry, TelemetryWriter& monitor)
+    : config_(config),
+      telemetry_(telemetry),
+      monitor_(monitor),
       timer_(io),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
@@ -40,6 +68,7 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
       drive_limits_(sim::drive_limits(config.simulator.crane, config.crane.limits.cable_min_m,
                                       config.crane.limits.cable_max_m,
                                       config.crane.limits.hoist_speed_max_mps)),
+      monitor_every_(config.simulator.monitor_every()),
       telemetry_samples_(dds::metrics().counter("crane_telemetry_samples_total",
                                                 "Telemetry samples published.", {{"crane", config.crane.id}})) {
   // The crane's limit switches: the rail end stops just beyond the rail ends (a rail without
@@ -50,16 +79,6 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
                        limits.rail_max_m + config.crane.end_stop_overtravel_m);
   }
   sim_.set_hoist_range(drive_limits_.cable_min_m, drive_limits_.cable_max_m);
-  // Telemetry offers the deadline the controller requests, and liveliness for the dispatcher.
-  telemetry_ = std::make_unique<dds::Writer<crane_dds::TelemetryPubSubType>>(
-      *participant_, dds::kTelemetryTopic,
-      dds::EndpointTiming{config.controller.telemetry_timeout_s, dds::kComponentLivelinessS});
-  // The reader requests the deadline the controller offers (a mismatch shows in DDS tools);
-  // whether commands have stopped is judged in tick() on the crane's own clock.
-  commands_ = std::make_unique<dds::Reader<crane_dds::ActuatorCommandPubSubType>>(
-      *participant_, dds::kActuatorCommandTopic,
-      [this](const crane_dds::ActuatorCommand& c) { on_command(c); },
-      dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
   // Start braked: nothing drives the crane until a controller commands it.
   sim_.apply_brake();
   last_tick_s_ = dds::mono_s();
@@ -67,8 +86,7 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
   schedule();
 }
 
-void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
-  if (command.crane_id().to_string() != config_.crane.id) return;
+void SimulatedCrane::on_command(const crane_dds::ActuatorCommand& command) {
   // dds::Reader has checked the sample (finite, plausible for any crane); this crane's own drive
   // range is checked here. A brake command ignores force and set-point, so it always applies.
   if (!command.brake()) {
@@ -90,7 +108,7 @@ void SimulatorNode::on_command(const crane_dds::ActuatorCommand& command) {
   command_ = Command{command, dds::mono_s(), crane_time_s_};
 }
 
-void SimulatorNode::schedule() {
+void SimulatedCrane::schedule() {
   next_tick_ += period_;
   const auto now = std::chrono::steady_clock::now();
   if (next_tick_ < now - 10 * period_) next_tick_ = now;  // fell far behind: do not burst
@@ -100,7 +118,7 @@ void SimulatorNode::schedule() {
   });
 }
 
-void SimulatorNode::tick() {
+void SimulatedCrane::tick() {
   const double now = dds::mono_s();
   // A late tick (the process was not scheduled) advances at most kMaxTickS: the simulated crane
   // then runs slower than the wall clock instead of integrating a long interval on a stale
@@ -174,7 +192,8 @@ void SimulatorNode::tick() {
   t.applied_force_n(applied_force_n_);
   t.braked(sim_.braked() || end_stop != 0);
   t.end_stop(end_stop);
-  if (telemetry_->write(t)) telemetry_samples_.inc();
+  if (telemetry_.write(t)) telemetry_samples_.inc();
+  if (sample_number_ % static_cast<std::uint64_t>(monitor_every_) == 0) monitor_.write(t);
   {
     std::lock_guard lock(command_mutex_);
     crane_time_s_ = sim_.time_s();

@@ -1,8 +1,14 @@
 #pragma once
-// Simulator node: the crane in real time. Integrates crane::sim::CraneSimulator from the latest
+// Simulator node: the cranes in real time, one SimulatedCrane per crane the process hosts
+// (`--crane ID`, `--cranes ID,ID,...|all`; PlantConfig::hosted), each on its own timer, clock and
+// state. One participant serves them all: one telemetry writer, one monitor writer and one
+// command reader, which hands each command to its crane by crane id (a command for a crane not
+// hosted here is ignored). What follows holds for each crane.
+//
+// A SimulatedCrane is the crane in real time. Integrates crane::sim::CraneSimulator from the latest
 // ActuatorCommand (trolley force held, hoist set-point extrapolated to second order since it
 // arrived) on an Asio steady timer at simulator.telemetry_rate_hz, and publishes a Telemetry
-// sample every tick. When commands stop for simulator.command_timeout_s (or never came), the
+// sample every tick, and every simulator.monitor_every()-th of them on crane/telemetry_monitor. When commands stop for simulator.command_timeout_s (or never came), the
 // drive brake holds the trolley and the hoist; a fresh command releases it. The command reader
 // requests that deadline from DDS (the controller's writer offers it), so a missed deadline
 // brakes at once; the age of the newest command is checked on every tick as well. A command with
@@ -23,16 +29,21 @@
 // towards that end cut and the brake on until a force inward drives it back (see
 // sim::CraneSimulator); telemetry then reports end_stop = +1 / -1 and braked = true.
 //
-// In:  crane/actuator_command (own crane id only).  Out: crane/telemetry.
+// In:  crane/actuator_command (hosted cranes only).  Out: crane/telemetry, crane/telemetry_monitor.
 // State: the simulated crane, the latest accepted command and when it arrived.
 // Metrics (with --metrics): crane_telemetry_samples_total{crane} (telemetry samples published).
 
 #include <asio/steady_timer.hpp>
 #include <atomic>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "crane/config/plant_config.h"
 #include "crane/sim/crane_dynamics.h"
@@ -43,15 +54,18 @@
 
 namespace crane::services {
 
-class SimulatorNode : public dds::Node {
+/// One simulated crane of a simulator process.
+class SimulatedCrane {
  public:
   /// Longest simulated interval per tick [s] (see tick()).
   static constexpr double kMaxTickS = 0.01;
+  using TelemetryWriter = dds::Writer<crane_dds::TelemetryPubSubType>;
 
-  static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
-  SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
-                std::unique_ptr<dds::Participant> participant);
-  ~SimulatorNode() override { commands_.reset(); }  // no callback into a half-destroyed node
+  /// `config.crane` is the crane simulated. The writers outlive the crane.
+  SimulatedCrane(asio::io_context& io, const config::PlantConfig& config, TelemetryWriter& telemetry,
+                 TelemetryWriter& monitor);
+  /// A command for this crane (called on a DDS thread; the sample has passed dds::validate()).
+  void on_command(const crane_dds::ActuatorCommand& command);
 
  private:
   struct Command {
@@ -59,15 +73,12 @@ class SimulatorNode : public dds::Node {
     double received_s = 0.0;        // monotonic
     double received_crane_s = 0.0;  // the simulated crane's clock at arrival
   };
-  void on_command(const crane_dds::ActuatorCommand& command);
   void schedule();
   void tick();
 
-  [[maybe_unused]] asio::io_context& io_;  // the loop this node runs on (timer_ is bound to it)
-  config::PlantConfig config_;
-  std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Writer<crane_dds::TelemetryPubSubType>> telemetry_;
-  std::unique_ptr<dds::Reader<crane_dds::ActuatorCommandPubSubType>> commands_;
+  const config::PlantConfig config_;
+  TelemetryWriter& telemetry_;
+  TelemetryWriter& monitor_;
   asio::steady_timer timer_;
   std::chrono::steady_clock::time_point next_tick_;
   std::chrono::steady_clock::duration period_;
@@ -82,7 +93,24 @@ class SimulatorNode : public dds::Node {
   int end_stop_ = 0;                 // sim_.end_stop() at the last tick
   std::uint64_t end_stop_hits_ = 0;  // arrivals at an end stop (for the log)
   std::uint64_t sample_number_ = 0;
+  const int monitor_every_;
   dds::Counter telemetry_samples_;
+};
+
+class SimulatorNode : public dds::Node {
+ public:
+  static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
+  SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
+                std::unique_ptr<dds::Participant> participant);
+  ~SimulatorNode() override { commands_.reset(); }  // no callback into a half-destroyed node
+
+ private:
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<SimulatedCrane::TelemetryWriter> telemetry_;
+  std::unique_ptr<SimulatedCrane::TelemetryWriter> monitor_;
+  std::vector<std::unique_ptr<SimulatedCrane>> cranes_;
+  std::map<std::string, SimulatedCrane*, std::less<>> by_id_;  // fixed once constructed
+  std::unique_ptr<dds::Reader<crane_dds::ActuatorCommandPubSubType>> commands_;
 };
 
 }  // namespace crane::services

@@ -12,7 +12,7 @@
 // transports, which multicast on every interface.
 // What comes out: for each case, the samples written on the case's topic, once the topic has as
 // many matched readers as the system's services read it with (TopicInfo::min_readers; more with
-// --min-readers, e.g. "telemetry=4" when an MES and a recorder read it too), or a timeout. A reliable topic's
+// --min-readers, e.g. "telemetry=3" when an MES and a recorder read it too), or a timeout. A reliable topic's
 // samples are written once and waited on until every matched reader acknowledged them; a
 // best-effort topic's are repeated for a short while (a reader may match a little after the writer
 // did). With --hold-s the writers (and, on a transient-local topic, their samples) stay on the bus
@@ -233,6 +233,8 @@ const std::map<std::string, TopicInfo>& topics() {
       {"dispatcher_status",
        {"crane/dispatcher_status", "crane_dds::DispatcherStatus", false, false, 1, kMiB, 0, 0.05, 1}},
       {"telemetry", {"crane/telemetry", "crane_dds::Telemetry", false, false, 1, kMiB, 0.3, 0.05, 2}},
+      {"telemetry_monitor",
+       {"crane/telemetry_monitor", "crane_dds::Telemetry", false, false, 1, kMiB, 0.3, 0.05, 1}},
       {"actuator_command",
        {"crane/actuator_command", "crane_dds::ActuatorCommand", false, false, 1, kMiB, 0, 0.05, 1}},
   };
@@ -594,8 +596,13 @@ const std::vector<Case>& cases() {
        [](const Options& o, int round) {
          return std::vector{actuator(o.crane, static_cast<std::uint64_t>(round) + 1, 1e9, "1e9 N force")};
        }},
-      // crane/telemetry -> controller, dispatcher, MES
+      // crane/telemetry -> controller, MES; crane/telemetry_monitor -> dispatcher
       {"telemetry_nan", "telemetry", "telemetry with NaN position and swing, 500 Hz for 0.5 s", 500, 0.5,
+       [](const Options& o, int round) {
+         return std::vector{telemetry(o.crane, static_cast<std::uint64_t>(round) + 1, kNaN, kNaN, "NaN position, swing")};
+       }},
+      {"telemetry_monitor_nan", "telemetry_monitor", "monitor telemetry with NaN position and swing, 50 Hz for 0.5 s",
+       50, 0.5,
        [](const Options& o, int round) {
          return std::vector{telemetry(o.crane, static_cast<std::uint64_t>(round) + 1, kNaN, kNaN, "NaN position, swing")};
        }},

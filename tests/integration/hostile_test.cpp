@@ -243,8 +243,9 @@ class HostileTest : public CraneSystemTest {
                    double timeout_s = 90.0) {
     // Readers in this test's stack besides the services' own: the MES client reads telemetry,
     // controller and dispatcher status, the recorder telemetry, controller status and plans. The
-    // peer waits for all of them, so that a volatile sample reaches every service.
-    std::vector<std::string> args{"--profile",     profile_path(),          "--min-readers", "telemetry=4",
+    // peer waits for all of them, so that a volatile sample reaches every service (telemetry:
+    // the controller, the MES and the recorder; the dispatcher reads the monitor stream).
+    std::vector<std::string> args{"--profile",     profile_path(),          "--min-readers", "telemetry=3",
                                   "--min-readers", "controller_status=3",   "--min-readers", "dispatcher_status=2",
                                   "--min-readers", "plan=2"};
     for (const auto& c : cases) {
@@ -617,13 +618,14 @@ TEST_F(HostileTest, OutOfRangeActuatorCommandsDoNotMoveTheCrane) {
 
 // ------------------------------------------------------------------------------ crane/telemetry
 
-// To the controller, the dispatcher and the MES while a job runs: telemetry of "lab-crane" with
-// NaN position and swing at 500 Hz for 0.5 s. Dropped everywhere: the job succeeds (within the
+// To the controller and the MES while a job runs: telemetry of "lab-crane" with NaN position and
+// swing at 500 Hz for 0.5 s; to the dispatcher the same on its monitor stream at 50 Hz. Dropped
+// everywhere: the job succeeds (within the
 // dispatcher's tolerance), the MES never sees the samples, the next job runs.
 TEST_F(HostileTest, NonFiniteTelemetryDoesNotDisturbTheMove) {
   start_carrier("carrier");
-  const PeerRun run = run_peer({"telemetry_nan"});
-  expect_peer_done(run, "telemetry_nan");
+  const PeerRun run = run_peer({"telemetry_nan", "telemetry_monitor_nan"});
+  expect_peer_done(run, "telemetry_nan, telemetry_monitor_nan");
   expect_still_running("carrier", "telemetry_nan");
   expect_services_alive("telemetry_nan");
   const auto latest = mes_->latest_telemetry(config_.crane.id);

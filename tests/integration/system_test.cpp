@@ -84,12 +84,16 @@ TEST_F(CraneSystemTest, PaperExperimentSucceedsWithinTolerances) {
   EXPECT_LE(outcome.max_swing_rad(), 1.10 * plan.peak_swing_rad());
   EXPECT_LE(outcome.max_speed_mps(), 0.3 * 1.05);
 
-  // Telemetry for the whole move: at the simulator's rate, no gap longer than 50 ms, on the
-  // dispatcher's side and on the MES's side.
+  // Telemetry for the whole move: on the MES's side every sample, no gap longer than 50 ms; on
+  // the dispatcher's side the monitor stream (every monitor_every()-th sample, well below the full
+  // rate), no gap longer than five of its periods.
   const double expected =
       (plan.duration_s() + config_.controller.settle_s) * config_.simulator.telemetry_rate_hz;
-  EXPECT_GE(outcome.telemetry_samples(), 0.9 * expected);
-  EXPECT_LT(outcome.telemetry_gap_max_s(), 0.05);
+  const int every = config_.simulator.monitor_every();
+  EXPECT_GE(outcome.telemetry_samples(), 0.9 * expected / every);
+  EXPECT_LT(outcome.telemetry_samples(), 0.5 * expected)
+      << "the dispatcher reads the down-sampled monitor stream, not every sample";
+  EXPECT_LT(outcome.telemetry_gap_max_s(), 5.0 * every / config_.simulator.telemetry_rate_hz);
   const auto seen = log.between(final_status->started_ns(), final_status->finished_ns());
   EXPECT_GE(seen.size(), 0.9 * expected);
   EXPECT_LT(max_gap_s(seen), 0.05);

@@ -118,6 +118,40 @@ TEST(Config, SeveralCranes) {
   EXPECT_EQ(error_of("cranes:\n  - id: a\n    speed: 3\n"), "plant.yaml:3: cranes[0].speed: unknown key");
 }
 
+TEST(Config, OneProcessHostsTheCranesItIsGiven) {
+  auto c = parse_plant_config("cranes:\n  - id: a\n    rail_max_m: 5\n  - id: b\n    rail_max_m: 7\n  - id: c\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_EQ(c->hosted.size(), 1u);  // by default the first crane only, as before
+  EXPECT_EQ(c->hosted[0].id, "a");
+  auto all = select_cranes(c.value(), "all");
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  ASSERT_EQ(all->hosted.size(), 3u);
+  EXPECT_EQ(all->hosted[2].id, "c");
+  auto some = select_cranes(c.value(), "c,b");
+  ASSERT_TRUE(some.ok()) << some.error().message;
+  ASSERT_EQ(some->hosted.size(), 2u);
+  EXPECT_EQ(some->crane.id, "c");
+  EXPECT_EQ(some->hosted[1].limits.rail_max_m, 7.0);
+  EXPECT_EQ(select_crane(c.value(), "b")->hosted.size(), 1u);
+  EXPECT_EQ(select_cranes(c.value(), "a,zz").error().code, "unknown_crane");
+  EXPECT_EQ(select_cranes(c.value(), "a,,b").error().code, "bad_crane_list");
+  EXPECT_EQ(select_cranes(c.value(), "").error().code, "bad_crane_list");
+  EXPECT_EQ(select_cranes(c.value(), "b,b").error().message, "'b,b': crane 'b' given twice");
+}
+
+TEST(Config, MonitorRateAndPlannerWorkers) {
+  auto c = parse_plant_config("simulator:\n  telemetry_rate_hz: 500\n  monitor_rate_hz: 40\nplanner:\n  workers: 3\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->simulator.monitor_every(), 13);  // 500 / 40 = 12.5, rounded
+  EXPECT_EQ(c->planner.workers, 3);
+  EXPECT_EQ(default_config().simulator.monitor_every(), 10);  // 500 Hz to 50 Hz
+  EXPECT_EQ(error_of("simulator:\n  telemetry_rate_hz: 100\n  monitor_rate_hz: 200\n"),
+            "plant.yaml:3: simulator.monitor_rate_hz: must not exceed telemetry_rate_hz (100), got 200");
+  EXPECT_NE(error_of("planner:\n  workers: -1\n").find("planner.workers"), std::string::npos);
+}
+
 TEST(Config, DdsSecuritySettings) {
   auto c = parse_plant_config("dds:\n  security: on\n  security_dir: certs\n", "plant.yaml");
   ASSERT_TRUE(c.ok()) << c.error().message;

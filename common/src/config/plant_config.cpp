@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -218,6 +219,9 @@ void read_simulator(Section s, SimulatorConfig& c) {
   s.positive("step_s", c.step_s, 0.01);
   s.positive("telemetry_rate_hz", c.telemetry_rate_hz, 10000.0);
   s.positive("command_timeout_s", c.command_timeout_s, 60.0);
+  s.positive("monitor_rate_hz", c.monitor_rate_hz, 10000.0);
+  s.require(c.monitor_rate_hz <= c.telemetry_rate_hz, "monitor_rate_hz",
+            "must not exceed telemetry_rate_hz (" + fmt(c.telemetry_rate_hz) + "), got " + fmt(c.monitor_rate_hz));
   s.finish();
 }
 
@@ -274,6 +278,7 @@ void read_planner(Section s, plan::PlannerSettings& p) {
   s.require(p.alpha <= p.alpha_max, "alpha",
             "must not exceed planner.alpha_max (" + fmt(p.alpha_max) + "), got " + fmt(p.alpha));
   s.boolean("finish", p.finish);
+  s.integer("workers", p.workers, 0, 64);
   s.optional_positive("tf1_min_s", p.tf1_min_s);
   s.optional_positive("tf1_max_s", p.tf1_max_s);
   s.optional_positive("k0_max", p.k0_max);
@@ -316,6 +321,7 @@ PlantConfig default_config() {
   c.planner.alpha = 5.0;
   c.model = c.simulator.crane;
   c.cranes = {c.crane};
+  c.hosted = {c.crane};
   return c;
 }
 
@@ -360,6 +366,7 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
   }
   for (auto& c : config.cranes) c.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
   config.crane.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
+  config.hosted = {config.crane};
   return config;
 }
 
@@ -378,7 +385,39 @@ Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id) {
     return Error{"unknown_crane", config.source + ": no crane '" + id + "' (cranes: " + known + ")"};
   }
   config.crane = *c;
+  config.hosted = {*c};
   return config;
+}
+
+Expected<PlantConfig> select_cranes(PlantConfig config, const std::string& ids) {
+  std::vector<CraneConfig> hosted;
+  if (ids == "all") {
+    hosted = config.cranes;
+  } else {
+    std::size_t begin = 0;
+    while (true) {
+      const std::size_t end = std::min(ids.find(',', begin), ids.size());
+      const std::string id = ids.substr(begin, end - begin);
+      if (id.empty()) {
+        return Error{"bad_crane_list", "'" + ids + "': an empty crane id (give ID,ID,... or all)"};
+      }
+      auto selected = select_crane(config, id);
+      if (!selected) return selected.error();
+      for (const auto& h : hosted) {
+        if (h.id == id) return Error{"bad_crane_list", "'" + ids + "': crane '" + id + "' given twice"};
+      }
+      hosted.push_back(selected->crane);
+      if (end == ids.size()) break;
+      begin = end + 1;
+    }
+  }
+  config.crane = hosted.front();
+  config.hosted = std::move(hosted);
+  return config;
+}
+
+int SimulatorConfig::monitor_every() const {
+  return std::max(1, static_cast<int>(std::lround(telemetry_rate_hz / monitor_rate_hz)));
 }
 
 control::ControllerCoreSettings controller_core_settings(const PlantConfig& config) {

@@ -16,7 +16,8 @@
 
 namespace crane::dds {
 
-int service_main(int argc, char** argv, const std::string& service_name, const NodeFactory& make_node) {
+int service_main(int argc, char** argv, const std::string& service_name, const NodeFactory& make_node,
+                 bool hosts_cranes) {
   CLI::App app{"crane " + service_name + " service"};
   std::string config_path;
   app.add_option("--config", config_path, "plant configuration (YAML)")->required()->check(CLI::ExistingFile);
@@ -24,7 +25,14 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
   app.add_option("--health-file", health_file,
                  "rewrite this file every second while running (container health checks test its age)");
   std::string crane_id;
-  app.add_option("--crane", crane_id, "crane of the plant this service serves (default: the first)");
+  CLI::Option* crane_option =
+      app.add_option("--crane", crane_id, "crane of the plant this service serves (default: the first)");
+  std::string crane_ids;
+  if (hosts_cranes) {
+    app.add_option("--cranes", crane_ids,
+                   "cranes of the plant this process serves, one loop each: ID,ID,... or all")
+        ->excludes(crane_option);
+  }
   std::string metrics_address;
   const CLI::Option* metrics_option = app.add_option(
       "--metrics", metrics_address,
@@ -65,6 +73,13 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     config = config::select_crane(std::move(config).value(), crane_id);
     if (!config) {
       dds::LogLine(Level::kError) << "--crane: " << config.error().message;
+      return 2;
+    }
+  }
+  if (!crane_ids.empty()) {
+    config = config::select_cranes(std::move(config).value(), crane_ids);
+    if (!config) {
+      dds::LogLine(Level::kError) << "--cranes: " << config.error().message;
       return 2;
     }
   }

@@ -41,6 +41,11 @@ struct SimulatorConfig {
   double step_s = 2.5e-4;             ///< integrator step
   double telemetry_rate_hz = 500.0;   ///< telemetry publication rate (services)
   double command_timeout_s = 0.1;     ///< brake when actuator commands stop for this long
+  /// Rate of the down-sampled telemetry stream for monitors (topic crane/telemetry_monitor, read
+  /// by the dispatcher): every monitor_every()-th telemetry sample. At most telemetry_rate_hz.
+  double monitor_rate_hz = 50.0;
+  /// Every how many telemetry samples one goes to the monitor stream (1 or more).
+  int monitor_every() const;
 };
 
 /// What the controller does with a running move when it loses its supervisor (the dispatcher).
@@ -96,6 +101,9 @@ struct PlantConfig {
   std::vector<CraneConfig> cranes;
   /// The crane this program serves: the first of `cranes` unless select_crane() chose another.
   CraneConfig crane;
+  /// The cranes a simulator or controller process serves (select_cranes(); otherwise just
+  /// `crane`), in the order given.
+  std::vector<CraneConfig> hosted;
   SimulatorConfig simulator;
   /// What the controller believes about the crane (YAML `model:`): masses, friction law and
   /// pendulum-length offset, each equal to the `simulator:` value (the crane's truth) where the
@@ -114,6 +122,13 @@ struct PlantConfig {
 /// Makes the crane `id` the one `config.crane` names (for a simulator or controller serving one
 /// crane of a multi-crane plant). Error "unknown_crane" when the plant has no such crane.
 Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id);
+
+/// Makes `ids` the cranes `config.hosted` names (a simulator or controller serving several
+/// cranes of the plant in one process), `config.crane` the first of them. `ids` is a
+/// comma-separated list of crane ids, or "all" for every crane of the plant. Errors:
+/// "unknown_crane" (a crane the plant has not), "bad_crane_list" (empty, an empty entry or a
+/// repeated id).
+Expected<PlantConfig> select_cranes(PlantConfig config, const std::string& ids);
 
 /// Built-in defaults: the lab crane of the paper's experiment, the paper's PD gains, the
 /// default PSO settings, and no rail or cable limits.

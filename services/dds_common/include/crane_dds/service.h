@@ -4,7 +4,8 @@
 // run it until SIGINT or SIGTERM, then tear the node down (DDS entities in reverse order) and
 // return 0. Exit codes: 0 clean stop, 1 start-up failure, 2 bad arguments or configuration.
 // With `--crane ID` a simulator or controller serves that crane of a multi-crane plant (the
-// plant's `cranes:` list; config::select_crane), otherwise the first one.
+// plant's `cranes:` list; config::select_crane), otherwise the first one; a simulator or
+// controller serves several with `--cranes ID,ID,...` or `--cranes all` (config::select_cranes).
 // On SIGINT/SIGTERM the node's shutdown() runs first and the service keeps its event loop going
 // until shutdown_complete() (a controller brings the trolley to rest), at most kShutdownBoundS.
 // With `--health-file PATH` the service rewrites PATH once a second from its event loop once the
@@ -43,6 +44,10 @@ inline constexpr double kShutdownBoundS = 1.5;
 using NodeFactory =
     std::function<Expected<std::unique_ptr<Node>>(asio::io_context&, const config::PlantConfig&)>;
 
-int service_main(int argc, char** argv, const std::string& service_name, const NodeFactory& make_node);
+/// `hosts_cranes`: the service (simulator, controller) also takes `--cranes ID,ID,...|all`, the
+/// cranes one process serves (config::select_cranes; the node runs one loop per crane of
+/// PlantConfig::hosted).
+int service_main(int argc, char** argv, const std::string& service_name, const NodeFactory& make_node,
+                 bool hosts_cranes = false);
 
 }  // namespace crane::dds

@@ -43,6 +43,10 @@ inline constexpr TopicSpec kDispatcherStatusTopic{"crane/dispatcher_status", fal
 /// simulator (crane) -> everyone. Best-effort, volatile, writer keeps only the newest: a slow
 /// subscriber never slows the simulator or the control loop. Readers buffer a few samples.
 inline constexpr TopicSpec kTelemetryTopic{"crane/telemetry", false, false, 1, 64, false};
+/// simulator -> dispatcher (and any monitor): the same samples down-sampled to
+/// simulator.monitor_rate_hz, so that a dispatcher of many cranes judges their moves without
+/// taking every crane's full-rate stream. Same QoS as crane/telemetry.
+inline constexpr TopicSpec kTelemetryMonitorTopic{"crane/telemetry_monitor", false, false, 1, 64, false};
 /// controller -> simulator (crane drives). Best-effort, newest only: the next command follows
 /// within one control period, a stale one is worthless.
 inline constexpr TopicSpec kActuatorCommandTopic{"crane/actuator_command", false, false, 1, 4, false};
