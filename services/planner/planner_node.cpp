@@ -3,8 +3,9 @@
 
 #include <unistd.h>
 
-#include <asio/post.hpp>
+#include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include "crane/plan/planner.h"
 #include "crane/util/text.h"
@@ -29,10 +30,9 @@ Expected<std::unique_ptr<dds::Node>> PlannerNode::create(asio::io_context& io,
   return std::unique_ptr<dds::Node>(new PlannerNode(io, config, std::move(participant).value()));
 }
 
-PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config,
+PlannerNode::PlannerNode(asio::io_context&, const config::PlantConfig& config,
                          std::unique_ptr<dds::Participant> participant)
-    : io_(io),
-      config_(config),
+    : config_(config),
       participant_(std::move(participant)),
       plan_duration_(dds::metrics().histogram("crane_plan_duration_seconds", "Time to answer a plan request.",
                                               {0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30})),
@@ -42,9 +42,16 @@ PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config
   // Liveliness: the dispatcher notices within dds::kComponentLivelinessS that the planner is gone.
   plans_ = std::make_unique<dds::Writer<crane_dds::PlanPubSubType>>(
       *participant_, dds::kPlanTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
+  const std::size_t workers =
+      config.planner.workers > 0 ? static_cast<std::size_t>(config.planner.workers)
+                                 : std::max(1u, std::thread::hardware_concurrency());
+  planning_.assign(workers, "");
+  planning_since_s_.assign(workers, 0.0);
+  for (std::size_t i = 0; i < workers; ++i) workers_.emplace_back([this, i] { work(i); });
+  dds::LogLine() << workers << (workers == 1 ? " worker" : " workers") << " (planner.workers "
+                 << config.planner.workers << ")";
   requests_ = std::make_unique<dds::Reader<crane_dds::PlanRequestPubSubType>>(
-      *participant_, dds::kPlanRequestTopic,
-      [this](const crane_dds::PlanRequest& r) { asio::post(io_, [this, r] { on_request(r); }); });
+      *participant_, dds::kPlanRequestTopic, [this](const crane_dds::PlanRequest& r) { enqueue(r); });
   heartbeat_ = std::make_unique<dds::Writer<crane_dds::PlannerStatusPubSubType>>(*participant_,
                                                                                  dds::kPlannerStatusTopic);
   const std::string id = dds::process_id();
@@ -55,21 +62,68 @@ PlannerNode::PlannerNode(asio::io_context& io, const config::PlantConfig& config
     while (!stopping_) {
       beat.stamp_ns(dds::wall_ns());
       beat.beat(beat.beat() + 1);
-      beat.job_id(planning_job_);
+      // The job planned longest (a heartbeat names one job).
+      std::size_t oldest = 0;
+      for (std::size_t i = 0; i < planning_.size(); ++i) {
+        if (!planning_[i].empty() && (planning_[oldest].empty() || planning_since_s_[i] < planning_since_s_[oldest])) {
+          oldest = i;
+        }
+      }
+      beat.job_id(planning_[oldest]);
       heartbeat_->write(beat);
+      plans_->retire_acknowledged();  // the plans delivered (dds::Writer::write_once)
       heartbeat_stop_.wait_for(lock, std::chrono::milliseconds(200));
     }
   });
 }
 
 PlannerNode::~PlannerNode() {
+  requests_.reset();  // no more requests; then the workers finish the plan they compute
+  {
+    std::lock_guard lock(queue_mutex_);
+    workers_stopping_ = true;
+  }
+  queue_changed_.notify_all();
+  for (auto& w : workers_) w.join();
   {
     std::lock_guard lock(heartbeat_mutex_);
     stopping_ = true;
   }
   heartbeat_stop_.notify_all();
   heartbeat_thread_.join();
-  requests_.reset();
+}
+
+void PlannerNode::enqueue(const crane_dds::PlanRequest& request) {
+  std::uint64_t dropped = 0;
+  {
+    std::lock_guard lock(queue_mutex_);
+    if (queue_.size() < kMaxQueued) {
+      queue_.push(request.crane_id().to_string(), request.job_id().to_string(), request);
+    } else {
+      dropped = ++dropped_;
+    }
+  }
+  if (dropped == 0) {
+    queue_changed_.notify_one();
+  } else if (dds::worth_logging(dropped)) {
+    dds::LogLine(dds::Level::kWarn).crane(request.crane_id().to_string()).job(request.job_id().to_string())
+        << "plan request for job '" << request.job_id().to_string() << "' dropped: " << kMaxQueued
+        << " requests wait already (" << dropped << " dropped so far; the dispatcher asks again)";
+  }
+}
+
+void PlannerNode::work(std::size_t worker) {
+  while (true) {
+    std::optional<crane_dds::PlanRequest> request;
+    {
+      std::unique_lock lock(queue_mutex_);
+      // Woken by every request and by the destructor (bounded all the same: it looks again).
+      queue_changed_.wait_for(lock, std::chrono::seconds(1), [&] { return workers_stopping_ || !queue_.empty(); });
+      if (workers_stopping_) return;
+      request = queue_.pop();
+    }
+    if (request) on_request(*request, worker);
+  }
 }
 
 namespace {
@@ -138,12 +192,13 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
   return out;
 }
 
-void PlannerNode::on_request(const crane_dds::PlanRequest& request) {
+void PlannerNode::on_request(const crane_dds::PlanRequest& request, std::size_t worker) {
   dds::LogLine().crane(request.crane_id().to_string()).job(request.job_id().to_string())
       << "job '" << request.job_id().to_string() << "': planning (attempt " << request.attempt() << ")";
   {
     std::lock_guard lock(heartbeat_mutex_);
-    planning_job_ = request.job_id().to_string();
+    planning_[worker] = request.job_id().to_string();
+    planning_since_s_[worker] = dds::mono_s();
   }
   crane_dds::Plan plan;
   const double started_s = dds::mono_s();
@@ -174,7 +229,7 @@ void PlannerNode::on_request(const crane_dds::PlanRequest& request) {
   (failed ? plans_error_ : plan.feasible() ? plans_feasible_ : plans_infeasible_).inc();
   {
     std::lock_guard lock(heartbeat_mutex_);
-    planning_job_.clear();
+    planning_[worker].clear();
   }
   if (plan.feasible()) {
     dds::LogLine().crane(plan.crane_id().to_string()).job(plan.job_id().to_string())

@@ -41,6 +41,9 @@ struct PlannerSettings {
   /// strictly feasible and not just on the boundary.
   double strict_margin = 1e-6;
   bool finish = true;  ///< run the finishing step after PSO
+  /// The planner service's plans computed at once (planner.workers; 0: one per processor core).
+  /// Not used by plan_move itself.
+  int workers = 0;
 };
 
 struct Plan {
