@@ -33,8 +33,13 @@
         <interfaceWhiteList>
           <address>127.0.0.1</address>
         </interfaceWhiteList>
-        <!-- initial peers probe this many participant ids per host (several services + clients) -->
-        <maxInitialPeersRange>32</maxInitialPeersRange>
+        <!-- initial peers probe this many participant ids per host: every participant id a
+             domain has ports for (a domain spans 250 ports, 2 per participant after the first
+             10), so that every process on the host is found, however many (the default, 4,
+             finds the first four; 32 left a plant of 16 cranes with one process per crane and
+             service undiscovered). Each participant announces itself to all of them every
+             leaseAnnouncement: at 100 processes or more, use a Discovery Server. -->
+        <maxInitialPeersRange>120</maxInitialPeersRange>
       </transport_descriptor>
     </transport_descriptors>
 
