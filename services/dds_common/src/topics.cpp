@@ -22,12 +22,6 @@ void apply(Qos& qos, const TopicSpec& spec, int depth) {
   qos.resource_limits().max_samples_per_instance = depth;
   qos.resource_limits().max_samples = kMaxInstances * depth;
   qos.resource_limits().allocated_samples = std::min(depth * 4, 64);
-  if (spec.large) {
-    // Not DYNAMIC_REUSABLE: in Fast DDS 2.9.1 a reader in that mode lost the samples written
-    // after an unregister_instance (dds::Writer::write_once unregisters every plan), which an
-    // integration test showed as the second job's plan never arriving.
-    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
-  }
 }
 
 eprosima::fastrtps::Duration_t duration(double s) {
@@ -51,6 +45,14 @@ fd::DataWriterQos writer_qos(const TopicSpec& spec, const EndpointTiming& timing
   fd::DataWriterQos qos = fd::DATAWRITER_QOS_DEFAULT;
   apply(qos, spec, spec.writer_depth);
   apply_timing(qos, timing, true);
+  if (spec.large || spec.per_job) {
+    // Each payload sized to its sample and freed with its change. In the preallocated modes the
+    // writer's pool keeps every payload it ever allocated, each grown to the largest sample it
+    // held (a plan's bound is ~296 kB, even a key-only unregistration gets one): with an
+    // instance per job retired once done, crane_soak_bench's dispatcher grew by ~0.5 MB per
+    // 1 000 jobs that way, and levels off at ~1.3 MB in this mode.
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::DYNAMIC_RESERVE_MEMORY_MODE;
+  }
   if (spec.reliable) {
     // Resend quickly on loss; the default heartbeat period is 3 s.
     qos.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100000000);
@@ -62,6 +64,12 @@ fd::DataReaderQos reader_qos(const TopicSpec& spec, const EndpointTiming& timing
   fd::DataReaderQos qos = fd::DATAREADER_QOS_DEFAULT;
   apply(qos, spec, spec.reader_depth);
   apply_timing(qos, timing, false);
+  if (spec.large) {
+    // Not DYNAMIC_REUSABLE: in Fast DDS 2.9.1 a reader in that mode lost the samples written
+    // after an unregister_instance (dds::Writer::write_once unregisters every plan), which an
+    // integration test showed as the second job's plan never arriving.
+    qos.endpoint().history_memory_policy = eprosima::fastrtps::rtps::PREALLOCATED_WITH_REALLOC_MEMORY_MODE;
+  }
   return qos;
 }
 

@@ -16,6 +16,9 @@ struct TopicSpec {
   int writer_depth;  ///< KEEP_LAST depth per instance on the writer
   int reader_depth;  ///< KEEP_LAST depth per instance on the reader
   bool large;        ///< samples of varying, possibly large size (payloads grow as needed)
+  /// One instance per job, unregistered once the job is done with it (job status, plan requests,
+  /// plans): the writer allocates each payload for its sample and frees it with the sample.
+  bool per_job = false;
 };
 
 /// MES -> dispatcher. Reliable; transient-local so a request written before the dispatcher has
@@ -23,16 +26,16 @@ struct TopicSpec {
 inline constexpr TopicSpec kJobRequestTopic{"crane/job_request", true, true, 1, 16, false};
 /// dispatcher -> MES. Reliable, transient-local: an MES that starts late reads the current state
 /// of every job. Every state change is kept (depth 8 per job), so none is lost to a slow reader.
-inline constexpr TopicSpec kJobStatusTopic{"crane/job_status", true, true, 8, 8, false};
+inline constexpr TopicSpec kJobStatusTopic{"crane/job_status", true, true, 8, 8, false, true};
 /// MES -> dispatcher and controller: cancel a job or emergency-stop a crane. Reliable, volatile
 /// (an old stop must not hit a later job).
 inline constexpr TopicSpec kStopCommandTopic{"crane/stop_command", true, false, 16, 16, false};
 /// dispatcher -> planner. Reliable, volatile.
-inline constexpr TopicSpec kPlanRequestTopic{"crane/plan_request", true, false, 4, 4, false};
+inline constexpr TopicSpec kPlanRequestTopic{"crane/plan_request", true, false, 4, 4, false, true};
 /// planner -> dispatcher. Reliable, volatile; carries the sampled reference (large).
-inline constexpr TopicSpec kPlanTopic{"crane/plan", true, false, 4, 4, true};
+inline constexpr TopicSpec kPlanTopic{"crane/plan", true, false, 4, 4, true, true};
 /// dispatcher -> controller: the plan to execute now. Reliable, volatile.
-inline constexpr TopicSpec kExecuteTopic{"crane/execute", true, false, 4, 4, true};
+inline constexpr TopicSpec kExecuteTopic{"crane/execute", true, false, 4, 4, true, true};
 /// controller -> dispatcher: progress and completion. Reliable, volatile.
 inline constexpr TopicSpec kControllerStatusTopic{"crane/controller_status", true, false, 32, 64, false};
 /// planner -> dispatcher: heartbeat (5 Hz). Best-effort, volatile, newest only.
