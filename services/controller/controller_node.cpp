@@ -159,14 +159,14 @@ ControlledCrane::ControlledCrane(asio::io_context& io, const config::PlantConfig
           std::chrono::duration<double>(1.0 / config.controller.rate_hz))),
       tick_lateness_(dds::metrics().histogram(
           "crane_control_tick_lateness_seconds", "How long after its scheduled time a control tick ran.",
-          {1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2.5e-3, 5e-3, 1e-2, 2.5e-2, 5e-2, 0.1},
+          {1e-5, 2.5e-5, 5e-5, 1e-4, 2.5e-4, 5e-4, 1e-3, 2e-3, 2.5e-3, 4e-3, 5e-3, 1e-2, 2.5e-2, 5e-2, 0.1},
           {{"crane", config.crane.id}})),
       tracking_error_(dds::metrics().gauge("crane_tracking_error_meters",
                                            "Trolley reference minus measured position at the last tick.",
                                            {{"crane", config.crane.id}})),
       swing_(dds::metrics().gauge("crane_swing_radians", "Newest measured payload swing angle.",
                                   {{"crane", config.crane.id}})) {
-  next_tick_ = std::chrono::steady_clock::now();
+  next_tick_ = dds::grid_tick(std::chrono::steady_clock::now(), period_) - period_;  // schedule() adds one
   schedule();
 }
 
@@ -237,10 +237,9 @@ void ControlledCrane::stop(const crane_dds::StopCommand& s) {
 }
 
 void ControlledCrane::schedule() {
-  next_tick_ += period_;
   const auto now = std::chrono::steady_clock::now();
+  next_tick_ = dds::next_tick(next_tick_, period_, now);
   if (now - next_tick_ > period_) ++late_ticks_;
-  if (next_tick_ < now - 10 * period_) next_tick_ = now;
   timer_.expires_at(next_tick_);
   timer_.async_wait([this](const std::error_code& ec) {
     if (!ec) tick();

@@ -82,7 +82,7 @@ SimulatedCrane::SimulatedCrane(asio::io_context& io, const config::PlantConfig& 
   // Start braked: nothing drives the crane until a controller commands it.
   sim_.apply_brake();
   last_tick_s_ = dds::mono_s();
-  next_tick_ = std::chrono::steady_clock::now();
+  next_tick_ = dds::grid_tick(std::chrono::steady_clock::now(), period_) - period_;  // schedule() adds one
   schedule();
 }
 
@@ -109,9 +109,7 @@ void SimulatedCrane::on_command(const crane_dds::ActuatorCommand& command) {
 }
 
 void SimulatedCrane::schedule() {
-  next_tick_ += period_;
-  const auto now = std::chrono::steady_clock::now();
-  if (next_tick_ < now - 10 * period_) next_tick_ = now;  // fell far behind: do not burst
+  next_tick_ = dds::next_tick(next_tick_, period_, std::chrono::steady_clock::now());
   timer_.expires_at(next_tick_);
   timer_.async_wait([this](const std::error_code& ec) {
     if (!ec) tick();

@@ -43,7 +43,7 @@ set_tests_properties(cranectl_offline PROPERTIES LABELS unit)
 # dds::validate() of every topic, the safe deserialiser and the service log (need the IDL
 # library: only in a DDS build). The log test runs each service executable with a bad flag.
 if(TARGET crane_dds_common)
-  add_executable(crane_dds_unit_tests dds_validate_test.cpp dds_safe_type_test.cpp dds_security_test.cpp dds_instances_test.cpp dds_discovery_test.cpp
+  add_executable(crane_dds_unit_tests dds_validate_test.cpp dds_safe_type_test.cpp dds_security_test.cpp dds_instances_test.cpp dds_discovery_test.cpp dds_tick_test.cpp
     dds_logging_test.cpp)
   target_link_libraries(crane_dds_unit_tests PRIVATE crane_dds_common nlohmann_json::nlohmann_json GTest::gtest_main)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)

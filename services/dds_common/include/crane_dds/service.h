@@ -18,6 +18,7 @@
 // not ADDR:PORT, or an address it cannot listen on, is a configuration error (exit 2).
 
 #include <asio/io_context.hpp>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <string>
@@ -37,6 +38,26 @@ class Node {
   /// After shutdown(): true once the node may be torn down (polled every 10 ms).
   virtual bool shutdown_complete() const { return true; }
 };
+
+/// The first tick at or after `now` of a loop of `period`, on a grid shared by every loop of that
+/// period (whole periods since the steady clock's epoch): the loops of a process's cranes wake
+/// together, once per period, instead of each on its own wake-up a few microseconds apart.
+inline std::chrono::steady_clock::time_point grid_tick(std::chrono::steady_clock::time_point now,
+                                                       std::chrono::steady_clock::duration period) {
+  const auto since = now.time_since_epoch();
+  return std::chrono::steady_clock::time_point(((since + period - std::chrono::steady_clock::duration(1)) / period) *
+                                               period);
+}
+
+/// The tick after `tick`: one period on; after a stall of more than `max_behind` periods, the
+/// next grid tick after `now` (no burst of catch-up ticks, and the loop stays on the grid).
+inline std::chrono::steady_clock::time_point next_tick(std::chrono::steady_clock::time_point tick,
+                                                       std::chrono::steady_clock::duration period,
+                                                       std::chrono::steady_clock::time_point now,
+                                                       int max_behind = 10) {
+  tick += period;
+  return tick < now - max_behind * period ? grid_tick(now, period) : tick;
+}
 
 /// Longest a node's shutdown() may keep the service running after a stop signal [s].
 inline constexpr double kShutdownBoundS = 1.5;
