@@ -10,3 +10,28 @@ target_include_directories(crane_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/suppo
 add_executable(crane_robustness_bench robustness_bench.cpp)
 target_link_libraries(crane_robustness_bench PRIVATE crane_common)
 target_compile_definitions(crane_robustness_bench PRIVATE CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+
+# Scale bench (issue 12): N cranes hosted by one simulator and one controller process, one
+# dispatcher, one planner, one job per crane at once. Run by hand:
+#   build/tests/bench/crane_scale_bench --cranes 20
+#   build/tests/bench/crane_scale_bench --sweep 10,20,30,40,50 --control-hz 250 --telemetry-hz 250
+# CTest runs a small version (5 cranes) with --check.
+if(TARGET crane_client)
+  add_executable(crane_scale_bench scale_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
+  target_link_libraries(crane_scale_bench PRIVATE crane_client GTest::gtest)
+  target_include_directories(crane_scale_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_compile_definitions(crane_scale_bench PRIVATE
+    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
+    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration"
+    CRANE_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+    CRANE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  add_dependencies(crane_scale_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+  # Five cranes in one simulator and one controller process, at 500 Hz control and 250 Hz
+  # telemetry (the rates of the several-cranes reliability test, for a loaded CI machine).
+  add_test(NAME integration.ScaleFiveCranesHostedInOneProcess
+    COMMAND crane_scale_bench --cranes 5 --control-hz 500 --telemetry-hz 250 --check)
+  set_tests_properties(integration.ScaleFiveCranesHostedInOneProcess PROPERTIES
+    ENVIRONMENT "CRANE_DOMAIN_ID=66;SKIP_DEFAULT_XML_FILE=1"
+    TIMEOUT 240
+    LABELS "integration;dds")
+endif()
