@@ -78,7 +78,6 @@ constexpr double kPi = 3.14159265358979323846;
 
 std::optional<Options> parse_options(int argc, char** argv, std::string& error);
 std::optional<std::string> write_plant(const std::string& dir, int n, const Options& o);
-double cpu_s(pid_t pid);
 std::string http_get(std::uint16_t port, const std::string& path);
 std::string fixed(double v, int precision);
 double quantile(std::vector<double> v, double q);
@@ -196,7 +195,7 @@ Result run(int n, const Options& o) {
     return r;
   }
   std::map<std::string, double> cpu0;
-  for (const auto& s : services) cpu0[s->name()] = cpu_s(s->pid());
+  for (const auto& s : services) cpu0[s->name()] = crane::it::process_cpu_s(s->pid());
 
   const std::uint16_t port = metrics_port(services[1]->log_file());
   const auto lateness_before = port != 0 ? lateness_buckets(http_get(port, "/metrics")) : std::map<double, double>{};
@@ -231,7 +230,7 @@ Result run(int n, const Options& o) {
   }
   r.move_s = it::now_s() - t0;
   for (const auto& s : services) {
-    r.cpu_per_crane[s->name()] = (cpu_s(s->pid()) - cpu0[s->name()]) / r.move_s / n * 100.0;
+    r.cpu_per_crane[s->name()] = (crane::it::process_cpu_s(s->pid()) - cpu0[s->name()]) / r.move_s / n * 100.0;
   }
   for (int i = 0; i < n; ++i) {
     if (const auto c = mes->controller_status(crane_id(i))) r.late_ticks_max = std::max(r.late_ticks_max, c->late_ticks());
@@ -407,25 +406,6 @@ std::optional<std::string> write_plant(const std::string& dir, int n, const Opti
   out << text;
   if (!out) return std::nullopt;
   return path;
-}
-
-/// utime + stime [s] of a process, 0 when unknown.
-double cpu_s(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto paren = stat.rfind(')');
-  if (paren == std::string::npos) return 0.0;
-  std::istringstream fields(stat.substr(paren + 2));
-  std::string field;
-  long utime = 0, stime = 0;
-  for (int k = 3; fields >> field; ++k) {
-    if (k == 14) utime = std::stol(field);
-    if (k == 15) {
-      stime = std::stol(field);
-      break;
-    }
-  }
-  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
 /// The body of GET http://127.0.0.1:port/path ("" on any failure; 5 s receive timeout).

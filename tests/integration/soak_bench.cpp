@@ -330,25 +330,6 @@ double rss_mb(pid_t pid) {
   return 0.0;
 }
 
-/// utime + stime [s] of a process, 0 when unknown.
-double cpu_s(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const auto paren = stat.rfind(')');  // the command name may hold spaces
-  if (paren == std::string::npos) return 0.0;
-  std::istringstream fields(stat.substr(paren + 2));
-  std::string field;
-  long utime = 0, stime = 0;
-  for (int n = 3; fields >> field; ++n) {  // field 3 is the state
-    if (n == 14) utime = std::stol(field);
-    if (n == 15) {
-      stime = std::stol(field);
-      break;
-    }
-  }
-  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
-}
-
 /// Size [MB] of a file, 0 when missing.
 double file_mb(const std::string& path) {
   std::error_code ec;
@@ -359,7 +340,7 @@ double file_mb(const std::string& path) {
 Sample sample(pid_t dispatcher, const std::string& store, int jobs_done, double elapsed_s) {
   const double main_mb = file_mb(store);
   return Sample{jobs_done, elapsed_s,        rss_mb(dispatcher), main_mb + file_mb(store + "-wal"),
-                main_mb,   cpu_s(dispatcher)};
+                main_mb,   crane::it::process_cpu_s(dispatcher)};
 }
 
 std::string fixed(double v, int precision) {

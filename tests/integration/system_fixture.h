@@ -87,6 +87,8 @@ bool eventually(const std::function<bool()>& condition, double timeout_s);
 
 /// This process's monotonic clock [s].
 double now_s();
+/// CPU time (utime + stime) of a process so far [s], 0 when unknown.
+double process_cpu_s(pid_t pid);
 /// The whole file ("" when it cannot be read: a log not written yet).
 std::string read_file(const std::string& path);
 
