@@ -33,5 +33,6 @@ if(TARGET crane_client)
   set_tests_properties(integration.ScaleFiveCranesHostedInOneProcess PROPERTIES
     ENVIRONMENT "CRANE_DOMAIN_ID=66;SKIP_DEFAULT_XML_FILE=1"
     TIMEOUT 240
+    RUN_SERIAL TRUE
     LABELS "integration;dds")
 endif()

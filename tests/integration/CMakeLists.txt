@@ -90,13 +90,15 @@ crane_add_dds_cases(reliability crane_reliability_tests 80 180 "integration;dds;
   ${CRANE_RELIABILITY_CASES})
 # (domains 80-89 are full)
 crane_add_dds_cases(reliability crane_reliability_tests 51 60 "integration;dds;reliability"
-  DispatcherRestartTest.NoStoreIsAnExplicitChoiceThatTheDispatcherWarnsAbout)
+  DispatcherRestartTest.NoStoreIsAnExplicitChoiceThatTheDispatcherWarnsAbout
+  ReliabilityTest.ThreeCranesHostedByOneProcessEachAndAStopStaysOnItsCrane)
 # The load tests run alone: 500 submissions from five fresh participants, or three cranes' 1 kHz
 # loops, next to another real-time test on a 2-core machine starve the controllers (a burst once
 # failed its first job "controller_lost: silent for 0.5 s" that way).
 set_tests_properties(
   reliability.ReliabilityTest.BurstOf500JobsFromFiveSubmitters
   reliability.ReliabilityTest.ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane
+  reliability.ReliabilityTest.ThreeCranesHostedByOneProcessEachAndAStopStaysOnItsCrane
   PROPERTIES RUN_SERIAL TRUE)
 
 # Hostile samples on every topic a service reads, against the real services (the DDS-boundary

@@ -623,6 +623,49 @@ TEST_F(ReliabilityTest, ThreeCranesRunConcurrentlyAndAFaultStaysOnItsCrane) {
   EXPECT_EQ(r->reason_code().to_string(), "unknown_crane");
 }
 
+// The same plant with one simulator and one controller process for all three cranes
+// (`--cranes all`): the jobs run at the same time, and an emergency stop of bay-2 stops bay-2
+// only; its latch and reset are its own, and its next job runs.
+TEST_F(ReliabilityTest, ThreeCranesHostedByOneProcessEachAndAStopStaysOnItsCrane) {
+  const std::string p = plant("cranes.yaml", "three-cranes-it.yaml");
+  start("simulator", "simulator", p, {"--cranes", "all"});
+  start("controller", "controller", p, {"--cranes", "all"});
+  start("planner", "planner", p);
+  start("dispatcher", "dispatcher", p);
+  connect_mes(p);
+  for (const char* crane : {"bay-1", "bay-2", "bay-3"}) {
+    ASSERT_TRUE(eventually([&] { return mes_->latest_telemetry(crane) && mes_->controller_status(crane); }, 10.0))
+        << crane;
+  }
+  ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
+  for (const char* crane : {"bay-1", "bay-2", "bay-3"}) ASSERT_TRUE(mes_->submit(job(std::string(crane) + "-1", 0.8, crane)));
+  for (const char* crane : {"bay-1", "bay-2", "bay-3"}) {
+    ASSERT_TRUE(wait_for(std::string(crane) + "-1", executing, 15.0)) << crane;
+  }
+  ASSERT_TRUE(mes_->emergency_stop("bay-2", "reliability-test"));
+  const auto stopped = wait_final("bay-2-1", 20.0);
+  ASSERT_TRUE(stopped.has_value());
+  EXPECT_EQ(stopped->state(), crane_dds::JOB_CANCELLED) << dds::to_string(stopped->state());
+  EXPECT_EQ(stopped->reason_code().to_string(), "emergency_stop");
+  for (const char* crane : {"bay-1", "bay-3"}) expect_succeeds(std::string(crane) + "-1");
+  const auto dispatcher = mes_->dispatcher_status();
+  ASSERT_TRUE(dispatcher.has_value());
+  ASSERT_EQ(dispatcher->emergency_stopped_cranes().size(), 1u);
+  EXPECT_EQ(dispatcher->emergency_stopped_cranes()[0].to_string(), "bay-2") << "the latch is bay-2's only";
+  // bay-2 stays latched until its reset (once at rest); then its next job runs.
+  ASSERT_TRUE(mes_->wait_crane("bay-2", [](const auto& s, const auto&) { return s && s->trolley_at_rest(); }, 15.0));
+  ASSERT_TRUE(mes_->reset("bay-2", "reliability-test"));
+  ASSERT_TRUE(mes_->wait_crane(
+      "bay-2",
+      [](const auto& s, const auto& d) {
+        return s && s->state() != crane_dds::CONTROLLER_EMERGENCY_STOP && d && d->emergency_stopped_cranes().empty();
+      },
+      10.0))
+      << "the reset did not take effect";
+  ASSERT_TRUE(mes_->submit(job("bay-2-2", 0.2, "bay-2")));
+  expect_succeeds("bay-2-2");
+}
+
 // -------------------------------------------------------------------------- 4. overload
 
 // 5 submitters × 100 jobs at once, plus re-sent ids: every job gets exactly one final state,
