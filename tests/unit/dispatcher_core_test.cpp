@@ -774,6 +774,45 @@ TEST(DispatcherCore, EmergencyStopLatchesCancelsAndRejectsUntilReset) {
   EXPECT_EQ(h.core().phase("after"), Phase::kPlanning);
 }
 
+// The dispatcher's newest sample can be a monitor period old when a reset arrives (the trolley
+// still braking in it): the reset is judged on the first sample after it, at most kResetWaitS on.
+TEST(DispatcherCore, AResetIsJudgedOnTheFirstTelemetryAfterIt) {
+  Harness h;
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.02);  // still braking
+  h.advance(0.02, "all");  // 20 ms later, no newer sample yet
+  h.stop(StopKind::kReset, "a");
+  EXPECT_TRUE(h.core().emergency_stopped("a")) << "judged on the stale, moving sample";
+  h.telemetry("a", 0.0);  // the next sample: at rest
+  EXPECT_FALSE(h.core().emergency_stopped("a"));
+
+  // The next sample still moves: refused, the latch stays and a later reset is needed.
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.02);
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  h.telemetry("a", 0.02);
+  EXPECT_TRUE(h.core().emergency_stopped("a"));
+  h.telemetry("a", 0.0);
+  EXPECT_TRUE(h.core().emergency_stopped("a")) << "a refused reset is not retried";
+
+  // No sample after the reset: judged on the newest one after kResetWaitS (moving: refused).
+  h.advance(0.02, "all");
+  h.telemetry("a", 0.02);
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  h.advance(DispatcherCore::kResetWaitS + 0.05, "telemetry:a");
+  h.telemetry("a", 0.0);
+  EXPECT_TRUE(h.core().emergency_stopped("a"));
+
+  // An emergency stop after a waiting reset: the reset never releases it.
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");  // judged later (no newer sample)
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.0);
+  EXPECT_TRUE(h.core().emergency_stopped("a"));
+}
+
 TEST(DispatcherCore, EmergencyStopForAllCranesAndByTheController) {
   Harness h;
   h.stop(StopKind::kEmergency, "");

@@ -852,6 +852,11 @@ Effects DispatcherCore::on_telemetry(const TelemetrySummary& t, Now now) {
   lane->simulator_lost = false;
   lane->latest = t;
   lane->latest_s = std::max(lane->latest_s, now.mono_s);
+  if (lane->pending_reset && lane->latest_s >= lane->pending_reset->second) {
+    const StopCommand reset = lane->pending_reset->first;
+    judge_reset(*lane, reset, now, out);
+    pump(*lane, now, out);
+  }
   if (lane->active.empty()) return out;
   const Job& job = jobs_.at(lane->active);
   if (!moving_phase(job.phase)) return out;
@@ -1131,6 +1136,7 @@ void DispatcherCore::stop_job(Lane& lane, Job& job, StopKind kind, const std::st
 }
 
 void DispatcherCore::latch(Lane& lane, const std::string& by, Now now, Effects& out) {
+  lane.pending_reset.reset();  // a reset sent before this stop never releases it
   if (!lane.latch) {
     lane.latch = Latch{now.wall_ns, by};
     if (store_) record(lane.crane.id, encode_emergency_stop(lane.crane.id, now.wall_ns, by), out);
@@ -1149,6 +1155,19 @@ void DispatcherCore::reset(Lane& lane, const StopCommand& s, Now now, Effects& o
     log(id, "reset of crane '" + id + "': not emergency-stopped at the dispatcher", out);
     return;
   }
+  if (lane.latest && lane.latest_s < now.mono_s) {
+    // The newest sample is older than the reset: judged on the next one (on_telemetry), or on
+    // this one after kResetWaitS (tick).
+    lane.pending_reset = std::make_pair(s, now.mono_s);
+    return;
+  }
+  judge_reset(lane, s, now, out);
+}
+
+void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effects& out) {
+  const std::string& id = lane.crane.id;
+  lane.pending_reset.reset();
+  if (!lane.latch) return;
   const bool fresh = lane.latest && !lane.simulator_lost &&
                      now.mono_s - lane.latest_s <= config_.dispatcher.component_timeout_s * 0.5;
   if (!fresh) {
@@ -1219,6 +1238,10 @@ Effects DispatcherCore::tick(Now now, const Links& links) {
     it = now.mono_s - it->second > kForgetPlannerS ? planner_beats_.erase(it) : std::next(it);
   }
   for (auto& [id, lane] : lanes_) {
+    if (lane.pending_reset && now.mono_s - lane.pending_reset->second >= kResetWaitS) {
+      const StopCommand reset = lane.pending_reset->first;
+      judge_reset(lane, reset, now, out);
+    }
     if (!lane.active.empty()) advance(lane, jobs_.at(lane.active), now, out);
     pump(lane, now, out);
   }

@@ -50,7 +50,10 @@
 // A final job keeps its status; a repeated job id gets it back and never runs twice.
 //
 // Emergency stop (StopCommand kEmergency for a crane or "" = all): latches the crane until a
-// kReset for it, which is accepted only while the crane's telemetry shows the trolley at rest.
+// kReset for it, which is accepted only while the crane's telemetry shows the trolley at rest:
+// judged on the first telemetry sample that arrives after the reset (the dispatcher reads the
+// down-sampled monitor stream, whose newest sample can be a period old), at most kResetWaitS
+// later (then on the newest one).
 // While latched: queued jobs and a job that has not moved are Cancelled [emergency_stop], a
 // moving one goes Stopping, new jobs are Rejected [emergency_stopped], and the crane is listed in
 // heartbeat().emergency_stopped_cranes. A controller reporting kEmergencyStop latches the crane too
@@ -112,6 +115,8 @@ class DispatcherCore {
   /// After an accepted reset, a controller still reporting its emergency stop this long
   /// (it resets on the same command) does not latch the crane again.
   static constexpr double kResetGraceS = 1.0;
+  /// A reset waits at most this long for a telemetry sample newer than itself.
+  static constexpr double kResetWaitS = 0.25;
   /// A cancel / emergency stop repeated to a controller still tracking the job after this long.
   static constexpr double kStopRepeatS = 0.5;
   /// Progress statuses of an executing job, at most this often.
@@ -208,6 +213,8 @@ class DispatcherCore {
     Metrics metrics;
     std::optional<Latch> latch;
     double reset_s = -1e300;  ///< monotonic, the last accepted reset
+    /// A reset waiting for a telemetry sample newer than itself, and when it arrived (monotonic).
+    std::optional<std::pair<StopCommand, double>> pending_reset;
   };
 
   // intake
@@ -236,6 +243,8 @@ class DispatcherCore {
                 Effects& out);
   void latch(Lane& lane, const std::string& by, Now now, Effects& out);
   void reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
+  /// Accepts or refuses a reset on the lane's newest telemetry.
+  void judge_reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
   // endings
   void fill_outcome(const Lane& lane, Job& job) const;
   void finish(Lane* lane, Job& job, Phase phase, const std::string& code, const std::string& text, Now now,
