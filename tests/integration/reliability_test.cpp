@@ -642,6 +642,8 @@ TEST_F(ReliabilityTest, ThreeCranesHostedByOneProcessEachAndAStopStaysOnItsCrane
   for (const char* crane : {"bay-1", "bay-2", "bay-3"}) {
     ASSERT_TRUE(wait_for(std::string(crane) + "-1", executing, 15.0)) << crane;
   }
+  // bay-2 moving (not just handed over), the others too.
+  ASSERT_TRUE(wait_for("bay-2-1", [](const JobStatus& s) { return executing(s) && s.progress() > 0.2; }, 15.0));
   ASSERT_TRUE(mes_->emergency_stop("bay-2", "reliability-test"));
   const auto stopped = wait_final("bay-2-1", 20.0);
   ASSERT_TRUE(stopped.has_value());

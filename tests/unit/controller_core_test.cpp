@@ -257,8 +257,12 @@ TEST(ControllerCore, EmergencyStopOverridesAPlanThatHasJustArrived) {
   h.core.emergency_stop();
   h.step();
   EXPECT_EQ(h.core.mode(), Mode::kEmergencyStop);
+  // The job is over, and the status says so (its dispatcher waits for this job's end).
+  EXPECT_EQ(h.core.status().last_job_id, "paper");
+  EXPECT_EQ(h.core.status().last_job_end, MoveEnd::kStopped);
   h.run(0.5);
   EXPECT_LT(std::abs(h.sim.state().x_m), 1e-6) << "the plan never started";
+  EXPECT_TRUE(h.core.status().trolley_at_rest);
 }
 
 TEST(ControllerCore, StaleTelemetryFaultsAndAbandonsTheMoveThenRecovers) {

@@ -775,9 +775,19 @@ TEST(DispatcherCore, EmergencyStopLatchesCancelsAndRejectsUntilReset) {
 }
 
 // The dispatcher's newest sample can be a monitor period old when a reset arrives (the trolley
-// still braking in it): the reset is judged on the first sample after it, at most kResetWaitS on.
+// still braking in it): the reset is then judged on the first sample after it, at most
+// kResetWaitS on. A newest sample at rest decides at once (after the controller's release its
+// idle hold may move the trolley before the next sample).
 TEST(DispatcherCore, AResetIsJudgedOnTheFirstTelemetryAfterIt) {
   Harness h;
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.0);
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  EXPECT_FALSE(h.core().emergency_stopped("a")) << "at rest in the newest sample: released at once";
+  h.telemetry("a", 0.02);  // the idle hold damps the swing the stop left
+  EXPECT_FALSE(h.core().emergency_stopped("a"));
+
   h.stop(StopKind::kEmergency, "a");
   h.telemetry("a", 0.02);  // still braking
   h.advance(0.02, "all");  // 20 ms later, no newer sample yet

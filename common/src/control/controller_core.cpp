@@ -283,8 +283,15 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
   if (pending_estop_) {
     pending_estop_ = false;
     if (pending_order_) {
+      // The job ends here, without a move: said in the status, so that its dispatcher can end it
+      // (it handed the plan over and waits for this job's end).
       out.log.push_back("job '" + pending_order_->job_id + "': emergency stop, the plan is not started");
       remember(pending_order_->job_id);
+      status_.last_job_id = pending_order_->job_id;
+      status_.last_job_end = MoveEnd::kStopped;
+      status_.last_job_end_position_m = m ? m->x_m : status_.last_job_end_position_m;
+      status_.max_swing_rad = 0.0;
+      status_.residual_swing_rad = 0.0;
       pending_order_.reset();
     }
     pending_cancel_.reset();

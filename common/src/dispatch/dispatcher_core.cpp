@@ -1155,9 +1155,12 @@ void DispatcherCore::reset(Lane& lane, const StopCommand& s, Now now, Effects& o
     log(id, "reset of crane '" + id + "': not emergency-stopped at the dispatcher", out);
     return;
   }
-  if (lane.latest && lane.latest_s < now.mono_s) {
-    // The newest sample is older than the reset: judged on the next one (on_telemetry), or on
-    // this one after kResetWaitS (tick).
+  // The newest sample can be a monitor period older than the reset: when it still shows the
+  // trolley moving (the end of a braking), the first sample after the reset decides (on_telemetry;
+  // at most kResetWaitS later, then the newest, in tick). Not always the first one after: once
+  // the controller has released, its idle hold may already move the trolley to damp the swing.
+  const bool at_rest_before = lane.latest && std::abs(lane.latest->trolley_speed_mps) < config_.dispatcher.rest_speed_mps;
+  if (lane.latest && !at_rest_before && lane.latest_s < now.mono_s) {
     lane.pending_reset = std::make_pair(s, now.mono_s);
     return;
   }

@@ -51,9 +51,9 @@
 //
 // Emergency stop (StopCommand kEmergency for a crane or "" = all): latches the crane until a
 // kReset for it, which is accepted only while the crane's telemetry shows the trolley at rest:
-// judged on the first telemetry sample that arrives after the reset (the dispatcher reads the
-// down-sampled monitor stream, whose newest sample can be a period old), at most kResetWaitS
-// later (then on the newest one).
+// the newest sample at the reset, or, when that one still shows it moving, the first that
+// arrives after the reset (the dispatcher reads the down-sampled monitor stream, whose newest
+// sample can be a period old), at most kResetWaitS later (then the newest one).
 // While latched: queued jobs and a job that has not moved are Cancelled [emergency_stop], a
 // moving one goes Stopping, new jobs are Rejected [emergency_stopped], and the crane is listed in
 // heartbeat().emergency_stopped_cranes. A controller reporting kEmergencyStop latches the crane too
