@@ -69,9 +69,7 @@ Expected<std::unique_ptr<dds::Node>> ControllerNode::create(asio::io_context& io
                                                             const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-controller", "controller");
   if (!participant) return participant.error();
-  std::string cranes;
-  for (const auto& c : config.hosted) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
-  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << cranes << ", "
+  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << config::quoted_ids(config.hosted) << ", "
                  << (*participant)->describe() << ", " << config.controller.rate_hz << " Hz, kp "
                  << config.controller.gains.kp_npm << " kd " << config.controller.gains.kd_nspm << ", mode "
                  << control::to_string(config.controller.mode) << ", emergency deceleration "
@@ -88,10 +86,9 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
   status_ = std::make_unique<ControlledCrane::StatusWriter>(
       *participant_, dds::kControllerStatusTopic, dds::EndpointTiming{0.0, dds::kComponentLivelinessS});
   for (const auto& c : config.hosted) {
-    config::PlantConfig own = config;
-    own.crane = c;
-    own.hosted = {c};
-    cranes_.push_back(std::make_unique<ControlledCrane>(io, own, *commands_, *status_, supervision_));
+    // Each crane's own plant view: the plant file with this crane selected.
+    cranes_.push_back(std::make_unique<ControlledCrane>(io, config::select_crane(config, c.id).value(), *commands_,
+                                                        *status_, supervision_));
     by_id_[c.id] = cranes_.back().get();
   }
   // Telemetry: the newest sample of each crane. Its age is judged by the core every tick (the

@@ -14,9 +14,7 @@ Expected<std::unique_ptr<dds::Node>> DispatcherNode::create(asio::io_context& io
                                                             const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-dispatcher", "dispatcher");
   if (!participant) return participant.error();
-  std::string cranes;
-  for (const auto& c : config.cranes) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
-  dds::LogLine() << "cranes " << cranes << ", " << (*participant)->describe();
+  dds::LogLine() << "cranes " << config::quoted_ids(config.cranes) << ", " << (*participant)->describe();
   return std::unique_ptr<dds::Node>(new DispatcherNode(io, config, std::move(participant).value()));
 }
 

@@ -14,9 +14,7 @@ Expected<std::unique_ptr<dds::Node>> SimulatorNode::create(asio::io_context& io,
                                                            const config::PlantConfig& config) {
   auto participant = dds::Participant::create(config, "crane-simulator", "simulator");
   if (!participant) return participant.error();
-  std::string cranes;
-  for (const auto& c : config.hosted) cranes += (cranes.empty() ? "'" : ", '") + c.id + "'";
-  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << cranes << ", "
+  dds::LogLine() << (config.hosted.size() == 1 ? "crane " : "cranes ") << config::quoted_ids(config.hosted) << ", "
                  << (*participant)->describe() << ", telemetry " << config.simulator.telemetry_rate_hz
                  << " Hz, monitor every " << config.simulator.monitor_every() << " samples";
   return std::unique_ptr<dds::Node>(new SimulatorNode(io, config, std::move(participant).value()));
@@ -30,10 +28,9 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
   telemetry_ = std::make_unique<SimulatedCrane::TelemetryWriter>(*participant_, dds::kTelemetryTopic, timing);
   monitor_ = std::make_unique<SimulatedCrane::TelemetryWriter>(*participant_, dds::kTelemetryMonitorTopic, timing);
   for (const auto& crane : config.hosted) {
-    config::PlantConfig own = config;
-    own.crane = crane;
-    own.hosted = {crane};
-    cranes_.push_back(std::make_unique<SimulatedCrane>(io, own, *telemetry_, *monitor_));
+    // Each crane's own plant view: the plant file with this crane selected.
+    cranes_.push_back(
+        std::make_unique<SimulatedCrane>(io, config::select_crane(config, crane.id).value(), *telemetry_, *monitor_));
     by_id_[crane.id] = cranes_.back().get();
   }
   // The reader requests the deadline the controller offers (a mismatch shows in DDS tools);

@@ -389,6 +389,12 @@ Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id) {
   return config;
 }
 
+std::string quoted_ids(const std::vector<CraneConfig>& cranes) {
+  std::string out;
+  for (const auto& c : cranes) out += (out.empty() ? "'" : ", '") + c.id + "'";
+  return out;
+}
+
 Expected<PlantConfig> select_cranes(PlantConfig config, const std::string& ids) {
   std::vector<CraneConfig> hosted;
   if (ids == "all") {

@@ -123,6 +123,9 @@ struct PlantConfig {
 /// crane of a multi-crane plant). Error "unknown_crane" when the plant has no such crane.
 Expected<PlantConfig> select_crane(PlantConfig config, const std::string& id);
 
+/// The ids of `cranes`, quoted and comma-separated ("'a', 'b'"), for log lines.
+std::string quoted_ids(const std::vector<CraneConfig>& cranes);
+
 /// Makes `ids` the cranes `config.hosted` names (a simulator or controller serving several
 /// cranes of the plant in one process), `config.crane` the first of them. `ids` is a
 /// comma-separated list of crane ids, or "all" for every crane of the plant. Errors:
