@@ -13,7 +13,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${CRANE_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 seconds="${CRANE_FUZZ_SECONDS:-60}"
 topic_seconds="${CRANE_TOPIC_FUZZ_SECONDS:-20}"
-topics=(JobRequest JobStatus StopCommand PlanRequest Plan Telemetry ActuatorCommand ControllerStatus
+topics=(JobRequest JobStatus StopCommand ResetCommand PlanRequest Plan Telemetry ActuatorCommand ControllerStatus
         PlannerStatus DispatcherStatus)
 bash "$root/deploy/install-deps.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \

@@ -107,8 +107,10 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
   dispatcher_ = std::make_unique<dds::Reader<crane_dds::DispatcherStatusPubSubType>>(
       *participant_, dds::kDispatcherStatusTopic,
       dds::Reader<crane_dds::DispatcherStatusPubSubType>::SourcedCallback(
-          [this](const crane_dds::DispatcherStatus&, const Handle& w) {
-            supervision_.heard(eprosima::fastrtps::rtps::iHandle2GUID(w).guidPrefix, dds::mono_s());
+          [this](const crane_dds::DispatcherStatus& d, const Handle& w) {
+            std::vector<std::string> latched;
+            for (const auto& c : d.emergency_stopped_cranes()) latched.push_back(c.to_string());
+            supervision_.heard(eprosima::fastrtps::rtps::iHandle2GUID(w).guidPrefix, dds::mono_s(), std::move(latched));
           }),
       dds::EndpointTiming{config.controller.supervision_timeout_s, 0.0});
   stops_ = std::make_unique<dds::Reader<crane_dds::StopCommandPubSubType>>(
@@ -120,10 +122,15 @@ ControllerNode::ControllerNode(asio::io_context& io, const config::PlantConfig& 
           c->on_stop(s);
         }
       });
+  resets_ = std::make_unique<dds::Reader<crane_dds::ResetCommandPubSubType>>(
+      *participant_, dds::kResetCommandTopic, [this](const crane_dds::ResetCommand& r) {
+        if (auto* c = crane(r.crane_id().c_str())) c->on_reset(r);  // a reset names its crane
+      });
 }
 
 ControllerNode::~ControllerNode() {
   // Readers first: their callbacks use the cranes.
+  resets_.reset();
   stops_.reset();
   dispatcher_.reset();
   execute_.reset();
@@ -181,6 +188,13 @@ void ControlledCrane::on_stop(const crane_dds::StopCommand& s) {
   asio::post(io_, [this, s] { stop(s); });
 }
 
+void ControlledCrane::on_reset(const crane_dds::ResetCommand& r) {
+  asio::post(io_, [this, who = dds::who_asked(r)] {
+    log("safety: reset of the emergency stop asked by " + who);
+    core_.reset();
+  });
+}
+
 void ControlledCrane::execute(const crane_dds::Plan& p, const Handle& writer) {
   if (!p.feasible()) return;
   // Executed only when it comes from the live supervising dispatcher. A plan can overtake that
@@ -227,9 +241,6 @@ void ControlledCrane::stop(const crane_dds::StopCommand& s) {
     case crane_dds::STOP_CANCEL_JOB:
       if ((own || crane.empty()) && !s.job_id().to_string().empty()) core_.cancel(s.job_id().to_string());
       break;
-    case crane_dds::STOP_RESET:
-      if (own) core_.reset();  // a reset names its crane
-      break;
   }
 }
 
@@ -252,7 +263,13 @@ void ControlledCrane::tick() {
     std::lock_guard lock(mutex_);
     latest = latest_;
   }
-  if (const double heard = supervision_.latest().first; heard >= 0.0) core_.heard_supervisor(heard);
+  if (const double heard = supervision_.latest().first; heard >= 0.0) {
+    core_.heard_supervisor(heard);
+    // The live supervisor's latch list: a second path to the brake (a heartbeat gone stale
+    // decides nothing; supervision loss is the core's business).
+    const auto [listing_s, listed] = supervision_.listing(config_.crane.id);
+    if (now - listing_s <= config_.controller.supervision_timeout_s) core_.supervisor_lists(listed, listing_s);
+  }
   check_waiting_plan();
   const control::StepOutput out = core_.step(now, latest);
   for (const auto& line : out.log) log(line);

@@ -11,8 +11,10 @@
 //      for a hosted crane, accepted only from the writer of its live supervising dispatcher: the
 //      participant whose crane/dispatcher_status heartbeat it hears; the trajectory is rebuilt
 //      from the plan's parameters and checked by the core), crane/stop_command (cancel, emergency
-//      stop of one crane or of all cranes, reset of one crane), crane/dispatcher_status
-//      (supervision, shared by the cranes of the process).
+//      stop of one crane or of all cranes), crane/reset_command (reset of one crane; who asked
+//      is logged as a safety event), crane/dispatcher_status (supervision, shared by the cranes
+//      of the process, and its list of emergency-stopped cranes: a listed crane brakes and
+//      latches even if its controller never read the stop command).
 // Out: crane/actuator_command every tick, crane/controller_status on every state change and at
 //      20 Hz while busy, 5 Hz otherwise.
 // Threads: the DDS callbacks only store the newest sample or post to the event loop; nothing is
@@ -22,6 +24,7 @@
 //      tracking error of the last tick: reference minus position), crane_swing_radians (the
 //      newest measured swing angle).
 
+#include <algorithm>
 #include <asio/steady_timer.hpp>
 #include <functional>
 #include <map>
@@ -41,25 +44,33 @@
 
 namespace crane::services {
 
-/// Who supervises the cranes of a controller process: the newest dispatcher heartbeat.
+/// Who supervises the cranes of a controller process: the newest dispatcher heartbeat, and the
+/// cranes it lists as emergency-stopped.
 class Supervision {
  public:
   using Prefix = eprosima::fastrtps::rtps::GuidPrefix_t;
-  void heard(const Prefix& writer, double now_s) {
+  void heard(const Prefix& writer, double now_s, std::vector<std::string> latched) {
     std::lock_guard lock(mutex_);
     heard_s_ = now_s;
     supervisor_ = writer;
+    latched_ = std::move(latched);
   }
   /// mono_s() of the newest heartbeat (-1 before any) and the participant that sent it.
   std::pair<double, Prefix> latest() const {
     std::lock_guard lock(mutex_);
     return {heard_s_, supervisor_};
   }
+  /// mono_s() of the newest heartbeat and whether it lists `crane_id` as emergency-stopped.
+  std::pair<double, bool> listing(std::string_view crane_id) const {
+    std::lock_guard lock(mutex_);
+    return {heard_s_, std::find(latched_.begin(), latched_.end(), crane_id) != latched_.end()};
+  }
 
  private:
   mutable std::mutex mutex_;
   double heard_s_ = -1.0;
   Prefix supervisor_;
+  std::vector<std::string> latched_;  ///< at most 64 ids (validated)
 };
 
 /// One crane's control loop in a controller process.
@@ -79,6 +90,8 @@ class ControlledCrane {
   void on_execute(const crane_dds::Plan& plan, const Handle& writer);
   /// A stop command that names this crane or every crane (DDS thread; posted to the loop).
   void on_stop(const crane_dds::StopCommand& stop);
+  /// A reset of this crane's emergency-stop latch (DDS thread; posted to the loop).
+  void on_reset(const crane_dds::ResetCommand& reset);
 
   void shutdown() { core_.shutdown(); }
   bool quiescent() const { return core_.quiescent(); }
@@ -149,6 +162,7 @@ class ControllerNode : public dds::Node {
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> execute_;
   std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Reader<crane_dds::ResetCommandPubSubType>> resets_;
   std::unique_ptr<dds::Reader<crane_dds::DispatcherStatusPubSubType>> dispatcher_;
 };
 

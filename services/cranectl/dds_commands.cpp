@@ -56,12 +56,18 @@ std::function<int()> add_dds_commands(CLI::App& app) {
   cancel->add_option("job", flags->cancel.job_id, "Job id");
   cancel->add_flag("--emergency", flags->cancel.emergency, "Emergency-stop the crane instead");
   cancel->add_option("--crane", flags->cancel.crane_id, "Crane to stop (with --emergency)");
+  cancel->add_option("--submitter", flags->cancel.submitter, "Who stops (default: $USER)");
+  cancel->add_option("--confirm-timeout", flags->cancel.confirm_timeout_s,
+                     "The cancel or emergency stop must be confirmed within this long [s] (default 1)")
+      ->check(CLI::PositiveNumber);
+  cancel->add_option("--wait", flags->cancel.wait_s, "A cancel waits this long for the job's final state [s]");
 
   auto* reset = app.add_subcommand("reset", "Release a crane's emergency-stop latch (refused while its trolley moves)");
   reset->add_option("--config", flags->reset.config_file, "Plant YAML file")->check(CLI::ExistingFile);
-  reset->add_option("--identity", flags->reset.identity, "Security identity on a secured bus (default: mes)");
+  reset->add_option("--identity", flags->reset.identity,
+                    "Security identity on a secured bus (default: operator; only operators may reset)");
   reset->add_option("--crane", flags->reset.crane_id, "Crane to reset (default: the plant's crane)");
-  reset->add_option("--submitter", flags->reset.submitter, "Who resets (default: $USER)");
+  reset->add_option("--submitter,--person", flags->reset.submitter, "The person who resets (default: $USER)");
   reset->add_option("--wait", flags->reset.wait_s, "Wait this long for the reset to take effect [s]");
 
   return [=]() -> int {

@@ -1,5 +1,7 @@
 #include "dispatcher_convert.h"
 
+#include "crane_dds/convert.h"
+
 #include <memory>
 
 namespace crane::services {
@@ -20,13 +22,22 @@ dispatch::JobRequest from_idl(const crane_dds::JobRequest& r) {
 }
 
 std::optional<dispatch::StopCommand> from_idl(const crane_dds::StopCommand& s) {
-  if (s.kind() > crane_dds::STOP_RESET) return std::nullopt;
+  if (s.kind() > crane_dds::STOP_EMERGENCY) return std::nullopt;
   dispatch::StopCommand out;
   out.crane_id = s.crane_id().to_string();
   out.kind = static_cast<dispatch::StopKind>(s.kind());
   out.job_id = s.job_id().to_string();
   out.submitter = s.submitter().to_string();
   out.issued_ns = s.issued_ns();
+  return out;
+}
+
+dispatch::StopCommand from_idl(const crane_dds::ResetCommand& r) {
+  dispatch::StopCommand out;
+  out.crane_id = r.crane_id().to_string();
+  out.kind = dispatch::StopKind::kReset;
+  out.submitter = dds::who_asked(r);
+  out.issued_ns = r.issued_ns();
   return out;
 }
 

@@ -11,6 +11,8 @@ namespace crane::services {
 
 dispatch::JobRequest from_idl(const crane_dds::JobRequest& r);
 std::optional<dispatch::StopCommand> from_idl(const crane_dds::StopCommand& s);
+/// A reset (its own topic) as the core's StopKind::kReset; the submitter says who asked.
+dispatch::StopCommand from_idl(const crane_dds::ResetCommand& r);
 /// The payload is the IDL plan itself (std::shared_ptr<const crane_dds::Plan>), handed back in
 /// HandOverPlan and written to crane/execute unchanged.
 dispatch::Plan from_idl(const crane_dds::Plan& p);

@@ -61,6 +61,12 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
       *participant_, dds::kStopCommandTopic, [this](const crane_dds::StopCommand& s) {
         if (auto stop = from_idl(s)) post([this, stop = *stop, at = now()] { return core_.on_stop(stop, at); });
       });
+  // Resets on their own topic (granted to operators only on a secured bus); the core logs who
+  // asked as a safety event.
+  resets_ = std::make_unique<dds::Reader<crane_dds::ResetCommandPubSubType>>(
+      *participant_, dds::kResetCommandTopic, [this](const crane_dds::ResetCommand& r) {
+        post([this, reset = from_idl(r), at = now()] { return core_.on_stop(reset, at); });
+      });
   // The component topics: liveliness tells within dds::kComponentLivelinessS that a writer's
   // process is gone (the writers offer that lease). Samples are stamped on arrival: a backlog on
   // the event loop must not look like a silent peer.
@@ -115,6 +121,7 @@ DispatcherNode::~DispatcherNode() {
   telemetry_.reset();
   controller_.reset();
   plans_.reset();
+  resets_.reset();
   stops_.reset();
   requests_.reset();
   alive_.reset();

@@ -90,6 +90,7 @@ class DispatcherNode : public dds::Node {
   asio::steady_timer purge_timer_;
   std::unique_ptr<dds::Reader<crane_dds::JobRequestPubSubType>> requests_;
   std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Reader<crane_dds::ResetCommandPubSubType>> resets_;
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> plans_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;

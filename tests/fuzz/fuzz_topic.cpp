@@ -179,6 +179,7 @@ const config::PlantConfig& plant() {
   (void)crane::dds::to_string(s.state());
 }
 [[maybe_unused]] void exercise(const crane_dds::StopCommand&) {}
+[[maybe_unused]] void exercise(const crane_dds::ResetCommand& r) { (void)crane::dds::who_asked(r); }
 [[maybe_unused]] void exercise(const crane_dds::PlannerStatus&) {}
 [[maybe_unused]] void exercise(const crane_dds::DispatcherStatus&) {}
 

@@ -149,6 +149,15 @@ inline crane_dds::StopCommand stop_command(crane_dds::StopKind kind) {
   return s;
 }
 
+inline crane_dds::ResetCommand reset_command() {
+  crane_dds::ResetCommand r;
+  r.crane_id("lab-crane");
+  r.identity("operator");
+  r.person("alice");
+  r.issued_ns(dds::wall_ns());
+  return r;
+}
+
 inline crane_dds::ControllerStatus controller_status() {
   crane_dds::ControllerStatus s;
   s.crane_id("lab-crane");

@@ -85,8 +85,11 @@ int main(int argc, char** argv) {
   d = topic_dir(root, "StopCommand");
   write<StopCommandPubSubType>(d, "cancel", fuzz::stop_command(STOP_CANCEL_JOB));
   write<StopCommandPubSubType>(d, "emergency", fuzz::stop_command(STOP_EMERGENCY));
-  write<StopCommandPubSubType>(d, "reset", fuzz::stop_command(STOP_RESET));
   write_big_endian(d, "big-endian", fuzz::stop_command(STOP_EMERGENCY));
+
+  d = topic_dir(root, "ResetCommand");
+  write<ResetCommandPubSubType>(d, "operator", fuzz::reset_command());
+  write_big_endian(d, "big-endian", fuzz::reset_command());
 
   d = topic_dir(root, "PlanRequest");
   write<PlanRequestPubSubType>(d, "lab", fuzz::plan_request("lab-crane", 0.0, 0.6, 0.4, 0.4, 0.4));

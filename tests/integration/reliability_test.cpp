@@ -656,6 +656,8 @@ TEST_F(ReliabilityTest, ThreeCranesHostedByOneProcessEachAndAStopStaysOnItsCrane
   EXPECT_EQ(dispatcher->emergency_stopped_cranes()[0].to_string(), "bay-2") << "the latch is bay-2's only";
   // bay-2 stays latched until its reset (once at rest); then its next job runs.
   ASSERT_TRUE(mes_->wait_crane("bay-2", [](const auto& s, const auto&) { return s && s->trolley_at_rest(); }, 15.0));
+  ASSERT_FALSE(mes_->open_resets());
+  ASSERT_TRUE(mes_->wait_for_reset_readers(2, 10.0));
   ASSERT_TRUE(mes_->reset("bay-2", "reliability-test"));
   ASSERT_TRUE(mes_->wait_crane(
       "bay-2",

@@ -137,6 +137,8 @@ TEST_F(CraneSystemTest, EmergencyStopDuringCancelStopRampHaltsWithinOneSecond) {
 TEST_F(CraneSystemTest, EmergencyStopLatchesUntilReset) {
   Recorder recorder(*mes_);
   ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
+  ASSERT_FALSE(mes_->open_resets());  // an open bus: any identity may reset
+  ASSERT_TRUE(mes_->wait_for_reset_readers(2, 10.0));
   const std::string crane = config_.crane.id;
   ASSERT_TRUE(mes_->submit(job("moving", 0.6)));
   ASSERT_TRUE(mes_->wait_status(

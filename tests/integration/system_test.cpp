@@ -289,6 +289,8 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
   }
   ASSERT_TRUE(mes_->wait_crane(
       config_.crane.id, [](const auto& s, const auto&) { return s && s->trolley_at_rest(); }, 10.0));
+  ASSERT_FALSE(mes_->open_resets());
+  ASSERT_TRUE(mes_->wait_for_reset_readers(2, 10.0));
   ASSERT_TRUE(mes_->reset(config_.crane.id, "integration-test"));
   ASSERT_TRUE(mes_->wait_crane(
       config_.crane.id,

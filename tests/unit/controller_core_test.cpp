@@ -203,6 +203,73 @@ TEST(ControllerCore, EmergencyStopOverridesTrackingAndLatchesUntilReset) {
   EXPECT_LT(std::abs(h.sim.state().theta_rad), 0.5 * kDeg);
 }
 
+// The second path to the brake: the supervising dispatcher's heartbeat lists the crane as
+// emergency-stopped. A controller that never read the stop command brakes and latches from it,
+// a listing older than a reset this controller accepted does not latch it again, and no
+// heartbeat ever releases the latch.
+TEST(ControllerCore, TheSupervisorsLatchListBrakesAndLatchesWithoutAStopCommand) {
+  Harness h;
+  h.core.execute({"paper", paper_move()});
+  h.run(1.5);  // cruise at 0.3 m/s
+  h.core.supervisor_lists(false, h.now);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kTracking) << "a heartbeat that does not list the crane changes nothing";
+  h.core.supervisor_lists(true, h.now);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kEmergencyStop) << "the listing latches within one tick";
+  ASSERT_TRUE(h.run_until([&] { return h.core.status().trolley_at_rest; }, 2.0));
+  EXPECT_TRUE(h.last.brake);
+  // A heartbeat that no longer lists it releases nothing: only a reset does.
+  h.core.supervisor_lists(false, h.now);
+  h.run(0.2);
+  EXPECT_EQ(h.core.mode(), Mode::kEmergencyStop);
+
+  // Reset at rest. The dispatcher's heartbeats still list the crane for a while (it has not
+  // read the reset yet): within the grace they do not latch it again.
+  h.core.supervisor_lists(true, h.now);
+  h.core.reset();
+  h.step();
+  ASSERT_EQ(h.core.mode(), Mode::kIdle);
+  const double released_s = h.now;
+  for (double t = 0.1; t < ControllerCore::kResetGraceS - 0.05; t += 0.1) {
+    h.run(0.1);
+    h.core.supervisor_lists(true, h.now);
+    h.step();
+    ASSERT_EQ(h.core.mode(), Mode::kIdle) << "a listing " << h.now - released_s << " s after the release";
+  }
+  // The dispatcher releases too; a later listing is a new emergency stop: latched at once.
+  h.core.supervisor_lists(false, h.now + 0.01);
+  h.run(0.05);
+  EXPECT_EQ(h.core.mode(), Mode::kIdle);
+  h.core.supervisor_lists(true, h.now);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kEmergencyStop) << "a listing after the dispatcher's release latches";
+}
+
+// A dispatcher that still lists the crane kResetGraceS after the controller's reset refused the
+// reset (or never read it): the controller latches again, so that both latches agree.
+TEST(ControllerCore, AListingThatOutlastsTheResetGraceLatchesAgain) {
+  Harness h;
+  h.run(0.2);
+  h.core.emergency_stop();
+  h.run(0.5);
+  ASSERT_EQ(h.core.mode(), Mode::kEmergencyStop);
+  h.core.reset();
+  h.step();
+  ASSERT_EQ(h.core.mode(), Mode::kIdle);
+  h.core.supervisor_lists(true, h.now);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kIdle);
+  h.run(ControllerCore::kResetGraceS + 0.1);
+  // The same heartbeat again decides nothing new; a newer one past the grace latches.
+  h.core.supervisor_lists(true, h.now - ControllerCore::kResetGraceS - 0.05);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kIdle);
+  h.core.supervisor_lists(true, h.now);
+  h.step();
+  EXPECT_EQ(h.core.mode(), Mode::kEmergencyStop);
+}
+
 // The idle hold damps a swing by moving the trolley, then brings it back. Only once that is over
 // does the controller report the trolley at rest: a plan made from the position it reports then
 // still starts within the start tolerance when it arrives seconds later.

@@ -441,19 +441,41 @@ TEST(DdsValidate, StopCommand) {
                                                false, "job_id");
   expect_string_checks<crane_dds::StopCommand>(s, STRING_SETTER(StopCommand, submitter), "bad_field", true,
                                                false, "submitter");
-  for (auto kind : {crane_dds::STOP_EMERGENCY, crane_dds::STOP_RESET}) {
+  {
     auto e = s;
-    e.kind(kind);
+    e.kind(crane_dds::STOP_EMERGENCY);
     e.job_id("");
     e.crane_id("");  // every crane
-    EXPECT_EQ(refusal(e), "") << kind;
+    EXPECT_EQ(refusal(e), "");
   }
-  for (std::uint32_t bad : {3u, 0xFFFFFFFFu}) {
+  // 2 was STOP_RESET before interface version 5: resets have a topic of their own now.
+  for (std::uint32_t bad : {2u, 3u, 0xFFFFFFFFu}) {
     auto e = s;
     e.kind(static_cast<crane_dds::StopKind>(bad));
     EXPECT_EQ(refusal(e), "bad_field") << bad;
   }
   auto old = s;
+  old.issued_ns(-5);
+  EXPECT_EQ(refusal(old), "bad_field");
+}
+
+// ---- ResetCommand ----
+
+TEST(DdsValidate, ResetCommand) {
+  crane_dds::ResetCommand r;
+  r.crane_id("lab-crane");
+  r.identity("operator");
+  r.person("alice");
+  r.issued_ns(wall_ns());
+  EXPECT_EQ(refusal(r), "");
+  // A reset names its crane (no "every crane" reset).
+  expect_string_checks<crane_dds::ResetCommand>(r, STRING_SETTER(ResetCommand, crane_id), "bad_crane_id", false,
+                                                false, "crane_id");
+  expect_string_checks<crane_dds::ResetCommand>(r, STRING_SETTER(ResetCommand, identity), "bad_field", true, false,
+                                                "identity");
+  expect_string_checks<crane_dds::ResetCommand>(r, STRING_SETTER(ResetCommand, person), "bad_field", true, false,
+                                                "person");
+  auto old = r;
   old.issued_ns(-5);
   EXPECT_EQ(refusal(old), "bad_field");
 }

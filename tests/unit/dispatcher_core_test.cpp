@@ -717,6 +717,66 @@ TEST(DispatcherCore, StopBeforeTheHandOverMeansThePlanIsNeverHandedOver) {
   EXPECT_NE(h.status("j").reason_text.find("before the move started"), std::string::npos);
 }
 
+// An emergency stop during a cancel's stop ramp that the controller never read: the dispatcher
+// tells it again while it reports anything but its emergency stop, and when the ramp ends at rest
+// without one, the job does not claim "emergency_stop": it ends "emergency_stop_unconfirmed",
+// the crane stays latched, and the log says the two latches disagree.
+TEST(DispatcherCore, AnEmergencyStopTheControllerNeverConfirmsIsReportedAsSuch) {
+  Harness h;
+  h.submit(request("j"));
+  h.execute("j");
+  h.stop(StopKind::kCancelJob, "", "j");
+  h.controller("a", ControllerState::kStopping, "j", false);  // the cancel's stop ramp
+  h.stop(StopKind::kEmergency, "a");
+  h.advance(DispatcherCore::kStopRepeatS + 0.1);
+  ASSERT_FALSE(h.stops().empty()) << "an emergency stop the controller ignores is sent again";
+  EXPECT_EQ(h.stops().back().kind, StopKind::kEmergency);
+  // The ramp ends at rest, the controller still not e-stopped.
+  ControllerReport r = h.last_report("a");
+  r.state = ControllerState::kStopped;
+  r.job_id = "j";
+  r.trolley_at_rest = true;
+  h.report(r);
+  r.state = ControllerState::kIdle;
+  r.job_id = "";
+  r.last_job_id = "j";
+  r.last_job_end = MoveEnd::kStopped;
+  h.report(r);
+  EXPECT_EQ(h.status("j").state, JobState::kExecuting) << "not ended on the controller's own stop";
+  h.advance(DispatcherCore::kEstopConfirmS + 0.1);
+  const JobStatus s = h.status("j");
+  EXPECT_EQ(s.state, JobState::kCancelled);
+  EXPECT_EQ(s.reason_code, "emergency_stop_unconfirmed");
+  EXPECT_NE(s.reason_text.find("did not confirm"), std::string::npos) << s.reason_text;
+  EXPECT_TRUE(h.core().emergency_stopped("a")) << "the dispatcher's latch stays";
+  bool logged = false;
+  for (const auto& e : h.effects()) {
+    if (const auto* l = std::get_if<Log>(&e.action)) {
+      logged = logged || l->line.find("has not confirmed the emergency stop") != std::string::npos;
+    }
+  }
+  EXPECT_TRUE(logged) << "the log says that the controller's latch and the dispatcher's disagree";
+}
+
+// The same stop confirmed by the controller (its emergency stop, at rest): emergency_stop.
+TEST(DispatcherCore, AnEmergencyStopDuringACancelsRampEndsEmergencyStopOnceConfirmed) {
+  Harness h;
+  h.submit(request("j"));
+  h.execute("j");
+  h.stop(StopKind::kCancelJob, "", "j");
+  h.controller("a", ControllerState::kStopping, "j", false);
+  h.stop(StopKind::kEmergency, "a");
+  h.controller("a", ControllerState::kEmergencyStop, "j", false);
+  h.advance(0.3);
+  EXPECT_EQ(h.status("j").state, JobState::kExecuting);
+  const std::size_t repeats = h.stops().size();
+  h.advance(DispatcherCore::kStopRepeatS + 0.1);
+  EXPECT_EQ(h.stops().size(), repeats) << "a confirmed emergency stop is not sent again";
+  h.controller("a", ControllerState::kEmergencyStop, "j", true);
+  EXPECT_EQ(h.status("j").state, JobState::kCancelled);
+  EXPECT_EQ(h.status("j").reason_code, "emergency_stop");
+}
+
 TEST(DispatcherCore, EmergencyStopLatchesCancelsAndRejectsUntilReset) {
   Harness h(true);
   h.submit(request("run", 0.8));

@@ -83,8 +83,33 @@ ControllerCore::ControllerCore(const ControllerCoreSettings& settings) : setting
 
 void ControllerCore::execute(MoveOrder order) { pending_order_ = std::move(order); pending_order_since_s_ = -1.0; }
 void ControllerCore::cancel(const std::string& job_id) { pending_cancel_ = job_id; }
-void ControllerCore::emergency_stop() { pending_estop_ = true; }
+void ControllerCore::emergency_stop() {
+  pending_estop_ = true;
+  pending_estop_why_ = "emergency stop";
+}
 void ControllerCore::reset() { pending_reset_ = true; }
+
+void ControllerCore::supervisor_lists(bool listed, double heard_s) {
+  if (heard_s <= listing_heard_s_) return;  // this heartbeat was judged already
+  listing_heard_s_ = heard_s;
+  if (!listed) {
+    if (heard_s > released_s_) unlisted_since_release_ = true;
+    return;
+  }
+  if (mode_ == Mode::kEmergencyStop || pending_estop_) return;
+  // The dispatcher may not have read the reset yet: its listing is older than the release until
+  // it has once not listed the crane, or kResetGraceS has passed (then it refused the reset, and
+  // the two latches agree again by latching here).
+  const bool may_predate_release =
+      released_s_ >= 0.0 && !unlisted_since_release_ && heard_s - released_s_ <= kResetGraceS;
+  if (may_predate_release) return;
+  pending_estop_ = true;
+  pending_estop_why_ = released_s_ >= 0.0 && !unlisted_since_release_
+                           ? "emergency stop (the supervising dispatcher still lists the crane as emergency-stopped " +
+                                 num(heard_s - released_s_) + " s after this controller's reset: latched again)"
+                           : "emergency stop (the supervising dispatcher lists the crane as emergency-stopped; no stop "
+                             "command was received)";
+}
 void ControllerCore::shutdown() { pending_shutdown_ = true; }
 void ControllerCore::heard_supervisor(double now) { last_supervisor_s_ = std::max(last_supervisor_s_, now); }
 
@@ -295,7 +320,7 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
       pending_order_.reset();
     }
     pending_cancel_.reset();
-    if (mode_ != Mode::kEmergencyStop) begin_brake(m, true, "emergency stop", out);
+    if (mode_ != Mode::kEmergencyStop) begin_brake(m, true, pending_estop_why_, out);
   }
   if (pending_reset_) {
     pending_reset_ = false;
@@ -308,6 +333,8 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
     } else {
       out.log.push_back("reset: emergency stop released, holding the trolley at " + num(m->x_m) + " m");
       latched_ = false;
+      released_s_ = last_step_s_;
+      unlisted_since_release_ = false;
       brake_.reset();
       reset_hold(m->x_m, m->cable_m);
       set_mode(Mode::kIdle, out);

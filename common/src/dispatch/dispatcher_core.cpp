@@ -740,22 +740,27 @@ void DispatcherCore::follow_report(Lane& lane, Job& job, Now now, Effects& out) 
   }
   job.controller_seen = true;
   job.last_controller_s = now.mono_s;
+  // The controller goes on after the stop (tracking, or a cancel's stop ramp where an emergency
+  // stop was asked): tell it again. (Its supervision also brakes a crane the heartbeat lists.)
+  const bool unheeded = job.phase == Phase::kStopping &&
+                        (job.stop->kind == StopKind::kEmergency ? r.state != ControllerState::kEmergencyStop
+                                                                 : r.state == ControllerState::kTracking ||
+                                                                       r.state == ControllerState::kSettling);
+  if (unheeded && now.mono_s - job.stop->repeated_s > kStopRepeatS) {
+    job.stop->repeated_s = now.mono_s;
+    StopCommand stop;
+    stop.crane_id = lane.crane.id;
+    stop.kind = job.stop->kind == StopKind::kEmergency ? StopKind::kEmergency : StopKind::kCancelJob;
+    stop.job_id = id;
+    stop.submitter = "crane-dispatcher";
+    stop.issued_ns = now.wall_ns;
+    out.push_back({lane.crane.id, SendStop{std::move(stop)}});
+  }
   switch (r.state) {
     case ControllerState::kTracking:
     case ControllerState::kSettling:
       if (r.move_duration_s > 0.0) job.status.progress = std::clamp(r.move_time_s / r.move_duration_s, 0.0, 1.0);
       if (r.state == ControllerState::kSettling) lane.metrics.settling = true;
-      if (job.phase == Phase::kStopping && now.mono_s - job.stop->repeated_s > kStopRepeatS) {
-        // The controller started (or went on) after the stop: tell it again.
-        job.stop->repeated_s = now.mono_s;
-        StopCommand stop;
-        stop.crane_id = lane.crane.id;
-        stop.kind = job.stop->kind == StopKind::kEmergency ? StopKind::kEmergency : StopKind::kCancelJob;
-        stop.job_id = id;
-        stop.submitter = "crane-dispatcher";
-        stop.issued_ns = now.wall_ns;
-        out.push_back({lane.crane.id, SendStop{std::move(stop)}});
-      }
       break;
     case ControllerState::kStopping:
       if (job.phase == Phase::kExecuting) {
@@ -790,6 +795,11 @@ void DispatcherCore::follow_report(Lane& lane, Job& job, Now now, Effects& out) 
 }
 
 void DispatcherCore::conclude(Lane& lane, Job& job, MoveEnd end, Now now, Effects& out, const std::string* lost_for) {
+  if (emergency_unconfirmed(lane, job)) {
+    // The move is over, but not by the emergency stop: the job ends once the controller confirms
+    // it, or as unconfirmed after kEstopConfirmS (advance_moving).
+    return;
+  }
   fill_outcome(lane, job);
   const MoveOutcome& o = job.status.outcome;
   const std::string prefix = lost_for ? *lost_for + "; " : std::string();
@@ -904,6 +914,19 @@ void DispatcherCore::advance_moving(Lane& lane, Job& job, Now now, Effects& out)
   }
   if (job.phase == Phase::kStopping) {
     const ControllerReport& r = lane.controller;
+    if (emergency_unconfirmed(lane, job) && t - job.stop->at_s > kEstopConfirmS && !controller_busy(r.state) &&
+        r.trolley_at_rest && (r.last_job_id == job.request.job_id || !job.controller_seen)) {
+      // The move ended (its own stop ramp, or it never started), but the controller never
+      // confirmed the emergency stop: the status says so, and the crane stays latched here.
+      fill_outcome(lane, job);
+      finish(&lane, job, Phase::kCancelled, "emergency_stop_unconfirmed",
+             job.stop->text + ": the controller of crane '" + lane.crane.id +
+                 "' did not confirm the emergency stop within " + num(kEstopConfirmS) + " s (it reports " +
+                 to_string(r.state) + "); the move ended without it at " + num(job.status.outcome.final_position_m) +
+                 " m; the crane stays latched at the dispatcher",
+             now, out);
+      return;
+    }
     if (t - job.stop->at_s > kStopConfirmS) {
       fill_outcome(lane, job);
       const double speed = lane.latest ? lane.latest->trolley_speed_mps : 0.0;
@@ -913,7 +936,8 @@ void DispatcherCore::advance_moving(Lane& lane, Job& job, Now now, Effects& out)
              now, out);
       return;
     }
-    if (!job.controller_seen && t - job.stop->at_s > kNeverStartedS && r.job_id != job.request.job_id &&
+    if (!job.controller_seen && !emergency_unconfirmed(lane, job) && t - job.stop->at_s > kNeverStartedS &&
+        r.job_id != job.request.job_id &&
         r.last_job_id != job.request.job_id && r.trolley_at_rest && controller_free(r.state)) {
       // The stop overtook the hand-over and the controller never ran the move.
       fill_outcome(lane, job);
@@ -1085,6 +1109,9 @@ Effects DispatcherCore::on_stop(const StopCommand& s, Now now) {
     }
     case StopKind::kReset: {
       Lane* lane = lane_of(s.crane_id);
+      log(lane ? lane->crane.id : "", "safety: reset of crane '" + safe(s.crane_id, kIdBytes) + "' asked by " +
+                                          (s.submitter.empty() ? std::string("nobody named") : safe(s.submitter, 160)),
+          out);
       if (lane == nullptr) {
         log("", "reset for unknown crane '" + safe(s.crane_id, kIdBytes) + "' ignored (a reset names one crane)", out);
         break;
@@ -1095,6 +1122,10 @@ Effects DispatcherCore::on_stop(const StopCommand& s, Now now) {
     }
   }
   return out;
+}
+
+bool DispatcherCore::emergency_unconfirmed(const Lane& lane, const Job& job) const {
+  return job.stop && job.stop->kind == StopKind::kEmergency && lane.controller.state != ControllerState::kEmergencyStop;
 }
 
 void DispatcherCore::stop_job(Lane& lane, Job& job, StopKind kind, const std::string& code, const std::string& text,
@@ -1138,7 +1169,7 @@ void DispatcherCore::stop_job(Lane& lane, Job& job, StopKind kind, const std::st
 void DispatcherCore::latch(Lane& lane, const std::string& by, Now now, Effects& out) {
   lane.pending_reset.reset();  // a reset sent before this stop never releases it
   if (!lane.latch) {
-    lane.latch = Latch{now.wall_ns, by};
+    lane.latch = Latch{now.wall_ns, by, now.mono_s};
     if (store_) record(lane.crane.id, encode_emergency_stop(lane.crane.id, now.wall_ns, by), out);
     log(lane.crane.id, "crane '" + lane.crane.id + "': emergency stop latched (" + by + ")", out);
   }
@@ -1245,6 +1276,14 @@ Effects DispatcherCore::tick(Now now, const Links& links) {
       const StopCommand reset = lane.pending_reset->first;
       judge_reset(lane, reset, now, out);
     }
+    if (lane.latch && !lane.latch->disagreement_logged && lane.controller_seen && !lane.controller_lost &&
+        lane.controller.state != ControllerState::kEmergencyStop && now.mono_s - lane.latch->at_s > kEstopConfirmS) {
+      lane.latch->disagreement_logged = true;
+      log(id, "crane '" + id + "': latched at the dispatcher (" + lane.latch->by + "), but its controller has not "
+              "confirmed the emergency stop for " + num(now.mono_s - lane.latch->at_s) + " s (it reports " +
+              to_string(lane.controller.state) + "); no job runs on the crane",
+          out);
+    }
     if (!lane.active.empty()) advance(lane, jobs_.at(lane.active), now, out);
     pump(lane, now, out);
   }
@@ -1297,7 +1336,7 @@ Effects DispatcherCore::restore(const std::vector<std::string>& records, Now now
         break;
       }
       case JournalRecord::Kind::kEmergencyStop:
-        if (Lane* lane = lane_of(rec.crane_id)) lane->latch = Latch{rec.ns, rec.by};
+        if (Lane* lane = lane_of(rec.crane_id)) lane->latch = Latch{rec.ns, rec.by, now.mono_s};
         break;
       case JournalRecord::Kind::kReset:
         if (Lane* lane = lane_of(rec.crane_id)) lane->latch.reset();

@@ -1,5 +1,6 @@
 #include "crane_client/client.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -27,12 +28,18 @@ Expected<config::PlantConfig> load_config(const std::string& config_file) {
 
 Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantConfig& config,
                                                            const std::string& identity) {
-  std::unique_ptr<CraneClient> c(new CraneClient(config));
+  std::unique_ptr<CraneClient> c(new CraneClient(config, identity));
   auto participant = dds::Participant::create(config, "crane-client", identity);
   if (!participant) return participant.error();
   c->participant_ = std::move(participant).value();
   auto& p = *c->participant_;
-  c->requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(p, dds::kJobRequestTopic);
+  try {
+    // An identity whose permissions do not grant job requests (the operator's) still stops,
+    // resets and watches: submit() then answers false.
+    c->requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(p, dds::kJobRequestTopic);
+  } catch (const std::runtime_error&) {
+    c->requests_.reset();
+  }
   c->stops_ = std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(p, dds::kStopCommandTopic);
   CraneClient* self = c.get();
   c->status_reader_ = std::make_unique<dds::Reader<crane_dds::JobStatusPubSubType>>(
@@ -63,6 +70,7 @@ CraneClient::~CraneClient() {
   controller_reader_.reset();
   telemetry_reader_.reset();
   status_reader_.reset();
+  resets_.reset();
   stops_.reset();
   requests_.reset();
 }
@@ -91,7 +99,7 @@ void CraneClient::handle_status(const crane_dds::JobStatus& s) {
       }
     }
   }
-  if (done) requests_->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
+  if (done && requests_) requests_->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
   changed_.notify_all();
   std::lock_guard lock(callback_mutex_);  // held during the call: replacing waits for it
   if (status_callback_) status_callback_(s);
@@ -110,7 +118,7 @@ void CraneClient::handle_telemetry(const crane_dds::Telemetry& t) {
 
 bool CraneClient::wait_for_dispatcher(double timeout_s) {
   const auto deadline = Clock::now() + seconds(timeout_s);
-  if (!requests_->wait_matched(1, ms(timeout_s))) return false;
+  if (requests_ && !requests_->wait_matched(1, ms(timeout_s))) return false;
   const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
   return status_reader_->wait_matched(1, ms(std::max(0.0, left)));
 }
@@ -119,12 +127,17 @@ bool CraneClient::wait_for_stop_readers(int readers, double timeout_s) {
   return stops_->wait_matched(readers, ms(timeout_s));
 }
 
+bool CraneClient::wait_for_reset_readers(int readers, double timeout_s) {
+  return resets_ && resets_->wait_matched(readers, ms(timeout_s));
+}
+
 bool CraneClient::wait_for_telemetry(double timeout_s) {
   std::unique_lock lock(mutex_);
   return changed_.wait_for(lock, seconds(timeout_s), [&] { return telemetry_count_ > 0; });
 }
 
 bool CraneClient::submit(const crane_dds::JobRequest& request) {
+  if (!requests_) return false;  // this identity may not publish job requests
   {
     std::lock_guard lock(mutex_);
     pending_[request.job_id().to_string()] = request;
@@ -151,13 +164,93 @@ bool CraneClient::emergency_stop(const std::string& crane_id, const std::string&
   return stops_->write(c);
 }
 
-bool CraneClient::reset(const std::string& crane_id, const std::string& submitter) {
-  crane_dds::StopCommand c;
-  c.kind(crane_dds::STOP_RESET);
-  c.crane_id(crane_id);
-  c.submitter(submitter);
-  c.issued_ns(dds::wall_ns());
-  return stops_->write(c);
+std::string CraneClient::bus() const { return participant_->describe(); }
+
+std::string Confirmation::missing() const {
+  if (controller && dispatcher) return "";
+  if (!controller && !dispatcher) return "the controller and the dispatcher";
+  return controller ? "the dispatcher" : "the controller";
+}
+
+bool CraneClient::keep_until(const std::function<bool()>& send, const std::function<bool()>& done, double period_s,
+                             double timeout_s) {
+  const auto deadline = Clock::now() + seconds(timeout_s);
+  while (true) {
+    {
+      std::lock_guard lock(mutex_);
+      if (done()) return true;
+    }
+    send();
+    const auto next = std::min(deadline, Clock::now() + seconds(period_s));
+    std::unique_lock lock(mutex_);
+    if (changed_.wait_until(lock, next, done)) return true;
+    if (Clock::now() >= deadline) return false;
+  }
+}
+
+Confirmation CraneClient::emergency_stop_confirmed(const std::string& crane_id, const std::string& submitter,
+                                                   double timeout_s) {
+  std::vector<std::string> cranes;
+  if (crane_id.empty()) {
+    for (const auto& c : config_.cranes) cranes.push_back(c.id);
+  } else {
+    cranes.push_back(crane_id);
+  }
+  const auto start = Clock::now();
+  const auto since = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  Confirmation result;
+  const auto done = [&] {  // under mutex_
+    bool controllers = true, listed = dispatcher_.has_value();
+    for (const auto& id : cranes) {
+      const auto it = controllers_.find(id);
+      controllers = controllers && it != controllers_.end() && it->second.state() == crane_dds::CONTROLLER_EMERGENCY_STOP;
+      if (!dispatcher_) continue;
+      const auto& latched = dispatcher_->emergency_stopped_cranes();
+      listed = listed && std::any_of(latched.begin(), latched.end(), [&](const auto& c) { return c == id; });
+    }
+    if (controllers && !result.controller) result.controller_s = since();
+    if (listed && !result.dispatcher) result.dispatcher_s = since();
+    result.controller = controllers;
+    result.dispatcher = listed;
+    return controllers && listed;
+  };
+  keep_until([&] { return emergency_stop(crane_id, submitter); }, done, kResendPeriodS, timeout_s);
+  result.elapsed_s = since();
+  return result;
+}
+
+std::optional<crane_dds::JobStatus> CraneClient::cancel_confirmed(const std::string& job_id,
+                                                                  const std::string& submitter, double timeout_s) {
+  const auto done = [&] {  // under mutex_
+    const auto it = history_.find(job_id);
+    if (it == history_.end() || it->second.empty()) return false;
+    const auto& newest = it->second.back();
+    return dds::is_final(newest.state()) || newest.reason_code().to_string() == "stopping";
+  };
+  if (!keep_until([&] { return cancel(job_id, submitter); }, done, 4 * kResendPeriodS, timeout_s)) return std::nullopt;
+  return status(job_id);
+}
+
+std::optional<Error> CraneClient::open_resets() {
+  if (resets_) return std::nullopt;
+  try {
+    resets_ = std::make_unique<dds::Writer<crane_dds::ResetCommandPubSubType>>(*participant_, dds::kResetCommandTopic);
+  } catch (const std::runtime_error&) {
+    return Error{"reset_not_permitted",
+                 "identity '" + identity_ + "' may not publish crane/reset_command: resets belong to operators (a "
+                 "person releases an emergency stop; use --identity " + kOperatorIdentity + ")"};
+  }
+  return std::nullopt;
+}
+
+bool CraneClient::reset(const std::string& crane_id, const std::string& person) {
+  if (!resets_) return false;
+  crane_dds::ResetCommand r;
+  r.crane_id(crane_id);
+  r.identity(identity_);
+  r.person(person);
+  r.issued_ns(dds::wall_ns());
+  return resets_->write(r);
 }
 
 std::optional<crane_dds::ControllerStatus> CraneClient::controller_status(const std::string& crane_id) const {

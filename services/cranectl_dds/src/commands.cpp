@@ -58,8 +58,7 @@ Session open_session(const std::string& config_file, const std::string& identity
   }
   s.client = std::move(client).value();
   if (!s.client->wait_for_dispatcher(discovery_timeout_s)) {
-    err << "cranectl: no dispatcher answered within " << discovery_timeout_s << " s ("
-        << s.client->config().dds.domain_id << " in the config; CRANE_DOMAIN_ID overrides)\n";
+    err << "cranectl: no dispatcher answered within " << discovery_timeout_s << " s (" << s.client->bus() << ")\n";
     s.exit_code = kNoSystem;
   }
   return s;
@@ -91,6 +90,48 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
          << std::setprecision(2) << std::setw(5) << t->swing_rad() * 180.0 / std::numbers::pi << " deg";
   }
   return line.str();
+}
+
+std::string seconds_text(double s) {
+  std::ostringstream t;
+  t << std::fixed << std::setprecision(3) << s << " s";
+  return t.str();
+}
+
+/// `cranectl cancel --emergency`: no discovery first; the command is written at once and kept in
+/// force until the controller and the dispatcher confirm it, or the timeout.
+int emergency_stop(const CancelOptions& o, const std::string& submitter, std::ostream& out, std::ostream& err) {
+  auto config = load_config(o.config_file);
+  if (!config) {
+    err << "cranectl: " << config.error().message << "\n";
+    return kConfigError;
+  }
+  auto made = CraneClient::create(*config, o.identity);
+  if (!made) {
+    err << "cranectl: " << made.error().message << "\n";
+    return made.error().code == "bad_domain_id" ? kConfigError : kNoSystem;
+  }
+  CraneClient& client = **made;
+  const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
+  const Confirmation c = client.emergency_stop_confirmed(crane, submitter, o.confirm_timeout_s);
+  const auto when = [](double s) { return s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s); };
+  nlohmann::json j{{"crane_id", crane},
+                   {"emergency_stop", c.confirmed() ? "confirmed" : "not_confirmed"},
+                   {"controller_confirmed", c.controller},
+                   {"dispatcher_latched", c.dispatcher},
+                   {"controller_confirmed_after_s", when(c.controller_s)},
+                   {"dispatcher_latched_after_s", when(c.dispatcher_s)},
+                   {"elapsed_s", c.elapsed_s}};
+  out << j.dump(2) << "\n";
+  if (!c.confirmed()) {
+    err << "cranectl: emergency stop of crane '" << crane << "' NOT confirmed within " << o.confirm_timeout_s
+        << " s: " << c.missing() << " did not confirm (" << client.bus() << "); treat the crane as not stopped\n";
+    return kNoSystem;
+  }
+  err << "cranectl: emergency stop of crane '" << crane << "' confirmed in " << seconds_text(c.elapsed_s)
+      << " (controller braking after " << seconds_text(c.controller_s) << ", dispatcher latched after "
+      << seconds_text(c.dispatcher_s) << ")\n";
+  return kOk;
 }
 
 }  // namespace
@@ -298,25 +339,23 @@ int cmd_cancel(const CancelOptions& o) {
     err << "cranectl: cancel needs a job id\n";
     return kUsageError;
   }
+  const std::string submitter = default_submitter(o.submitter);
+  if (o.emergency) return emergency_stop(o, submitter, out, err);
   Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
   if (session.exit_code != kOk) return session.exit_code;
   CraneClient& client = *session.client;
-  // The controller reads stop commands too; give it a moment to match.
-  client.wait_for_stop_readers(2, 2.0);
-  const std::string submitter = default_submitter(o.submitter);
-  if (o.emergency) {
-    const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
-    client.emergency_stop(crane, submitter);
-    err << "cranectl: emergency stop sent to crane '" << crane << "'\n";
-    return kOk;
-  }
   client.wait_status(
       o.job_id, [](const crane_dds::JobStatus&) { return true; }, 2.0);
   if (!client.status(o.job_id)) {
     err << "cranectl: no job '" << o.job_id << "' known to the dispatcher\n";
     return kJobFailed;
   }
-  client.cancel(o.job_id, submitter);
+  // Kept in force until the dispatcher's status shows it: one sample can be lost.
+  if (!client.cancel_confirmed(o.job_id, submitter, o.confirm_timeout_s)) {
+    err << "cranectl: the dispatcher did not confirm the cancel of job '" << o.job_id << "' within "
+        << o.confirm_timeout_s << " s\n";
+    return kNoSystem;
+  }
   auto final_status = client.wait_final(o.job_id, o.wait_s);
   if (!final_status || !dds::is_final(final_status->state())) {
     err << "cranectl: job '" << o.job_id << "' not stopped within " << o.wait_s << " s\n";
@@ -336,14 +375,16 @@ int cmd_reset(const ResetOptions& o) {
   Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
   if (session.exit_code != kOk) return session.exit_code;
   CraneClient& client = *session.client;
+  if (auto refused = client.open_resets()) {
+    err << "cranectl: " << refused->message << "\n";
+    return kConfigError;
+  }
   const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
-  client.wait_for_stop_readers(2, 2.0);
   // The controller's refusal count before the reset: a new refusal is the answer to ours.
   client.wait_crane(crane, [](const auto& c, const auto& d) { return c && d; }, 2.0);
   const auto before = client.controller_status(crane);
   const std::uint32_t refusals = before ? before->refusals() : 0;
-  client.reset(crane, default_submitter(o.submitter));
-  err << "cranectl: reset sent to crane '" << crane << "'\n";
+  const std::string person = default_submitter(o.submitter);
   const auto latched_at_dispatcher = [&](const std::optional<crane_dds::DispatcherStatus>& d) {
     if (!d) return false;
     for (const auto& c : d->emergency_stopped_cranes()) {
@@ -351,17 +392,28 @@ int cmd_reset(const ResetOptions& o) {
     }
     return false;
   };
-  bool refused = false;
-  const bool done = client.wait_crane(
-      crane,
-      [&](const std::optional<crane_dds::ControllerStatus>& c, const std::optional<crane_dds::DispatcherStatus>& d) {
-        refused = c && c->refusals() > refusals && c->refusal_code() == std::string("reset_refused");
-        const bool controller_released = c && c->state() != crane_dds::CONTROLLER_EMERGENCY_STOP;
-        return refused || (controller_released && d && !latched_at_dispatcher(d));
-      },
-      o.wait_s);
+  bool refused = false, answered = false;
+  const auto answer = [&](const std::optional<crane_dds::ControllerStatus>& c,
+                          const std::optional<crane_dds::DispatcherStatus>& d) {
+    refused = c && c->refusals() > refusals && c->refusal_code() == std::string("reset_refused");
+    const bool controller_released = c && c->state() != crane_dds::CONTROLLER_EMERGENCY_STOP;
+    answered = refused || controller_released;
+    return refused || (controller_released && d && !latched_at_dispatcher(d));
+  };
+  // Written again until the controller refuses it or both have released: one sample can be lost
+  // to a reader that has not matched yet, and a dispatcher that judged the trolley still moving
+  // judges a later copy again (a released controller ignores the copies).
+  bool done = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
+  while (!done && std::chrono::steady_clock::now() < deadline) {
+    client.reset(crane, person);
+    done = client.wait_crane(crane, answer, 4 * CraneClient::kResendPeriodS);
+  }
+  err << "cranectl: reset of crane '" << crane << "' sent as " << client.identity() << " for " << person << "\n";
   const auto c = client.controller_status(crane);
   nlohmann::json j{{"crane_id", crane},
+                   {"identity", client.identity()},
+                   {"person", person},
                    {"controller_state", c ? dds::to_string(c->state()) : "unknown"},
                    {"latched_at_dispatcher", latched_at_dispatcher(client.dispatcher_status())}};
   if (refused) {
@@ -374,7 +426,8 @@ int cmd_reset(const ResetOptions& o) {
   if (!done) {
     j["reset"] = "no_answer";
     out << j.dump(2) << "\n";
-    err << "cranectl: crane '" << crane << "' did not confirm the reset within " << o.wait_s << " s\n";
+    err << "cranectl: crane '" << crane << "' did not confirm the reset within " << o.wait_s << " s ("
+        << (answered ? "the dispatcher still lists it as latched" : "no answer from its controller") << ")\n";
     return kNoSystem;
   }
   j["reset"] = "done";

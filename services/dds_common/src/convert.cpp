@@ -1,5 +1,7 @@
 #include "crane_dds/convert.h"
 
+#include "crane/util/text.h"
+
 #include <algorithm>
 #include <chrono>
 #include <unistd.h>
@@ -127,6 +129,14 @@ plan::Plan core_plan(const crane_dds::Plan& p) {
   plan.cruise_speed_mps = p.cruise_speed_mps();
   plan.evaluations = p.evaluations();
   return plan;
+}
+
+std::string who_asked(const crane_dds::ResetCommand& r) {
+  const std::string person = text::printable(r.person().to_string(), 63);
+  const std::string identity = text::printable(r.identity().to_string(), 63);
+  std::string who = person.empty() ? std::string() : "person '" + person + "'";
+  if (!identity.empty()) who += (who.empty() ? "" : " as ") + std::string("identity '") + identity + "'";
+  return who.empty() ? "nobody named" : who;
 }
 
 const char* to_string(crane_dds::JobState s) {

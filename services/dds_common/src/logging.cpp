@@ -234,9 +234,10 @@ void write_log(Level level, std::string_view crane, std::string_view job, std::s
 
 Level level_of_message(std::string_view message) {
   // Not "error": a succeeded job's line says "final error 0.2 mm".
-  static constexpr std::array<std::string_view, 13> kTrouble = {
-      "abandoned", "cannot",  "dropped",  "emergency", "failed",     "fault",  "ignored",
-      "lost",      "refused", "rejected", "stale",     "unreadable", "warning"};
+  // "safety" marks a safety event (a reset of an emergency stop, who asked): always worth a look.
+  static constexpr std::array<std::string_view, 14> kTrouble = {
+      "abandoned", "cannot",   "dropped", "emergency", "failed",     "fault",   "ignored",
+      "lost",      "refused",  "rejected", "safety",   "stale",      "unreadable", "warning"};
   const auto is_letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
   const auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
   const auto is_trouble = [&](std::string_view word) {

@@ -117,7 +117,7 @@ void report_invalid_sample(const std::string& topic, const Error& error) {
 }
 
 std::string DdsSettings::describe() const {
-  return "domain " + std::to_string(domain_id) + ", profile " +
+  return "domain " + std::to_string(domain_id) + (domain_from_env ? " ($CRANE_DOMAIN_ID)" : "") + ", profile " +
          (profile_file.empty() ? std::string("<built-in loopback>") : profile_file);
 }
 
@@ -126,6 +126,8 @@ Expected<DdsSettings> resolve_dds_settings(const config::PlantConfig& config) {
   auto domain = domain_from_env(config.dds.domain_id);
   if (!domain) return domain.error();
   settings.domain_id = *domain;
+  const char* env = std::getenv("CRANE_DOMAIN_ID");
+  settings.domain_from_env = env != nullptr && *env != '\0';
   const std::string& file = config.dds.profile_file;
   if (!file.empty()) {
     fs::path path(file);

@@ -289,10 +289,19 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
 std::optional<Error> validate(const crane_dds::StopCommand& s) {
   Checker c("StopCommand");
   c.text("crane_id", s.crane_id(), true, "bad_crane_id");  // "" = every crane
-  c.enumeration("kind", s.kind(), crane_dds::STOP_RESET);
+  c.enumeration("kind", s.kind(), crane_dds::STOP_EMERGENCY);
   // A cancel names its job; the other kinds carry no job ("" or an informational id).
   c.text("job_id", s.job_id(), s.kind() != crane_dds::STOP_CANCEL_JOB, "bad_job_id");
   c.text("submitter", s.submitter(), true);
+  c.stamp("issued_ns", s.issued_ns());
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::ResetCommand& s) {
+  Checker c("ResetCommand");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");  // a reset names its crane
+  c.text("identity", s.identity(), true);
+  c.text("person", s.person(), true);
   c.stamp("issued_ns", s.issued_ns());
   return c.result();
 }

@@ -4,7 +4,8 @@
 // In:  step(now, measurement): the newest measurement of the crane (its telemetry, with the
 //      local time it arrived), once per control period; now is this process's monotonic clock [s].
 //      Commands between ticks: execute(order), cancel(job), emergency_stop(), reset(),
-//      shutdown(), heard_supervisor(now). They take effect at the next step, so within one
+//      shutdown(), heard_supervisor(now), supervisor_lists(listed, heard): the supervising
+//      dispatcher's emergency-stop latch of this crane, a second path to the brake. They take effect at the next step, so within one
 //      control period of their arrival.
 // Out: step() returns the actuator command for this tick (trolley force, hoist set-point, brake)
 //      and the statuses to publish now (one per state change, in order); status() is the current
@@ -148,6 +149,17 @@ class ControllerCore {
   void cancel(const std::string& job_id);  ///< "" = whatever runs
   void emergency_stop();
   void reset();
+  /// The newest heartbeat of the live supervising dispatcher, heard at `heard_s` (this process's
+  /// monotonic clock), lists this crane as emergency-stopped (`listed`) or not. A listing latches
+  /// the emergency stop as a stop command does, so an emergency stop the controller missed still
+  /// reaches it within one heartbeat period; except a listing that may predate a reset this
+  /// controller accepted: one heard within kResetGraceS of the release, before any heartbeat
+  /// after the release has not listed the crane. A heartbeat never releases the latch. Calls
+  /// with an `heard_s` already seen are ignored (the node passes the newest heartbeat every tick).
+  void supervisor_lists(bool listed, double heard_s);
+  /// After a release, a listing this long (the dispatcher still latched: it refused the reset or
+  /// never read it) latches again [s].
+  static constexpr double kResetGraceS = 1.0;
   void shutdown();                       ///< stop a running move swing-free; refuse new ones
   void heard_supervisor(double now);
 
@@ -215,6 +227,11 @@ class ControllerCore {
   double pending_order_since_s_ = -1.0;
   std::optional<std::string> pending_cancel_;
   bool pending_estop_ = false, pending_reset_ = false, pending_shutdown_ = false;
+  std::string pending_estop_why_ = "emergency stop";  ///< what the log says of the pending stop
+  // the supervisor's latch list (supervisor_lists)
+  double listing_heard_s_ = -1.0;      ///< the heartbeat judged last
+  double released_s_ = -1.0;           ///< when a reset last released the latch (-1: never)
+  bool unlisted_since_release_ = false;  ///< a heartbeat after it no longer listed the crane
   bool shutting_down_ = false;
 
   std::optional<Move> move_;

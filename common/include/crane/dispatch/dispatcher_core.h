@@ -44,7 +44,10 @@
 //                   controller_lost plan_rejected_by_controller] | Stopping | OutOfContact
 //                 | Cancelled [stopped] (the controller reports its own stop, at rest)
 //   Stopping     -> Cancelled [cancelled emergency_stop stopped] (trolley at rest, outcome
-//                   measured) | Failed [stop_not_confirmed (kStopConfirmS), *_lost] | OutOfContact
+//                   measured; emergency_stop only once the controller reports kEmergencyStop)
+//                 | Cancelled [emergency_stop_unconfirmed] (the move ended, the controller never
+//                   reported the emergency stop within kEstopConfirmS)
+//                 | Failed [stop_not_confirmed (kStopConfirmS), *_lost] | OutOfContact
 //   OutOfContact -> Executing | Stopping | Succeeded | Failed [supervision_lost controller_lost
 //                   simulator_lost tolerance] | Cancelled
 // A final job keeps its status; a repeated job id gets it back and never runs twice.
@@ -109,6 +112,9 @@ class DispatcherCore {
   static constexpr double kPlanTimeoutS = 10.0;  ///< per plan request attempt
   static constexpr int kPlanAttempts = 2;
   static constexpr double kStopConfirmS = 15.0;  ///< a stop the controller never confirms: failed
+  /// A move that ended while its emergency stop was asked, without the controller ever reporting
+  /// kEmergencyStop: the job ends cancelled "emergency_stop_unconfirmed" after this long.
+  static constexpr double kEstopConfirmS = 2.0;
   /// A live planner whose reader never matches, a controller whose execute reader never
   /// matches: the job fails planner_unreachable / controller_unreachable after this long.
   static constexpr double kLinkWaitS = 10.0;
@@ -197,6 +203,8 @@ class DispatcherCore {
   struct Latch {
     std::int64_t since_ns = 0;
     std::string by;  ///< who (or what) set it
+    double at_s = 0.0;  ///< monotonic, when it was set (or restored)
+    bool disagreement_logged = false;  ///< the controller's missing confirmation was logged
   };
   struct Lane {
     config::CraneConfig crane;
@@ -242,6 +250,8 @@ class DispatcherCore {
   void stop_job(Lane& lane, Job& job, StopKind kind, const std::string& code, const std::string& text, Now now,
                 Effects& out);
   void latch(Lane& lane, const std::string& by, Now now, Effects& out);
+  /// The job's stop is an emergency stop that the crane's controller does not report.
+  bool emergency_unconfirmed(const Lane& lane, const Job& job) const;
   void reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
   /// Accepts or refuses a reset on the lane's newest telemetry.
   void judge_reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);

@@ -75,6 +75,7 @@ struct JobStatus {
   MoveOutcome outcome;
 };
 
+/// kCancelJob and kEmergency arrive on crane/stop_command, kReset on crane/reset_command.
 enum class StopKind { kCancelJob, kEmergency, kReset };
 
 struct StopCommand {

@@ -39,6 +39,21 @@ enum ExitCode : int {
 
 /// The identity a plant system (MES) and cranectl take on a secured bus.
 inline constexpr const char* kMesIdentity = "mes";
+/// The identity of a person at the plant (cranectl reset, the web view's operator actions): the
+/// only one whose permissions grant crane/reset_command.
+inline constexpr const char* kOperatorIdentity = "operator";
+
+/// What a one-shot command saw confirmed, and when.
+struct Confirmation {
+  bool controller = false;  ///< the crane's controller reported what was asked
+  bool dispatcher = false;  ///< the dispatcher reported it
+  double controller_s = -1.0, dispatcher_s = -1.0;  ///< seconds from the call to each report (-1: none)
+  double elapsed_s = 0.0;   ///< from the call to both (or to the timeout) [s]
+  bool confirmed() const { return controller && dispatcher; }
+  /// "the controller", "the dispatcher", "the controller and the dispatcher" (what did not
+  /// confirm), or "" when both did.
+  std::string missing() const;
+};
 
 /// One MES-side participant: writes job requests and stop commands, reads job status and
 /// telemetry. Thread-safe; status and telemetry arrive on Fast DDS threads.
@@ -53,16 +68,43 @@ class CraneClient {
   bool wait_for_dispatcher(double timeout_s);
   /// Waits until a controller and a dispatcher read our stop commands.
   bool wait_for_stop_readers(int readers, double timeout_s);
+  /// Waits until a controller and a dispatcher read our resets (after open_resets()).
+  bool wait_for_reset_readers(int readers, double timeout_s);
   /// Waits until some crane's telemetry arrives.
   bool wait_for_telemetry(double timeout_s);
 
   /// Sends a job request. The request stays on the (transient-local) request topic until the
   /// job's final status arrives, then its instance is unregistered.
   bool submit(const crane_dds::JobRequest& request);
+  /// Writes one cancel / emergency stop. One sample can be lost (a reader that has not matched
+  /// this writer yet drops it): use the *_confirmed calls where it matters.
   bool cancel(const std::string& job_id, const std::string& submitter);
   bool emergency_stop(const std::string& crane_id, const std::string& submitter);
-  /// Asks crane `crane_id` to release its emergency-stop latch (STOP_RESET).
-  bool reset(const std::string& crane_id, const std::string& submitter);
+  /// How often the *_confirmed calls write their command again while it is not confirmed [s].
+  static constexpr double kResendPeriodS = 0.05;
+  /// Emergency-stops crane `crane_id` ("" = every crane of the plant) and keeps the command in
+  /// force, writing it again every kResendPeriodS, until the controller of each crane reports
+  /// CONTROLLER_EMERGENCY_STOP and the dispatcher's heartbeat lists each as latched, or
+  /// `timeout_s`. Needs no discovery beforehand: the writes start at once and reach each reader
+  /// as soon as it has matched.
+  Confirmation emergency_stop_confirmed(const std::string& crane_id, const std::string& submitter,
+                                        double timeout_s);
+  /// Cancels job `job_id` and keeps the cancel in force until the dispatcher's status of the job
+  /// shows it (reason "stopping", or a final state), or `timeout_s`. That status, or nullopt.
+  std::optional<crane_dds::JobStatus> cancel_confirmed(const std::string& job_id, const std::string& submitter,
+                                                       double timeout_s);
+  /// Creates the writer of crane/reset_command. On a secured bus only the operator identity's
+  /// permissions grant it: for any other the writer cannot be created, and the error says that
+  /// resets belong to operators.
+  std::optional<Error> open_resets();
+  /// Asks crane `crane_id` to release its emergency-stop latch (crane/reset_command), naming
+  /// `person` and this client's identity. False before open_resets() succeeded.
+  bool reset(const std::string& crane_id, const std::string& person);
+  /// The security identity this client took (or would take on a secured bus).
+  const std::string& identity() const { return identity_; }
+  /// The bus in force: domain (and whether $CRANE_DOMAIN_ID set it), profile, transports,
+  /// security and identity, for messages.
+  std::string bus() const;
 
   /// The newest status of a crane's controller, if one was received.
   std::optional<crane_dds::ControllerStatus> controller_status(const std::string& crane_id) const;
@@ -102,14 +144,21 @@ class CraneClient {
   const config::PlantConfig& config() const { return config_; }
 
  private:
-  explicit CraneClient(const config::PlantConfig& config) : config_(config) {}
+  CraneClient(const config::PlantConfig& config, std::string identity)
+      : config_(config), identity_(std::move(identity)) {}
+  /// Calls `send` now and every `period_s` until `done` (called under mutex_ on every change)
+  /// holds, or `timeout_s`. True when it held.
+  bool keep_until(const std::function<bool()>& send, const std::function<bool()>& done, double period_s,
+                  double timeout_s);
   void handle_status(const crane_dds::JobStatus& s);
   void handle_telemetry(const crane_dds::Telemetry& t);
 
   config::PlantConfig config_;
+  std::string identity_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
+  std::unique_ptr<dds::Writer<crane_dds::ResetCommandPubSubType>> resets_;  ///< open_resets()
   std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_reader_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_reader_;
@@ -194,8 +243,14 @@ struct WatchOptions {
 };
 int cmd_watch(const WatchOptions& options);
 
-/// `cranectl cancel JOB` (or an emergency stop of a crane with `emergency`): sends the command,
-/// then waits up to `wait_s` for the job to reach a final state and prints its status as JSON.
+/// `cranectl cancel JOB`: sends the cancel and keeps it in force until the dispatcher's status of
+/// the job shows it (within `confirm_timeout_s`, else kNoSystem naming the dispatcher), then
+/// waits up to `wait_s` for the job to reach a final state and prints its status as JSON; kOk
+/// only when the job ended cancelled.
+/// `cranectl cancel --emergency [--crane ID]`: an emergency stop kept in force until the crane's
+/// controller reports CONTROLLER_EMERGENCY_STOP and the dispatcher lists the crane as latched,
+/// at most `confirm_timeout_s`: kOk only then (JSON with the confirmation times), otherwise
+/// kNoSystem naming what did not confirm (the controller, the dispatcher, or both).
 struct CancelOptions {
   std::string config_file;
   std::string identity = kMesIdentity;   ///< security role on a secured bus
@@ -204,19 +259,23 @@ struct CancelOptions {
   std::string crane_id;   ///< emergency: crane to stop (empty: the plant's crane)
   std::string submitter;  ///< default: $USER
   double wait_s = 20.0;
+  double confirm_timeout_s = 1.0;  ///< the command must be confirmed within this [s]
   double discovery_timeout_s = 10.0;
   std::ostream* out = nullptr;
   std::ostream* err = nullptr;
 };
 int cmd_cancel(const CancelOptions& options);
 
-/// `cranectl reset --crane ID`: asks the crane to release its emergency-stop latch, then waits up
-/// to `wait_s` until its controller has left CONTROLLER_EMERGENCY_STOP and the dispatcher no longer
-/// lists it. kOk when the reset took effect; kJobFailed when it was refused (the controller's
-/// reason, e.g. the trolley still moves, is printed); kNoSystem when nothing answered in time.
+/// `cranectl reset --crane ID`: asks the crane to release its emergency-stop latch
+/// (crane/reset_command, as the operator identity by default), writing it again until the
+/// controller answers, for up to `wait_s` until its controller has left
+/// CONTROLLER_EMERGENCY_STOP and the dispatcher no longer lists it. kOk when the reset took
+/// effect; kJobFailed when it was refused (the controller's reason, e.g. the trolley still moves,
+/// is printed); kNoSystem when nothing answered in time; kConfigError when the identity may not
+/// publish resets (on a secured bus, anything but the operator).
 struct ResetOptions {
   std::string config_file;
-  std::string identity = kMesIdentity;   ///< security role on a secured bus
+  std::string identity = kOperatorIdentity;  ///< security role on a secured bus
   std::string crane_id;   ///< empty: the plant's crane
   std::string submitter;  ///< default: $USER
   double wait_s = 10.0;

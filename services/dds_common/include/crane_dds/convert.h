@@ -35,6 +35,10 @@ void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& p
 /// The core plan a feasible IDL Plan carries (enough for make_trajectory).
 plan::Plan core_plan(const crane_dds::Plan& plan);
 
+/// Who asked for a reset, for the safety log: "person 'NAME' as identity 'ROLE'" (each part
+/// only when given, escaped; "nobody named" when neither is).
+std::string who_asked(const crane_dds::ResetCommand& reset);
+
 const char* to_string(crane_dds::JobState state);
 const char* to_string(crane_dds::ControllerState state);
 bool is_final(crane_dds::JobState state);

@@ -52,6 +52,7 @@ namespace crane::dds {
 /// Where the participant's settings come from, resolved.
 struct DdsSettings {
   int domain_id = 0;
+  bool domain_from_env = false;  ///< $CRANE_DOMAIN_ID set it (not the plant file)
   std::string profile_file;  ///< absolute path, or "" for the built-in loopback profile
   std::string describe() const;
 };

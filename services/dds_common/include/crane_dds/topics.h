@@ -30,6 +30,10 @@ inline constexpr TopicSpec kJobStatusTopic{"crane/job_status", true, true, 8, 8,
 /// MES -> dispatcher and controller: cancel a job or emergency-stop a crane. Reliable, volatile
 /// (an old stop must not hit a later job).
 inline constexpr TopicSpec kStopCommandTopic{"crane/stop_command", true, false, 16, 16, false};
+/// operator -> dispatcher and controller: release a crane's emergency-stop latch. A topic of its
+/// own so that DDS Security grants it to the operator role alone. Reliable, volatile (an old
+/// reset must not release a later emergency stop).
+inline constexpr TopicSpec kResetCommandTopic{"crane/reset_command", true, false, 16, 16, false};
 /// dispatcher -> planner. Reliable, volatile.
 inline constexpr TopicSpec kPlanRequestTopic{"crane/plan_request", true, false, 4, 4, false, true};
 /// planner -> dispatcher. Reliable, volatile; carries the sampled reference (large).
