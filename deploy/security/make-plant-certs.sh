@@ -10,7 +10,16 @@
 # dds.security_dir at OUT_DIR: each service takes its own role's files, cranectl and the client
 # library take mes (or --identity ROLE).
 #
-#   deploy/security/make-plant-certs.sh OUT_DIR
+#   deploy/security/make-plant-certs.sh [--owner [ROLE=]UID:GID]... OUT_DIR
+#
+# Every key is mode 0600: readable by its owner only. Without --owner that is whoever ran the
+# script; `--owner UID:GID` hands every role's key to UID:GID (chown, so run it as root), e.g.
+# `--owner 10001:10001` for the containers of deploy/docker-compose.yml, whose services run as
+# the image's user `crane` (uid 10001), and `--owner ROLE=UID:GID` hands one role's key to
+# another account (e.g. `--owner mes=1000:1000` for an MES client running as uid 1000); the
+# later option wins for a role. ca.key.pem always stays the invoking user's. A key's owner is
+# kept when the script runs again without --owner. OUT_DIR, when the script creates it, is mode
+# 0755 (the owners must reach their keys; nothing in it but the keys is secret).
 #
 # Idempotent: a file that exists is kept (a second run changes nothing; delete a file to issue it
 # again, e.g. a role's certificate before it expires). A second OUT_DIR gets a CA of its own,
@@ -29,9 +38,22 @@
 #   permissions: each role publishes and subscribes exactly what its service does, default DENY.
 set -euo pipefail
 
-out="${1:?usage: make-plant-certs.sh OUT_DIR}"
-command -v openssl >/dev/null || { echo "make-plant-certs: openssl missing (apt-get install openssl)" >&2; exit 1; }
-mkdir -p "$out"
+usage="usage: make-plant-certs.sh [--owner [ROLE=]UID:GID]... OUT_DIR"
+die() { echo "make-plant-certs: $*" >&2; exit 1; }
+owners=()  # the --owner values, in order
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --owner) [ $# -ge 2 ] || die "--owner needs [ROLE=]UID:GID ($usage)"; owners+=("$2"); shift 2 ;;
+    --owner=*) owners+=("${1#--owner=}"); shift ;;
+    -h|--help) echo "$usage"; exit 0 ;;
+    -*) die "unknown option '$1' ($usage)" ;;
+    *) break ;;
+  esac
+done
+[ $# -eq 1 ] || die "$usage"
+out="$1"
+command -v openssl >/dev/null || die "openssl missing (apt-get install openssl)"
+[ -d "$out" ] || mkdir -p -m 0755 "$out"
 out="$(cd "$out" && pwd)"
 cert_days="${CRANE_CERT_DAYS:-825}"
 ca_days="${CRANE_CA_DAYS:-3650}"
@@ -59,6 +81,23 @@ roles="dispatcher planner controller simulator mes"
 topics="crane/job_request crane/job_status crane/stop_command crane/plan_request crane/plan crane/execute
         crane/controller_status crane/planner_status crane/dispatcher_status crane/telemetry crane/telemetry_monitor
         crane/actuator_command"
+
+# Who gets each role's key (--owner, checked before anything is issued).
+declare -A key_owner
+for spec in "${owners[@]}"; do
+  case "$spec" in
+    *=*) role="${spec%%=*}"; owner="${spec#*=}" ;;
+    *) role=""; owner="$spec" ;;
+  esac
+  [[ "$owner" =~ ^[^:=[:space:]]+:[^:=[:space:]]+$ ]] || die "--owner '$spec': not [ROLE=]UID:GID"
+  if [ -z "$role" ]; then
+    for r in $roles; do key_owner[$r]="$owner"; done
+  elif [[ " $roles " == *" $role "* ]]; then
+    key_owner[$role]="$owner"
+  else
+    die "--owner '$spec': no role '$role' (roles: $roles)"
+  fi
+done
 
 # Signs $1 (XML) into $2 as S/MIME, the form Fast DDS 2.9 reads (smime -sign -text).
 sign() {
@@ -186,4 +225,14 @@ XML
   [ -f "$out/$role.permissions.p7s" ] || sign "$out/$role.permissions.xml" "$out/$role.permissions.p7s"
 done
 chmod 644 "$out"/*.cert.pem "$out"/*.xml "$out"/*.p7s
-say "$out ready: CA, governance and roles ($roles)"
+
+# --- key owners: every key readable by its owner only; --owner hands role keys over
+chmod 600 "$out/ca.key.pem" "$out"/*.key.pem
+for role in $roles; do
+  [ -n "${key_owner[$role]:-}" ] || continue
+  chown "${key_owner[$role]}" "$out/$role.key.pem" ||
+    die "cannot hand $role.key.pem to ${key_owner[$role]} (chown needs root)"
+done
+owned=""
+for role in $roles; do owned+="${owned:+, }$role $(stat -c %u:%g "$out/$role.key.pem")"; done
+say "$out ready: CA, governance and roles ($roles); keys 0600, owned by uid:gid: $owned"
