@@ -1,16 +1,21 @@
 # The compose stack on a secured bus (DDS Security; README "Securing the bus"). An override of
 # docker-compose.yml:
 #
-#   deploy/security/make-plant-certs.sh /srv/crane-security      # once
-#   CRANE_SECURITY_HOST_DIR=/srv/crane-security \
-#     docker-compose -f deploy/docker-compose.yml -f deploy/docker-compose.secured.yml up -d
+#   deploy/security/make-plant-certs.sh --owner 10001:10001 /srv/crane-security   # once, as root
+#   export CRANE_SECURITY_HOST_DIR=/srv/crane-security
+#   docker-compose -f deploy/docker-compose.yml -f deploy/docker-compose.secured.yml up -d
+#   CRANE_SECURITY_DIR=/srv/crane-security setpriv --reuid=10001 --regid=10001 --clear-groups \
+#     cranectl submit --config configs/lab-crane.yaml --to 0.6 --wait               # from the host, as mes
 #
-# Each container gets the CA, the governance and only its own role's certificate, key and
-# permissions, read-only at /etc/crane-security, and CRANE_SECURITY_DIR pointing there (it stands
-# for the plant file's dds.security_dir). The host's cranectl takes the mes identity from the
-# same directory: CRANE_SECURITY_DIR=/srv/crane-security cranectl submit ...
-# The files must be readable by the containers' user (uid 10001): make-plant-certs.sh writes the
-# keys 0600, so chown them to 10001 (or use a group) on the host.
+# (add `--profile metrics` before `up` for the Prometheus server, as in docker-compose.yml).
+# Each container gets the CA certificate, the governance and only its own role's certificate,
+# key and permissions, read-only at /etc/crane-security, and CRANE_SECURITY_DIR pointing there
+# (it stands for the plant file's dds.security_dir). The CA's key (ca.key.pem) is mounted into no
+# container. The containers run as the image's user (uid 10001) and the keys are 0600, so the
+# keys must belong to that uid: `--owner 10001:10001` does it (an image built with other
+# CRANE_UID/CRANE_GID: those). The host's cranectl takes the mes identity from the same
+# directory; it runs as uid 10001 here, so mes.key.pem is that uid's too (an MES of another
+# account: `--owner mes=UID:GID`).
 version: "2.4"
 
 services:

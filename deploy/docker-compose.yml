@@ -7,6 +7,9 @@
 #     cranectl submit --config configs/lab-crane.yaml --to 0.6 --wait         # from the host
 #   docker-compose -f deploy/docker-compose.yml down                         # add -v: drop the job store
 #
+# On a secured bus (DDS Security): add the override deploy/docker-compose.secured.yml, after
+# issuing the certificates as its header says.
+#
 # Host network and host IPC: the services talk DDS over the host's interfaces (which ones is the
 # Fast DDS profile's choice: the default loopback profile keeps everything on 127.0.0.1). Host IPC
 # is for a plant profile that adds Fast DDS's shared-memory transport (/dev/shm is then the
@@ -28,9 +31,12 @@
 # `metrics` profile scrapes them and serves its UI and query API on CRANE_PROMETHEUS_ADDRESS
 # (default 127.0.0.1:9090):
 #
-#   docker-compose -f deploy/docker-compose.yml --profile metrics build prometheus   # once
+#   docker build -f deploy/Dockerfile.prometheus -t localhost/crane-prometheus .   # once (no registry: its header)
 #   docker-compose -f deploy/docker-compose.yml --profile metrics up -d
 #   curl -s 'http://127.0.0.1:9090/api/v1/query?query=crane_jobs_total'
+#
+# (with the secured override: -f deploy/docker-compose.yml -f deploy/docker-compose.secured.yml
+# --profile metrics up -d).
 #
 # Health: each service rewrites /tmp/crane.health once a second from its event loop
 # (--health-file) once its DDS endpoints are up; the check fails when the file is missing or
