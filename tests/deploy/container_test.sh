@@ -8,13 +8,13 @@
 #
 # Needs root, podman, runc, docker-compose (1.29), debootstrap and jq (deploy/install-deps.sh
 # installs them). No registry is used: the base image is built locally with debootstrap from the
-# Debian mirror in /etc/apt/sources.list* (skipped when localhost/bookworm-base exists); the image
-# build apt-gets from the same mirror. DDS traffic stays on 127.0.0.1 (host network and IPC,
-# the shipped loopback profile).
+# Debian mirror of this machine's apt sources (/etc/apt/sources.list*; skipped when
+# localhost/bookworm-base exists); the image build apt-gets from the same mirror. DDS traffic
+# stays on 127.0.0.1 (host network and IPC, the shipped loopback profile).
 #
 # Environment: CRANE_DOMAIN_ID (DDS domain of the stack and cranectl; default 61),
 # CRANE_TEST_IMAGE (default localhost/crane-automation:ctest), CRANE_BASE_IMAGE (default
-# localhost/bookworm-base), CRANE_DEBIAN_MIRROR (default: from the apt sources),
+# localhost/bookworm-base), CRANE_DEBIAN_MIRROR (default: the bookworm mirror of the apt sources),
 # CRANE_TEST_KEEP=1 keeps the work folder (logs).
 set -euo pipefail
 CRANE_TEST_NAME=container-test CRANE_WAIT_POLL_S=0.5
@@ -88,23 +88,51 @@ teardown() {
 trap teardown EXIT
 trap 'exit 130' INT TERM
 
+# The first URI of this machine's apt sources that serves suite $1 (one-line `deb [opts] URI
+# SUITE...` entries and deb822 stanzas with URIs:/Suites:), without a trailing slash; empty if none.
+apt_source_for() {
+  local files=() f
+  for f in /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources; do
+    [ -f "$f" ] && files+=("$f")
+  done
+  [ ${#files[@]} -gt 0 ] || return 0
+  awk -v want="$1" '
+    function flush() {
+      if (uris != "" && (" " suites " ") ~ (" " want " ")) { split(uris, u, " "); print u[1]; done = 1; exit }
+      uris = ""; suites = ""
+    }
+    FNR == 1 { flush() }
+    /^[ \t]*#/ { next }
+    /^[ \t]*$/ { flush(); next }
+    $1 == "deb" {
+      i = 2
+      if ($i ~ /^\[/) { while ($i !~ /\]$/) i++; i++ }
+      if ($(i + 1) == want) { print $i; done = 1; exit }
+      next
+    }
+    tolower($1) == "uris:" { $1 = ""; uris = $0 }
+    tolower($1) == "suites:" { $1 = ""; suites = $0 }
+    END { if (!done) flush() }' "${files[@]}" | sed 's#/*$##'
+}
+
 # ---- 1. base image (debootstrap, once per machine) ----
 if podman image exists "$base_image"; then
   log "base image $base_image present"
 else
-  mirror="${CRANE_DEBIAN_MIRROR:-}"
-  if [ -z "$mirror" ]; then
-    mirror="$(cat /etc/apt/sources.list.d/*.sources /etc/apt/sources.list 2>/dev/null |
-      grep -oE 'https?://[^ ]+/debian/?( |$)' | grep -v security | head -n1 | tr -d ' ')" || true
-  fi
-  mirror="${mirror:-http://deb.debian.org/debian}"
+  mirror="${CRANE_DEBIAN_MIRROR:-$(apt_source_for bookworm)}"
+  [ -n "$mirror" ] || fail "no Debian bookworm mirror in this machine's apt sources (/etc/apt/sources.list, /etc/apt/sources.list.d); set CRANE_DEBIAN_MIRROR"
   log "building $base_image with debootstrap from $mirror (1-2 min)"
   debootstrap --variant=minbase bookworm "$work/rootfs" "$mirror" >"$work/debootstrap.log" 2>&1 ||
     { tail -n 20 "$work/debootstrap.log" >&2; fail "debootstrap failed"; }
-  # Same apt sources as debian:bookworm-slim (updates and security too), no caches.
-  security="${mirror%/debian}/debian-security"
-  printf 'deb %s bookworm main\ndeb %s bookworm-updates main\ndeb %s bookworm-security main\n' \
-    "$mirror" "$mirror" "$security" >"$work/rootfs/etc/apt/sources.list"
+  # The apt sources of debian:bookworm-slim (updates, and security from wherever this machine
+  # gets it), no caches.
+  printf 'deb %s bookworm main\ndeb %s bookworm-updates main\n' "$mirror" "$mirror" >"$work/rootfs/etc/apt/sources.list"
+  security="$(apt_source_for bookworm-security)"
+  if [ -n "$security" ]; then
+    printf 'deb %s bookworm-security main\n' "$security" >>"$work/rootfs/etc/apt/sources.list"
+  else
+    log "no bookworm-security source in this machine's apt sources: the base image has none either"
+  fi
   rm -rf "$work/rootfs/var/cache/apt/archives/"*.deb "$work/rootfs/var/lib/apt/lists/"*
   tar -C "$work/rootfs" -c . | podman import - "$base_image" >"$work/import.log" 2>&1 ||
     { cat "$work/import.log" >&2; fail "podman import failed"; }
