@@ -1,10 +1,13 @@
 # Deployment tests: the container stack (label deploy) and discovery through a Fast DDS
 # Discovery Server (label dds). Both start real processes and talk real DDS on loopback only.
 
-# Container stack: podman builds deploy/Dockerfile, docker-compose runs deploy/docker-compose.yml
-# against `podman system service`, the host's cranectl submits the paper's experiment. Needs root
-# and the container tools (deploy/install-deps.sh installs them, as CI does); registered only
-# where they are installed. Several minutes (image build): runs alone, with its own timeout.
+# Container stack: podman builds deploy/Dockerfile and deploy/Dockerfile.prometheus, docker-compose
+# runs deploy/docker-compose.yml against `podman system service`, the host's cranectl submits the
+# paper's experiment; then the secured stack (deploy/docker-compose.secured.yml, certificates from
+# deploy/security/make-plant-certs.sh) with the metrics profile: the job as mes, an unsecured
+# client that finds nothing, the job in Prometheus. Needs root and the container tools
+# (deploy/install-deps.sh installs them, as CI does); registered only where they are installed.
+# Several minutes (image build): runs alone, with its own timeout; the ports 9641-9644 and 9090.
 find_program(CRANE_PODMAN_EXECUTABLE podman)
 find_program(CRANE_DOCKER_COMPOSE_EXECUTABLE docker-compose)
 if(CRANE_PODMAN_EXECUTABLE AND CRANE_DOCKER_COMPOSE_EXECUTABLE)
