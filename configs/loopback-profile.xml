@@ -51,10 +51,17 @@
         </userTransports>
         <builtin>
           <discovery_config>
-            <!-- announce often: a participant that missed the first announcements (ports of
-                 a participant that just left are reused) is found within about a second -->
+            <!-- announce often. A participant new on the bus (cranectl's emergency stop, an
+                 MES that just started) is heard by the services once they have announced
+                 themselves to it: Fast DDS 2.9 answers a new participant's announcement with its
+                 own only at its next periodic one, so this period is how long an emergency stop
+                 from a new process can take to reach the controller (1 s: up to 1 s, 0.75 s
+                 typical; 0.1 s: the controller brakes within about 0.2 s of the command). It also
+                 finds a participant that missed the first announcements (ports of one that just
+                 left are reused) within this period. Cost: one announcement to each probed port
+                 per period (a few thousand loopback datagrams a second for a plant's processes). -->
             <leaseDuration><sec>10</sec></leaseDuration>
-            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
             <initialAnnouncements>
               <count>10</count>
               <period><nanosec>100000000</nanosec></period>

@@ -6,9 +6,12 @@
 #   ROLE.cert.pem, ROLE.key.pem       each role's identity, issued by the CA
 #   ROLE.permissions.xml, .p7s        each role's permissions, and their signed copy
 #
-# for the roles dispatcher, planner, controller, simulator and mes. Point the plant file's
-# dds.security_dir at OUT_DIR: each service takes its own role's files, cranectl and the client
-# library take mes (or --identity ROLE).
+# for the roles dispatcher, planner, controller, simulator, mes (the plant's MES: submits, cancels,
+# emergency-stops) and operator (a person: cancels, emergency-stops and alone may reset an
+# emergency stop). Point the plant file's dds.security_dir at OUT_DIR: each service takes its own
+# role's files, cranectl and the client library take mes (cranectl reset: operator; or
+# --identity ROLE). A governance.xml issued before interface version 5 lacks crane/reset_command:
+# delete governance.xml and every ROLE.permissions.xml to issue them again.
 #
 #   deploy/security/make-plant-certs.sh [--owner [ROLE=]UID:GID]... OUT_DIR
 #
@@ -68,17 +71,21 @@ say() { echo "make-plant-certs: $*"; }
 # What each role publishes and subscribes (the services' writers and readers).
 declare -A publish subscribe
 publish[dispatcher]="crane/job_status crane/plan_request crane/execute crane/dispatcher_status crane/stop_command"
-subscribe[dispatcher]="crane/job_request crane/stop_command crane/plan crane/planner_status crane/controller_status crane/telemetry_monitor"
+subscribe[dispatcher]="crane/job_request crane/stop_command crane/reset_command crane/plan crane/planner_status crane/controller_status crane/telemetry_monitor"
 publish[planner]="crane/plan crane/planner_status"
 subscribe[planner]="crane/plan_request"
 publish[controller]="crane/actuator_command crane/controller_status"
-subscribe[controller]="crane/execute crane/stop_command crane/telemetry crane/dispatcher_status"
+subscribe[controller]="crane/execute crane/stop_command crane/reset_command crane/telemetry crane/dispatcher_status"
 publish[simulator]="crane/telemetry crane/telemetry_monitor"
 subscribe[simulator]="crane/actuator_command"
+# The MES (an automated system) submits, cancels and emergency-stops, but never releases a latch:
+# only a person, as the operator, resets (crane/reset_command).
 publish[mes]="crane/job_request crane/stop_command"
 subscribe[mes]="crane/job_status crane/telemetry crane/telemetry_monitor crane/controller_status crane/dispatcher_status"
-roles="dispatcher planner controller simulator mes"
-topics="crane/job_request crane/job_status crane/stop_command crane/plan_request crane/plan crane/execute
+publish[operator]="crane/stop_command crane/reset_command"
+subscribe[operator]="crane/job_status crane/telemetry crane/telemetry_monitor crane/controller_status crane/dispatcher_status"
+roles="dispatcher planner controller simulator mes operator"
+topics="crane/job_request crane/job_status crane/stop_command crane/reset_command crane/plan_request crane/plan crane/execute
         crane/controller_status crane/planner_status crane/dispatcher_status crane/telemetry crane/telemetry_monitor
         crane/actuator_command"
 

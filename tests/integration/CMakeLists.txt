@@ -38,6 +38,12 @@ crane_add_dds_cases(integration crane_integration_tests 63 90 "integration;dds"
   CraneSystemTest.EmergencyStopDuringCancelStopRampHaltsWithinOneSecond
   CraneSystemTest.EmergencyStopLatchesUntilReset
   CraneSystemTest.CancelInStageOneStopsSwingFree)
+# Confirmed emergency stops (issue 18): twenty from cranectl during a cancel's ramp, a paused
+# controller, a heartbeat alone: domains 53-55.
+crane_add_dds_cases(integration crane_integration_tests 53 240 "integration;dds"
+  CraneSystemTest.EmergencyStopFromCranectlDuringACancelsStopRampBrakesEveryTime
+  CraneSystemTest.EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume
+  CraneSystemTest.AHeartbeatListingTheCraneAloneBrakesAndLatchesIt)
 
 # Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
 add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)

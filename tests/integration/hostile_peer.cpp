@@ -224,6 +224,7 @@ const std::map<std::string, TopicInfo>& topics() {
   static const std::map<std::string, TopicInfo> t{
       {"job_request", {"crane/job_request", "crane_dds::JobRequest", true, true, 1, kMiB, 0, 0, 1}},
       {"stop_command", {"crane/stop_command", "crane_dds::StopCommand", true, false, 16, kMiB, 0, 0, 2}},
+      {"reset_command", {"crane/reset_command", "crane_dds::ResetCommand", true, false, 16, kMiB, 0, 0, 2}},
       {"plan_request", {"crane/plan_request", "crane_dds::PlanRequest", true, false, 4, kMiB, 0, 0, 1}},
       {"plan", {"crane/plan", "crane_dds::Plan", true, false, 4, 16 * kMiB, 0.3, 0, 1}},
       {"execute", {"crane/execute", "crane_dds::Plan", true, false, 4, 16 * kMiB, 0, 0, 1}},
@@ -340,6 +341,11 @@ RawSample job_request(const std::string& id, const std::string& crane, double ta
 
 RawSample stop_command(const std::string& crane, std::uint32_t kind, const std::string& job, const std::string& what) {
   return Builder().str(crane).u32(kind).str(job).str("crane_hostile_peer").i64(wall_ns()).done(crane, what);
+}
+
+RawSample reset_command(const std::string& crane, const std::string& identity, const std::string& person,
+                        const std::string& what) {
+  return Builder().str(crane).str(identity).str(person).i64(wall_ns()).done(crane, what);
 }
 
 RawSample plan_request(const std::string& id, const std::string& crane, double start, double target, double cable,
@@ -555,6 +561,19 @@ const std::vector<Case>& cases() {
       {"stop_command_invalid_utf8_crane", "stop_command", "emergency stop of crane '<crane>\\xff'", 0, 0,
        [](const Options& o, int) {
          return std::vector{stop_command(o.crane + "\xff", 1 /*STOP_EMERGENCY*/, "", "emergency stop, crane id not UTF-8")};
+       }},
+      // crane/reset_command -> dispatcher, controller
+      {"reset_command_invalid_utf8_crane", "reset_command", "reset of crane '<crane>\\xff'", 0, 0,
+       [](const Options& o, int) {
+         return std::vector{reset_command(o.crane + "\xff", "operator", "hostile", "reset, crane id not UTF-8")};
+       }},
+      {"reset_command_huge_person", "reset_command", "reset of --crane naming a 100 kB person", 0, 0,
+       [](const Options& o, int) {
+         return std::vector{reset_command(o.crane, "operator", huge("person"), "reset, 100 kB person")};
+       }},
+      {"reset_command", "reset_command", "a well-formed reset of --crane (what only an operator may send)", 0, 0,
+       [](const Options& o, int) {
+         return std::vector{reset_command(o.crane, "mes", "crane_hostile_peer", "reset by a peer")};
        }},
       // crane/plan_request -> planner
       {"plan_request_huge_id", "plan_request", "plan request with a 100 kB job id", 0, 0,

@@ -466,11 +466,13 @@ TEST_F(HostileTest, JobRequestsAreRejectedOrDropped) {
 // ------------------------------------------------------------------------ crane/stop_command
 
 // To the dispatcher and the controller while a job runs: a cancel with a 100 kB id that starts
-// with the running job's, a stop of kind 77 for it, an emergency stop of "lab-crane\xff". None
-// stops anything: the running job succeeds, nothing is latched, the next job runs.
+// with the running job's, a stop of kind 77 for it, an emergency stop of "lab-crane\xff", a
+// reset of "lab-crane\xff" and one naming a 100 kB person. None stops anything: the running job
+// succeeds, nothing is latched, the next job runs.
 TEST_F(HostileTest, StopCommandsDoNotStopTheRunningJob) {
   start_carrier("carrier");
-  const PeerRun run = run_peer({"stop_command_huge_job_id", "stop_command_bad_kind", "stop_command_invalid_utf8_crane"},
+  const PeerRun run = run_peer({"stop_command_huge_job_id", "stop_command_bad_kind", "stop_command_invalid_utf8_crane",
+                                "reset_command_invalid_utf8_crane", "reset_command_huge_person"},
                                {"--job-id", "carrier"});
   expect_peer_done(run, "stop commands");
   expect_still_running("carrier", "stop commands");
@@ -486,6 +488,7 @@ TEST_F(HostileTest, StopCommandsDoNotStopTheRunningJob) {
   for (const char* s : {"dispatcher", "controller"}) {
     if (restarts_.count(s)) continue;
     EXPECT_GE(dropped_lines(service(s).log_file(), "crane/stop_command"), 2u) << s << " did not log the stop commands";
+    EXPECT_GE(dropped_lines(service(s).log_file(), "crane/reset_command"), 1u) << s << " did not log the bad resets";
   }
 }
 

@@ -1,7 +1,11 @@
 // Stops against the real services: an emergency stop during a cancel's stop ramp, the latch and
 // its reset, a cancel in stage 1 of the paper's job, and statuses that never claim rest early.
+#include <signal.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <mutex>
 #include <numbers>
 #include <vector>
@@ -89,6 +93,51 @@ void expect_at_rest_after(const Recorder& recorder, const JobStatus& final_statu
 
 double seconds_between(std::int64_t from_ns, std::int64_t to_ns) { return (to_ns - from_ns) * 1e-9; }
 
+const std::string kCranectl = CRANE_IT_BINARY_DIR "/../../services/cranectl/cranectl";
+
+/// Waits in the background (up to `timeout_s`) for the crane's controller to report its
+/// emergency stop: the stamp of that status (the controller's wall clock), or nullopt.
+std::future<std::optional<std::int64_t>> watch_for_emergency_stop(const client::CraneClient& c,
+                                                                  const std::string& crane, double timeout_s) {
+  return std::async(std::launch::async, [&c, crane, timeout_s] {
+    std::optional<std::int64_t> stamp;
+    c.wait_crane(
+        crane,
+        [&](const auto& s, const auto&) {
+          if (s && s->state() == crane_dds::CONTROLLER_EMERGENCY_STOP) stamp = s->stamp_ns();
+          return stamp.has_value();
+        },
+        timeout_s);
+    return stamp;
+  });
+}
+
+bool latched_at_dispatcher(const client::CraneClient& c, const std::string& crane) {
+  const auto d = c.dispatcher_status();
+  if (!d) return false;
+  const auto& list = d->emergency_stopped_cranes();
+  return std::any_of(list.begin(), list.end(), [&](const auto& id) { return id == crane; });
+}
+
+/// Resets the crane once its trolley is at rest, and waits until both latches are released.
+::testing::AssertionResult reset_at_rest(client::CraneClient& c, const std::string& crane) {
+  if (!c.wait_crane(crane, [](const auto& s, const auto&) { return s && s->trolley_at_rest(); }, 10.0)) {
+    return ::testing::AssertionFailure() << "the trolley did not come to rest";
+  }
+  if (auto refused = c.open_resets()) return ::testing::AssertionFailure() << refused->message;
+  const auto released = [&](const auto& s, const auto& d) {
+    if (!s || s->state() == crane_dds::CONTROLLER_EMERGENCY_STOP || !d) return false;
+    const auto& list = d->emergency_stopped_cranes();
+    return std::none_of(list.begin(), list.end(), [&](const auto& id) { return id == crane; });
+  };
+  bool done = false;
+  for (int i = 0; i < 50 && !done; ++i) {  // written again until taken: one sample can be lost
+    c.reset(crane, "integration-test");
+    done = c.wait_crane(crane, released, 0.2);
+  }
+  return done ? ::testing::AssertionSuccess() : ::testing::AssertionFailure() << "the reset was not taken";
+}
+
 }  // namespace
 
 // The defect: an emergency stop sent while a cancel's stop ramp ran was ignored, and the trolley
@@ -130,6 +179,125 @@ TEST_F(CraneSystemTest, EmergencyStopDuringCancelStopRampHaltsWithinOneSecond) {
   EXPECT_NEAR(final_status->outcome().final_position_m(), mes_->latest_telemetry(crane)->trolley_position_m(), 0.002)
       << "the final status carries where the trolley stopped";
   expect_at_rest_after(recorder, *final_status);
+}
+
+// The defect of issue 18: `cranectl cancel --emergency` from a second process during a cancel's
+// stop ramp said "sent" and exited 0, while the controller braked in only 4 of 10 tries (one
+// sample, written right after the writer had matched, lost to a reader that had not matched it
+// yet; the dispatcher did not repeat an emergency stop to a controller already stopping). Now
+// cranectl keeps the command in force until both confirm, the dispatcher repeats it, and the
+// controller latches from its supervisor's heartbeat: twenty in a row, every one braking.
+TEST_F(CraneSystemTest, EmergencyStopFromCranectlDuringACancelsStopRampBrakesEveryTime) {
+  const std::string crane = config_.crane.id;
+  ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
+  ASSERT_FALSE(mes_->open_resets());
+  ASSERT_TRUE(mes_->wait_for_reset_readers(2, 10.0));
+  constexpr int kTries = 20;
+  std::vector<double> to_brake_s;
+  for (int i = 0; i < kTries; ++i) {
+    const std::string id = "ramp-" + std::to_string(i);
+    const double from = mes_->latest_telemetry(crane)->trolley_position_m();
+    // A slow job (α 100: stage 1 about 2.6 s), away from where the trolley stands.
+    ASSERT_TRUE(mes_->submit(job(id, from < 0.45 ? 0.9 : 0.0, 0.4, 0.3, 100.0)));
+    ASSERT_TRUE(reaches(*mes_, id, crane_dds::JOB_EXECUTING, 20.0)) << id;
+    ASSERT_TRUE(eventually(
+        [&] { return std::abs(mes_->latest_telemetry(crane)->trolley_position_m() - from) > 0.01; }, 10.0));
+    ASSERT_TRUE(mes_->cancel_confirmed(id, "integration-test", 2.0)) << id << ": the cancel was not confirmed";
+    ASSERT_TRUE(controller_in(*mes_, crane, crane_dds::CONTROLLER_STOPPING, 5.0)) << id << ": no stop ramp";
+
+    auto braked = watch_for_emergency_stop(*mes_, crane, 5.0);
+    const std::int64_t command_ns = dds::wall_ns();
+    std::string output;
+    const int code = run_to_completion(kCranectl, {"cancel", "--emergency", "--config", config_path(), "--crane", crane},
+                                       output, 10.0);
+    const auto brake_ns = braked.get();
+    ASSERT_EQ(code, 0) << id << ": " << output;
+    EXPECT_NE(output.find("confirmed in"), std::string::npos) << output;
+    ASSERT_TRUE(brake_ns.has_value()) << id << ": the controller never braked";
+    to_brake_s.push_back(seconds_between(command_ns, *brake_ns));
+    EXPECT_TRUE(latched_at_dispatcher(*mes_, crane)) << id;
+
+    const auto final_status = mes_->wait_final(id, 20.0);
+    ASSERT_TRUE(final_status.has_value()) << id;
+    EXPECT_EQ(final_status->state(), crane_dds::JOB_CANCELLED) << id;
+    EXPECT_EQ(final_status->reason_code().to_string(), "emergency_stop")
+        << id << ": " << final_status->reason_text().to_string();
+    ASSERT_TRUE(reset_at_rest(*mes_, crane)) << id;
+  }
+  ASSERT_EQ(to_brake_s.size(), static_cast<std::size_t>(kTries));
+  std::sort(to_brake_s.begin(), to_brake_s.end());
+  const double p50 = to_brake_s[to_brake_s.size() / 2];
+  const double p99 = to_brake_s[static_cast<std::size_t>(std::ceil(0.99 * to_brake_s.size())) - 1];
+  std::cerr << "[ MEASURE  ] estop_cli_to_controller_brake_s p50 = " << p50 << ", p99 = " << p99
+            << ", max = " << to_brake_s.back() << " (" << kTries << " tries, cranectl start and discovery included)\n";
+  // The target is p99 < 0.3 s on a quiet machine; CI runs other stacks beside this one, so the
+  // test holds the command to its own confirmation timeout.
+  EXPECT_LT(to_brake_s.back(), 1.0);
+}
+
+// A paused controller (SIGSTOP) cannot confirm: cranectl says so within its timeout, naming the
+// controller, and exits non-zero; the dispatcher latched. Once the controller resumes it brakes
+// and latches at once (the dispatcher's heartbeat lists the crane, whatever became of the
+// command).
+TEST_F(CraneSystemTest, EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume) {
+  const std::string crane = config_.crane.id;
+  ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
+  ASSERT_TRUE(mes_->wait_crane(crane, [](const auto& s, const auto& d) { return s && d; }, 10.0));
+  ServiceProcess& controller = *services_[1];
+  ASSERT_EQ(controller.name(), "controller");
+  controller.signal(SIGSTOP);
+  const double start_s = now_s();
+  std::string output;
+  const int code =
+      run_to_completion(kCranectl, {"cancel", "--emergency", "--config", config_path(), "--crane", crane}, output, 10.0);
+  const double took_s = now_s() - start_s;
+  controller.signal(SIGCONT);
+  std::cerr << "[ MEASURE  ] estop_paused_controller_cli_answer_s = " << took_s << "\n";
+  EXPECT_EQ(code, client::kNoSystem) << output;
+  EXPECT_LT(took_s, 1.5) << "not confirmed is reported within 1.5 s";
+  EXPECT_NE(output.find("the controller did not confirm"), std::string::npos) << output;
+  EXPECT_NE(output.find("\"dispatcher_latched\": true"), std::string::npos) << output;
+  const double resumed_s = now_s();
+  ASSERT_TRUE(controller_in(*mes_, crane, crane_dds::CONTROLLER_EMERGENCY_STOP, 2.0))
+      << "the resumed controller did not latch";
+  std::cerr << "[ MEASURE  ] estop_after_resume_s = " << now_s() - resumed_s << "\n";
+  EXPECT_TRUE(latched_at_dispatcher(*mes_, crane));
+  ASSERT_TRUE(reset_at_rest(*mes_, crane));
+}
+
+// An emergency stop whose command never reached the controller: a peer that only writes the
+// dispatcher's heartbeat, listing the crane, brakes the running move and latches the crane (the
+// real dispatcher then latches too, from the controller's report), with no stop command at all.
+TEST_F(CraneSystemTest, AHeartbeatListingTheCraneAloneBrakesAndLatchesIt) {
+  const std::string crane = config_.crane.id;
+  auto peer = dds::Participant::create(config_, "test-heartbeat-peer", "dispatcher");
+  ASSERT_TRUE(peer.ok()) << peer.error().message;
+  dds::Writer<crane_dds::DispatcherStatusPubSubType> beats(
+      **peer, dds::kDispatcherStatusTopic, dds::EndpointTiming{config_.controller.supervision_timeout_s, 0.0});
+  ASSERT_TRUE(beats.wait_matched(2, std::chrono::seconds(10))) << "the controller and the MES read heartbeats";
+  ASSERT_TRUE(mes_->submit(job("moving", 0.6)));
+  ASSERT_TRUE(mes_->wait_status(
+      "moving", [](const JobStatus& s) { return s.state() == crane_dds::JOB_EXECUTING && s.progress() > 0.3; }, 20.0));
+  crane_dds::DispatcherStatus beat;
+  beat.dispatcher_id("test-heartbeat-peer");
+  beat.emergency_stopped_cranes().push_back(crane);
+  auto braked = watch_for_emergency_stop(*mes_, crane, 3.0);
+  const std::int64_t first_ns = dds::wall_ns();
+  for (std::uint64_t n = 1; braked.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready && n < 60; ++n) {
+    beat.beat(n);
+    beat.stamp_ns(dds::wall_ns());
+    beats.write(beat);
+  }
+  const auto brake_ns = braked.get();
+  ASSERT_TRUE(brake_ns.has_value()) << "the listing did not brake the crane";
+  std::cerr << "[ MEASURE  ] estop_by_heartbeat_s = " << seconds_between(first_ns, *brake_ns) << "\n";
+  EXPECT_LT(seconds_between(first_ns, *brake_ns), 0.5);
+  const auto final_status = mes_->wait_final("moving", 20.0);
+  ASSERT_TRUE(final_status.has_value());
+  EXPECT_EQ(final_status->state(), crane_dds::JOB_CANCELLED);
+  EXPECT_EQ(final_status->reason_code().to_string(), "emergency_stop") << final_status->reason_text().to_string();
+  ASSERT_TRUE(eventually([&] { return latched_at_dispatcher(*mes_, crane); }, 3.0))
+      << "the dispatcher latches from the controller's report";
 }
 
 // The latch: after an emergency stop no job runs on the crane until a reset, and a reset is

@@ -125,7 +125,7 @@ std::string compact_name(const std::string& text) {
 }  // namespace
 
 const std::vector<std::string>& security_roles() {
-  static const std::vector<std::string> roles{"dispatcher", "planner", "controller", "simulator", "mes"};
+  static const std::vector<std::string> roles{"dispatcher", "planner", "controller", "simulator", "mes", "operator"};
   return roles;
 }
 
