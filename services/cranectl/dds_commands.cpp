@@ -58,7 +58,7 @@ std::function<int()> add_dds_commands(CLI::App& app) {
   cancel->add_option("--crane", flags->cancel.crane_id, "Crane to stop (with --emergency)");
   cancel->add_option("--submitter", flags->cancel.submitter, "Who stops (default: $USER)");
   cancel->add_option("--confirm-timeout", flags->cancel.confirm_timeout_s,
-                     "The cancel or emergency stop must be confirmed within this long [s] (default 1)")
+                     "The cancel or emergency stop must be confirmed within this long [s] (default 1, secured bus 3)")
       ->check(CLI::PositiveNumber);
   cancel->add_option("--wait", flags->cancel.wait_s, "A cancel waits this long for the job's final state [s]");
 

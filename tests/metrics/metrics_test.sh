@@ -15,7 +15,7 @@ build="$(cd "${1:?usage: metrics_test.sh BUILD_DIR SOURCE_DIR}" && pwd)"
 src="$(cd "${2:?usage: metrics_test.sh BUILD_DIR SOURCE_DIR}" && pwd)"
 CRANE_TEST_NAME=metrics-test
 source "$src/tests/deploy/lib.sh"
-export CRANE_DOMAIN_ID="${CRANE_DOMAIN_ID:-46}" SKIP_DEFAULT_XML_FILE=1
+export CRANE_DOMAIN_ID="${CRANE_DOMAIN_ID:-47}" SKIP_DEFAULT_XML_FILE=1
 unset CRANE_SECURITY_DIR FASTRTPS_DEFAULT_PROFILES_FILE
 prometheus_bin="${CRANE_PROMETHEUS:-$(command -v prometheus || echo /usr/bin/prometheus)}"
 [ -x "$prometheus_bin" ] || fail "prometheus missing (deploy/install-deps.sh installs it)"

@@ -1,11 +1,11 @@
 # DDS Security against the real services (label security): the secured paper job, strangers
 # without security or of another CA, the mes identity's limits, bad security files, the network
 # profile's refusal without security, and a loopback capture. tests/security/security_test.sh;
-# one CTest test per case, each on its own DDS domain (40-45). They run alone (RUN_SERIAL): the
+# one CTest test per case, each on its own DDS domain (40-46). They run alone (RUN_SERIAL): the
 # secured 1 kHz control loop of the lab crane costs CPU (every message authenticated and
 # encrypted), and on a 2-core machine shared with other stacks' loops it can miss its period
 # (README "Securing the bus", Cost).
-set(crane_security_cases paper_job strangers mes_limits bad_files network_profile)
+set(crane_security_cases paper_job strangers mes_limits operator_reset bad_files network_profile)
 find_program(CRANE_TCPDUMP_EXECUTABLE tcpdump PATHS /usr/sbin /sbin)
 execute_process(COMMAND id -u OUTPUT_VARIABLE crane_uid OUTPUT_STRIP_TRAILING_WHITESPACE)
 if(CRANE_TCPDUMP_EXECUTABLE AND crane_uid STREQUAL "0")

@@ -9,6 +9,10 @@
 #   strangers          a participant without security, and one whose certificate comes from
 #                      another plant's CA, see nothing and their jobs never appear; the plant's own
 #                      MES sees the telemetry they do not
+#   operator_reset     the mes identity stops a crane but cannot release it (cranectl reset
+#                      --identity mes is refused at start-up, a peer as mes is refused its reset
+#                      writer, the crane stays latched); the operator's reset releases it, and
+#                      both services log who asked
 #   mes_limits         the mes identity is refused when it tries to publish actuator commands,
 #                      telemetry or a plan to execute, also with permissions it signed itself; no
 #                      crane moves
@@ -282,6 +286,47 @@ capture)
   plant "$work/open.yaml"
   capture_run open "$work/open.yaml"
   [ "$clear" -gt 0 ] || fail "the unsecured run's capture does not show the job id: the capture proves nothing"
+  ;;
+
+operator_reset)
+  start_stack "$work/secured.yaml"
+  plant_file="$work/secured.yaml"
+  # The MES stops the crane: allowed, and confirmed by the controller and the dispatcher.
+  "$cranectl_bin" cancel --emergency --config "$plant_file" >"$work/estop.json" 2>"$work/estop.log" ||
+    fail "the mes identity's emergency stop exited $?: $(cat "$work/estop.log")"
+  jq -e '.emergency_stop == "confirmed"' "$work/estop.json" >/dev/null || fail "emergency stop not confirmed: $(cat "$work/estop.json")"
+  log "mes: emergency stop confirmed ($(jq -c '{controller_confirmed_after_s, dispatcher_latched_after_s}' "$work/estop.json"))"
+  # The MES may not release it: its reset writer cannot be created; cranectl says why.
+  rc=0
+  "$cranectl_bin" reset --identity mes --config "$plant_file" --person test-mes >"$work/mes-reset.out" 2>&1 || rc=$?
+  [ "$rc" -eq 3 ] || fail "cranectl reset --identity mes exited $rc, not 3: $(cat "$work/mes-reset.out")"
+  grep -q "resets belong to operators" "$work/mes-reset.out" || fail "the refusal does not say why: $(cat "$work/mes-reset.out")"
+  log "mes: $(grep -m1 'reset_command' "$work/mes-reset.out")"
+  # Nor can a program holding the mes identity that writes a reset anyway.
+  rc=0
+  "$peer_bin" --case reset_command --crane lab-crane --security-dir "$work/plant-ca" --identity mes --match-timeout-s 5 \
+    >"$work/peer.log" 2>&1 || rc=$?
+  [ "$rc" -eq 6 ] || fail "a peer as mes publishing a reset exited $rc, not 6 (refused): $(cat "$work/peer.log")"
+  # Still latched: neither service heard a reset, and a new job is rejected "emergency_stopped".
+  for s in controller dispatcher; do
+    ! grep -q "safety: reset" "$work/$s.log" || fail "crane-$s heard a reset from the mes identity: $(grep 'safety: reset' "$work/$s.log")"
+  done
+  rc=0
+  "$cranectl_bin" submit --config "$plant_file" --job "while-latched-$$" --to 0.3 >"$work/latched.json" 2>"$work/latched.log" || rc=$?
+  [ "$rc" -eq 2 ] && jq -e '.reason_code == "emergency_stopped"' "$work/latched.json" >/dev/null ||
+    fail "a job on the latched crane was not rejected emergency_stopped (exit $rc): $(cat "$work/latched.json")"
+  log "the crane stays latched after the mes identity's attempts"
+  # An operator (cranectl reset's default identity) releases it, and both services log who.
+  "$cranectl_bin" reset --config "$plant_file" --person test-operator >"$work/reset.json" 2>"$work/reset.log" ||
+    fail "the operator's reset exited $?: $(cat "$work/reset.log") $(cat "$work/reset.json")"
+  jq -e '.reset == "done" and .identity == "operator"' "$work/reset.json" >/dev/null || fail "reset not done: $(cat "$work/reset.json")"
+  for s in controller dispatcher; do
+    grep -q "safety: reset.*person 'test-operator' as identity 'operator'" "$work/$s.log" ||
+      fail "crane-$s did not log the operator's reset as a safety event"
+  done
+  paper_job "$plant_file" "after-reset-$$" "$work/result.json" || fail "the job after the operator's reset failed: $(cat "$work/result.json.log")"
+  check_outcome "$work/result.json"
+  log "operator: reset done, logged as a safety event by both services; the next job succeeded"
   ;;
 
 *) fail "unknown case '$case_name'" ;;

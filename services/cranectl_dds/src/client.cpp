@@ -33,13 +33,8 @@ Expected<std::unique_ptr<CraneClient>> CraneClient::create(const config::PlantCo
   if (!participant) return participant.error();
   c->participant_ = std::move(participant).value();
   auto& p = *c->participant_;
-  try {
-    // An identity whose permissions do not grant job requests (the operator's) still stops,
-    // resets and watches: submit() then answers false.
-    c->requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(p, dds::kJobRequestTopic);
-  } catch (const std::runtime_error&) {
-    c->requests_.reset();
-  }
+  // The job-request writer is made by the first submit(): an identity whose permissions do not
+  // grant job requests (the operator's) still stops, resets and watches.
   c->stops_ = std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(p, dds::kStopCommandTopic);
   CraneClient* self = c.get();
   c->status_reader_ = std::make_unique<dds::Reader<crane_dds::JobStatusPubSubType>>(
@@ -99,7 +94,14 @@ void CraneClient::handle_status(const crane_dds::JobStatus& s) {
       }
     }
   }
-  if (done && requests_) requests_->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
+  if (done) {
+    dds::Writer<crane_dds::JobRequestPubSubType>* requests = nullptr;
+    {
+      std::lock_guard lock(mutex_);
+      requests = requests_.get();
+    }
+    if (requests) requests->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
+  }
   changed_.notify_all();
   std::lock_guard lock(callback_mutex_);  // held during the call: replacing waits for it
   if (status_callback_) status_callback_(s);
@@ -117,10 +119,9 @@ void CraneClient::handle_telemetry(const crane_dds::Telemetry& t) {
 }
 
 bool CraneClient::wait_for_dispatcher(double timeout_s) {
-  const auto deadline = Clock::now() + seconds(timeout_s);
-  if (requests_ && !requests_->wait_matched(1, ms(timeout_s))) return false;
-  const double left = std::chrono::duration<double>(deadline - Clock::now()).count();
-  return status_reader_->wait_matched(1, ms(std::max(0.0, left)));
+  // The dispatcher's status writer matched: a dispatcher is on the bus. (A job request written
+  // before the dispatcher's reader matches still arrives: the topic is transient-local.)
+  return status_reader_->wait_matched(1, ms(timeout_s));
 }
 
 bool CraneClient::wait_for_stop_readers(int readers, double timeout_s) {
@@ -137,12 +138,20 @@ bool CraneClient::wait_for_telemetry(double timeout_s) {
 }
 
 bool CraneClient::submit(const crane_dds::JobRequest& request) {
-  if (!requests_) return false;  // this identity may not publish job requests
+  dds::Writer<crane_dds::JobRequestPubSubType>* requests = nullptr;
   {
     std::lock_guard lock(mutex_);
+    if (!requests_) {
+      try {
+        requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(*participant_, dds::kJobRequestTopic);
+      } catch (const std::runtime_error&) {
+        return false;  // this identity may not publish job requests (DDS Security)
+      }
+    }
+    requests = requests_.get();
     pending_[request.job_id().to_string()] = request;
   }
-  return requests_->write(request);
+  return requests->write(request);
 }
 
 bool CraneClient::cancel(const std::string& job_id, const std::string& submitter) {
@@ -165,6 +174,7 @@ bool CraneClient::emergency_stop(const std::string& crane_id, const std::string&
 }
 
 std::string CraneClient::bus() const { return participant_->describe(); }
+bool CraneClient::secured() const { return participant_->security().rfind("secured", 0) == 0; }
 
 std::string Confirmation::missing() const {
   if (controller && dispatcher) return "";

@@ -98,6 +98,10 @@ std::string seconds_text(double s) {
   return t.str();
 }
 
+double confirm_timeout(const CancelOptions& o, const CraneClient& client) {
+  return o.confirm_timeout_s.value_or(client.secured() ? 3.0 : 1.0);
+}
+
 /// `cranectl cancel --emergency`: no discovery first; the command is written at once and kept in
 /// force until the controller and the dispatcher confirm it, or the timeout.
 int emergency_stop(const CancelOptions& o, const std::string& submitter, std::ostream& out, std::ostream& err) {
@@ -113,7 +117,8 @@ int emergency_stop(const CancelOptions& o, const std::string& submitter, std::os
   }
   CraneClient& client = **made;
   const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
-  const Confirmation c = client.emergency_stop_confirmed(crane, submitter, o.confirm_timeout_s);
+  const double timeout_s = confirm_timeout(o, client);
+  const Confirmation c = client.emergency_stop_confirmed(crane, submitter, timeout_s);
   const auto when = [](double s) { return s < 0.0 ? nlohmann::json(nullptr) : nlohmann::json(s); };
   nlohmann::json j{{"crane_id", crane},
                    {"emergency_stop", c.confirmed() ? "confirmed" : "not_confirmed"},
@@ -124,7 +129,7 @@ int emergency_stop(const CancelOptions& o, const std::string& submitter, std::os
                    {"elapsed_s", c.elapsed_s}};
   out << j.dump(2) << "\n";
   if (!c.confirmed()) {
-    err << "cranectl: emergency stop of crane '" << crane << "' NOT confirmed within " << o.confirm_timeout_s
+    err << "cranectl: emergency stop of crane '" << crane << "' NOT confirmed within " << timeout_s
         << " s: " << c.missing() << " did not confirm (" << client.bus() << "); treat the crane as not stopped\n";
     return kNoSystem;
   }
@@ -351,9 +356,9 @@ int cmd_cancel(const CancelOptions& o) {
     return kJobFailed;
   }
   // Kept in force until the dispatcher's status shows it: one sample can be lost.
-  if (!client.cancel_confirmed(o.job_id, submitter, o.confirm_timeout_s)) {
+  if (!client.cancel_confirmed(o.job_id, submitter, confirm_timeout(o, client))) {
     err << "cranectl: the dispatcher did not confirm the cancel of job '" << o.job_id << "' within "
-        << o.confirm_timeout_s << " s\n";
+        << confirm_timeout(o, client) << " s\n";
     return kNoSystem;
   }
   auto final_status = client.wait_final(o.job_id, o.wait_s);

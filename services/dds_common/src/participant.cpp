@@ -10,7 +10,10 @@
 #include <cstdlib>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/log/Log.hpp>
+#include <fastdds/dds/log/StdoutErrConsumer.hpp>
 #include <filesystem>
+#include <mutex>
 
 #include "crane/util/text.h"
 #include "crane_dds/security.h"
@@ -148,6 +151,13 @@ Expected<std::unique_ptr<Participant>> Participant::create(const config::PlantCo
                                                            const std::string& name, const std::string& identity) {
   auto settings = resolve_dds_settings(config);
   if (!settings) return settings.error();
+  // Fast DDS's own messages (errors, e.g. a writer DDS Security refuses) go to stderr, never
+  // into a program's output: cranectl's stdout is JSON.
+  static std::once_flag log_to_stderr;
+  std::call_once(log_to_stderr, [] {
+    fd::Log::ClearConsumers();
+    fd::Log::RegisterConsumer(std::make_unique<fd::StdoutErrConsumer>());
+  });
   static std::mutex load_mutex;  // profile loading touches process-wide state
   std::unique_ptr<Participant> p(new Participant());
   p->settings_ = *settings;

@@ -64,7 +64,7 @@ class CraneClient {
                                                        const std::string& identity = kMesIdentity);
   ~CraneClient();
 
-  /// Waits until a dispatcher reads our job requests and we read its status [s]. True when so.
+  /// Waits until we read a dispatcher's job status (a dispatcher is on the bus) [s]. True when so.
   bool wait_for_dispatcher(double timeout_s);
   /// Waits until a controller and a dispatcher read our stop commands.
   bool wait_for_stop_readers(int readers, double timeout_s);
@@ -73,8 +73,9 @@ class CraneClient {
   /// Waits until some crane's telemetry arrives.
   bool wait_for_telemetry(double timeout_s);
 
-  /// Sends a job request. The request stays on the (transient-local) request topic until the
-  /// job's final status arrives, then its instance is unregistered.
+  /// Sends a job request (the first one creates the request writer; false when this identity
+  /// may not publish job requests). The request stays on the (transient-local) request topic
+  /// until the job's final status arrives, then its instance is unregistered.
   bool submit(const crane_dds::JobRequest& request);
   /// Writes one cancel / emergency stop. One sample can be lost (a reader that has not matched
   /// this writer yet drops it): use the *_confirmed calls where it matters.
@@ -105,6 +106,8 @@ class CraneClient {
   /// The bus in force: domain (and whether $CRANE_DOMAIN_ID set it), profile, transports,
   /// security and identity, for messages.
   std::string bus() const;
+  /// The bus is secured (DDS Security).
+  bool secured() const;
 
   /// The newest status of a crane's controller, if one was received.
   std::optional<crane_dds::ControllerStatus> controller_status(const std::string& crane_id) const;
@@ -156,7 +159,7 @@ class CraneClient {
   config::PlantConfig config_;
   std::string identity_;
   std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;
+  std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;  ///< first submit(); mutex_
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Writer<crane_dds::ResetCommandPubSubType>> resets_;  ///< open_resets()
   std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
@@ -244,12 +247,12 @@ struct WatchOptions {
 int cmd_watch(const WatchOptions& options);
 
 /// `cranectl cancel JOB`: sends the cancel and keeps it in force until the dispatcher's status of
-/// the job shows it (within `confirm_timeout_s`, else kNoSystem naming the dispatcher), then
+/// the job shows it (within the confirmation timeout, else kNoSystem naming the dispatcher), then
 /// waits up to `wait_s` for the job to reach a final state and prints its status as JSON; kOk
 /// only when the job ended cancelled.
 /// `cranectl cancel --emergency [--crane ID]`: an emergency stop kept in force until the crane's
 /// controller reports CONTROLLER_EMERGENCY_STOP and the dispatcher lists the crane as latched,
-/// at most `confirm_timeout_s`: kOk only then (JSON with the confirmation times), otherwise
+/// at most the confirmation timeout: kOk only then (JSON with the confirmation times), otherwise
 /// kNoSystem naming what did not confirm (the controller, the dispatcher, or both).
 struct CancelOptions {
   std::string config_file;
@@ -259,7 +262,9 @@ struct CancelOptions {
   std::string crane_id;   ///< emergency: crane to stop (empty: the plant's crane)
   std::string submitter;  ///< default: $USER
   double wait_s = 20.0;
-  double confirm_timeout_s = 1.0;  ///< the command must be confirmed within this [s]
+  /// The command must be confirmed within this [s]; default 1 s, 3 s on a secured bus (a new
+  /// participant's authentication handshakes come first).
+  std::optional<double> confirm_timeout_s;
   double discovery_timeout_s = 10.0;
   std::ostream* out = nullptr;
   std::ostream* err = nullptr;
