@@ -3,7 +3,9 @@
 # written against Eclipse Cyclone DDS's C API (tests/interop/mes_client.c, types from
 # idl/crane.idl by Cyclone's idlc). The client submits the paper's experiment (0 -> 0.6 m,
 # cable 0.4 m, Vmax 0.3 m/s, alpha 5) and follows its status to `succeeded` and the crane's
-# telemetry; the test checks what it saw.
+# telemetry; then it emergency-stops the crane until the dispatcher's heartbeat lists it, and
+# releases it with a ResetCommand (crane/reset_command, interface version 5) until it no longer
+# does. The test checks what it saw, and that both services logged the reset as a safety event.
 #
 #   tests/interop/cyclone_mes_test.sh BUILD_DIR MES_CLIENT [SOURCE_DIR]
 #
@@ -94,7 +96,7 @@ log "services up on loopback; the Cyclone DDS client submits job $job_id"
 # The client has its own timeouts (matching 20 s, the job 60 s); this one only guards a hang.
 # It runs in the background so that a signal to this script is handled at once.
 timeout -k 5 100 "$client" --job-id "$job_id" --crane-id lab-crane --to 0.6 --cable-travel 0.4 \
-  --cable-end 0.4 --vmax 0.3 --alpha 5 --match-timeout-s 20 --job-timeout-s 60 \
+  --cable-end 0.4 --vmax 0.3 --alpha 5 --match-timeout-s 20 --job-timeout-s 60 --estop-and-reset \
   >"$work/result.txt" 2>"$work/mes_client.log" &
 client_pid=$!
 pids+=("$client_pid")
@@ -116,6 +118,14 @@ field() { sed -n "s/.* $1=\([^ ]*\).*/\1/p" <<<" $result"; }
 [ "$(field state)" = succeeded ] || fail "job $job_id did not succeed: $result"
 holds "$(field statuses)" 1 'a >= b' || fail "no status of job $job_id reached the client: $result"
 holds "$(field telemetry)" 1 'a >= b' || fail "no telemetry of lab-crane reached the client: $result"
+# Its emergency stop latched the crane, and its reset (crane/reset_command, version 5) released it:
+# both services read the Cyclone samples, and logged the reset as a safety event.
+holds "$(field estop_latched_s)" 0 'a >= b' || fail "the Cyclone client's emergency stop did not latch: $result"
+holds "$(field reset_released_s)" 0 'a >= b' || fail "the Cyclone client's reset did not release: $result"
+for s in controller dispatcher; do
+  grep -q "safety: reset.*person 'cyclone-interop' as identity 'operator'" "$work/$s.log" ||
+    fail "crane-$s did not log the Cyclone client's reset"
+done
 
 # Every service must have survived the foreign client.
 for i in "${!services[@]}"; do

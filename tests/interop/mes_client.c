@@ -4,7 +4,13 @@
 //
 //   mes_client --job-id ID [--crane-id ID] [--to M] [--cable-travel M] [--cable-end M]
 //              [--vmax MPS] [--alpha S_PER_RAD] [--domain N]
-//              [--match-timeout-s S] [--job-timeout-s S]
+//              [--match-timeout-s S] [--job-timeout-s S] [--estop-and-reset]
+//
+// With --estop-and-reset, after the job: an emergency stop of the crane (crane/stop_command),
+// written again every 50 ms until the dispatcher's heartbeat (crane/dispatcher_status) lists the
+// crane as latched, then a reset (crane/reset_command, interface version 5, as an operator's
+// tool on this vendor would send it) written again until the heartbeat no longer lists it; each
+// within 5 s. The result line adds estop_latched_s and reset_released_s.
 //
 // In:  the job (defaults: the paper's experiment on lab-crane, 0 -> 0.6 m, cable 0.4 m,
 //      Vmax 0.3 m/s, alpha 5 s/rad); the domain from --domain, else $CRANE_DOMAIN_ID, else 0;
@@ -21,6 +27,8 @@
 //   crane/job_request  writer  RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1
 //   crane/job_status   reader  RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 8
 //   crane/telemetry    reader  BEST_EFFORT, VOLATILE, KEEP_LAST 64
+//   crane/stop_command, crane/reset_command  writers  RELIABLE, VOLATILE, KEEP_LAST 16
+//   crane/dispatcher_status  reader  BEST_EFFORT, VOLATILE, KEEP_LAST 4
 // Type names: idlc registers "crane_dds::JobRequest" etc., the names fastddsgen registers.
 
 #include <errno.h>
@@ -48,6 +56,7 @@ typedef struct Options {
   long domain_id;
   double match_timeout_s;
   double job_timeout_s;
+  bool estop_and_reset;
 } Options;
 
 // What the client saw of the job and the crane.
@@ -64,6 +73,8 @@ typedef struct Observed {
   double last_cable_length_m;
   crane_dds_MoveOutcome outcome;
   crane_dds_PlanSummary plan;
+  double estop_latched_s;   // --estop-and-reset: from the first stop sample to the latch (-1: none)
+  double reset_released_s;  // from the first reset sample to the release (-1: none)
 } Observed;
 
 typedef struct Entities {
@@ -78,6 +89,7 @@ static int parse_options(int argc, char** argv, Options* o);
 static int create_entities(const Options* o, Entities* e);
 static int wait_for_matches(const Entities* e, double timeout_s);
 static int submit(const Options* o, const Entities* e);
+static int latch_and_release(const Options* o, const Entities* e, Observed* seen);
 static int follow_job(const Options* o, const Entities* e, Observed* seen);
 static int check_result(const Options* o, const Observed* seen);
 static void print_result(const Options* o, const Observed* seen);
@@ -93,8 +105,10 @@ int main(int argc, char** argv) {
   if (rc == kExitOk) rc = submit(&options, &entities);
   Observed seen;
   memset(&seen, 0, sizeof seen);
+  seen.estop_latched_s = seen.reset_released_s = -1.0;
   if (rc == kExitOk) rc = follow_job(&options, &entities, &seen);
   if (rc == kExitOk) rc = check_result(&options, &seen);
+  if (rc == kExitOk && options.estop_and_reset) rc = latch_and_release(&options, &entities, &seen);
   if (entities.participant > 0) print_result(&options, &seen);
   // Deletes every entity of the participant. The writer does not auto-dispose (see
   // create_entities): it only unregisters the request, which the dispatcher does not need.
@@ -193,6 +207,7 @@ static int parse_options(int argc, char** argv, Options* o) {
                                            {"domain", required_argument, NULL, 'd'},
                                            {"match-timeout-s", required_argument, NULL, 'm'},
                                            {"job-timeout-s", required_argument, NULL, 'w'},
+                                           {"estop-and-reset", no_argument, NULL, 'r'},
                                            {NULL, 0, NULL, 0}};
   int c;
   while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
@@ -227,6 +242,9 @@ static int parse_options(int argc, char** argv, Options* o) {
         break;
       case 'w':
         ok = parse_double(optarg, &o->job_timeout_s) && o->job_timeout_s > 0.0;
+        break;
+      case 'r':
+        o->estop_and_reset = true;
         break;
       default:
         return usage("unknown option");
@@ -496,11 +514,118 @@ static void print_result(const Options* o, const Observed* seen) {
   printf(
       "result job_id=%s state=%s reason=%s statuses=%lu foreign_statuses=%lu telemetry=%lu "
       "last_trolley_m=%.4f last_cable_m=%.4f plan_duration_s=%.3f plan_peak_swing_rad=%.4f "
-      "final_error_m=%.5f max_swing_rad=%.4f residual_swing_rad=%.5f dispatcher_telemetry=%u\n",
+      "final_error_m=%.5f max_swing_rad=%.4f residual_swing_rad=%.5f dispatcher_telemetry=%u "
+      "estop_latched_s=%.3f reset_released_s=%.3f\n",
       o->job_id, seen->have_status ? state_name(seen->state) : "none",
       seen->reason_code[0] ? seen->reason_code : "-", seen->statuses, seen->foreign_statuses, seen->telemetry,
       seen->last_trolley_position_m, seen->last_cable_length_m, seen->plan.duration_s,
       seen->plan.peak_swing_rad, seen->outcome.final_position_error_m, seen->outcome.max_swing_rad,
-      seen->outcome.residual_swing_rad, (unsigned)seen->outcome.telemetry_samples);
+      seen->outcome.residual_swing_rad, (unsigned)seen->outcome.telemetry_samples, seen->estop_latched_s,
+      seen->reset_released_s);
   fflush(stdout);
+}
+
+// The newest dispatcher heartbeats: whether one lists `crane` as emergency-stopped (*listed is
+// left as it was when no heartbeat arrived).
+static int take_heartbeats(dds_entity_t reader, const char* crane, bool* listed) {
+  void* samples[kBatch] = {NULL};
+  dds_sample_info_t infos[kBatch];
+  const dds_return_t n = dds_take(reader, samples, infos, kBatch, kBatch);
+  if (n < 0) return dds_check(n, "dds_take crane/dispatcher_status");
+  for (dds_return_t i = 0; i < n; ++i) {
+    if (!infos[i].valid_data) continue;
+    const crane_dds_DispatcherStatus* d = samples[i];
+    bool found = false;
+    for (uint32_t k = 0; k < d->emergency_stopped_cranes._length; ++k) {
+      found = found || strcmp(d->emergency_stopped_cranes._buffer[k], crane) == 0;
+    }
+    *listed = found;
+  }
+  if (n > 0) dds_return_loan(reader, samples, n);
+  return kExitOk;
+}
+
+// Writes `sample` with `writer` every 50 ms until the heartbeat's listing of the crane is
+// `want`, for at most 5 s; *took_s is how long that took.
+static int keep_until_listed(const Options* o, dds_entity_t writer, const void* sample, dds_entity_t heartbeats,
+                             bool want, const char* what, double* took_s) {
+  int rc;
+  const dds_entity_t data = dds_create_readcondition(heartbeats, DDS_ANY_STATE);
+  if ((rc = dds_check(data, "dds_create_readcondition dispatcher_status"))) return rc;
+  const dds_entity_t waitset = dds_create_waitset(dds_get_participant(heartbeats));
+  if ((rc = dds_check(waitset, "dds_create_waitset")) ||
+      (rc = dds_check(dds_waitset_attach(waitset, data, data), "dds_waitset_attach"))) {
+    return rc;
+  }
+  const dds_time_t start = dds_time(), deadline = start + to_duration(5.0);
+  bool listed = !want;
+  while (rc == kExitOk && listed != want) {
+    if (dds_time() >= deadline) {
+      fprintf(stderr, "mes_client: %s not confirmed by the dispatcher's heartbeat within 5 s\n", what);
+      rc = kExitTimeout;
+      break;
+    }
+    if ((rc = dds_check(dds_write(writer, sample), what))) break;
+    const dds_time_t next = dds_time() + DDS_MSECS(50);
+    while (rc == kExitOk && listed != want && dds_time() < next) {
+      if ((rc = dds_check(dds_waitset_wait_until(waitset, NULL, 0, next), "dds_waitset_wait (heartbeat)"))) break;
+      rc = take_heartbeats(heartbeats, o->crane_id, &listed);
+    }
+  }
+  *took_s = (double)(dds_time() - start) * 1e-9;
+  dds_delete(waitset);
+  dds_delete(data);
+  return rc;
+}
+
+static int latch_and_release(const Options* o, const Entities* e, Observed* seen) {
+  int rc;
+  const dds_entity_t stop_topic =
+      dds_create_topic(e->participant, &crane_dds_StopCommand_desc, "crane/stop_command", NULL, NULL);
+  if ((rc = dds_check(stop_topic, "create topic crane/stop_command"))) return rc;
+  const dds_entity_t reset_topic =
+      dds_create_topic(e->participant, &crane_dds_ResetCommand_desc, "crane/reset_command", NULL, NULL);
+  if ((rc = dds_check(reset_topic, "create topic crane/reset_command"))) return rc;
+  const dds_entity_t beat_topic =
+      dds_create_topic(e->participant, &crane_dds_DispatcherStatus_desc, "crane/dispatcher_status", NULL, NULL);
+  if ((rc = dds_check(beat_topic, "create topic crane/dispatcher_status"))) return rc;
+  dds_qos_t* qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(500));
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 16);
+  dds_qset_writer_data_lifecycle(qos, false);
+  const dds_entity_t stops = dds_create_writer(e->participant, stop_topic, qos, NULL);
+  const dds_entity_t resets = dds_create_writer(e->participant, reset_topic, qos, NULL);
+  dds_delete_qos(qos);
+  if ((rc = dds_check(stops, "create writer crane/stop_command")) ||
+      (rc = dds_check(resets, "create writer crane/reset_command"))) {
+    return rc;
+  }
+  qos = dds_create_qos();
+  dds_qset_reliability(qos, DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 4);
+  const dds_entity_t beats = dds_create_reader(e->participant, beat_topic, qos, NULL);
+  dds_delete_qos(qos);
+  if ((rc = dds_check(beats, "create reader crane/dispatcher_status"))) return rc;
+
+  crane_dds_StopCommand stop;
+  memset(&stop, 0, sizeof stop);
+  snprintf(stop.crane_id, sizeof stop.crane_id, "%s", o->crane_id);
+  stop.kind = crane_dds_STOP_EMERGENCY;
+  snprintf(stop.submitter, sizeof stop.submitter, "%s", "cyclone-mes");
+  stop.issued_ns = dds_time();
+  if ((rc = keep_until_listed(o, stops, &stop, beats, true, "emergency stop", &seen->estop_latched_s))) return rc;
+  fprintf(stderr, "mes_client: emergency stop of %s latched at the dispatcher after %.3f s\n", o->crane_id,
+          seen->estop_latched_s);
+
+  crane_dds_ResetCommand reset;
+  memset(&reset, 0, sizeof reset);
+  snprintf(reset.crane_id, sizeof reset.crane_id, "%s", o->crane_id);
+  snprintf(reset.identity, sizeof reset.identity, "%s", "operator");
+  snprintf(reset.person, sizeof reset.person, "%s", "cyclone-interop");
+  reset.issued_ns = dds_time();
+  if ((rc = keep_until_listed(o, resets, &reset, beats, false, "reset", &seen->reset_released_s))) return rc;
+  fprintf(stderr, "mes_client: reset of %s released after %.3f s\n", o->crane_id, seen->reset_released_s);
+  return kExitOk;
 }
