@@ -40,7 +40,7 @@ crane_add_dds_cases(integration crane_integration_tests 63 90 "integration;dds"
   CraneSystemTest.CancelInStageOneStopsSwingFree)
 # Confirmed emergency stops (issue 18): twenty from cranectl during a cancel's ramp, a paused
 # controller, a heartbeat alone: domains 53-55.
-crane_add_dds_cases(integration crane_integration_tests 53 240 "integration;dds"
+crane_add_dds_cases(integration crane_integration_tests 53 400 "integration;dds"
   CraneSystemTest.EmergencyStopFromCranectlDuringACancelsStopRampBrakesEveryTime
   CraneSystemTest.EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume
   CraneSystemTest.AHeartbeatListingTheCraneAloneBrakesAndLatchesIt)

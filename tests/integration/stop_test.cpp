@@ -95,6 +95,20 @@ double seconds_between(std::int64_t from_ns, std::int64_t to_ns) { return (to_ns
 
 const std::string kCranectl = CRANE_IT_BINARY_DIR "/../../services/cranectl/cranectl";
 
+/// Instrumented builds (AddressSanitizer) start processes and run discovery several times slower:
+/// their time bounds are this much wider.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr double kSlowFactor = 3.0;
+#else
+constexpr double kSlowFactor = 1.0;
+#endif
+#elif defined(__SANITIZE_ADDRESS__)
+constexpr double kSlowFactor = 3.0;
+#else
+constexpr double kSlowFactor = 1.0;
+#endif
+
 /// Waits in the background (up to `timeout_s`) for the crane's controller to report its
 /// emergency stop: the stamp of that status (the controller's wall clock), or nullopt.
 std::future<std::optional<std::int64_t>> watch_for_emergency_stop(const client::CraneClient& c,
@@ -208,8 +222,11 @@ TEST_F(CraneSystemTest, EmergencyStopFromCranectlDuringACancelsStopRampBrakesEve
     auto braked = watch_for_emergency_stop(*mes_, crane, 5.0);
     const std::int64_t command_ns = dds::wall_ns();
     std::string output;
-    const int code = run_to_completion(kCranectl, {"cancel", "--emergency", "--config", config_path(), "--crane", crane},
-                                       output, 10.0);
+    // (A generous confirmation timeout: what is measured is how long the brake takes; the default
+    // 1 s is held to in the paused-controller test.)
+    const int code = run_to_completion(
+        kCranectl, {"cancel", "--emergency", "--config", config_path(), "--crane", crane, "--confirm-timeout", "5"},
+        output, 10.0);
     const auto brake_ns = braked.get();
     ASSERT_EQ(code, 0) << id << ": " << output;
     EXPECT_NE(output.find("confirmed in"), std::string::npos) << output;
@@ -230,9 +247,10 @@ TEST_F(CraneSystemTest, EmergencyStopFromCranectlDuringACancelsStopRampBrakesEve
   const double p99 = to_brake_s[static_cast<std::size_t>(std::ceil(0.99 * to_brake_s.size())) - 1];
   std::cerr << "[ MEASURE  ] estop_cli_to_controller_brake_s p50 = " << p50 << ", p99 = " << p99
             << ", max = " << to_brake_s.back() << " (" << kTries << " tries, cranectl start and discovery included)\n";
-  // The target is p99 < 0.3 s on a quiet machine; CI runs other stacks beside this one, so the
-  // test holds the command to its own confirmation timeout.
-  EXPECT_LT(to_brake_s.back(), 1.0);
+  // The target is p99 < 0.3 s on a quiet machine (the figure above); CI runs other stacks beside
+  // this one, and the sanitizer build runs instrumented services, so the test holds every brake
+  // to the default confirmation timeout of an unsecured bus.
+  EXPECT_LT(to_brake_s.back(), kSlowFactor * 1.0);
 }
 
 // A paused controller (SIGSTOP) cannot confirm: cranectl says so within its timeout, naming the
@@ -254,7 +272,7 @@ TEST_F(CraneSystemTest, EmergencyStopOfAPausedControllerIsNotConfirmedAndLatches
   controller.signal(SIGCONT);
   std::cerr << "[ MEASURE  ] estop_paused_controller_cli_answer_s = " << took_s << "\n";
   EXPECT_EQ(code, client::kNoSystem) << output;
-  EXPECT_LT(took_s, 1.5) << "not confirmed is reported within 1.5 s";
+  EXPECT_LT(took_s, kSlowFactor * 1.5) << "not confirmed is reported within 1.5 s";
   EXPECT_NE(output.find("the controller did not confirm"), std::string::npos) << output;
   EXPECT_NE(output.find("\"dispatcher_latched\": true"), std::string::npos) << output;
   const double resumed_s = now_s();

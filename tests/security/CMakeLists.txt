@@ -13,9 +13,10 @@ if(CRANE_TCPDUMP_EXECUTABLE AND crane_uid STREQUAL "0")
 else()
   message(STATUS "security.capture not registered: needs root and tcpdump (deploy/install-deps.sh installs it)")
 endif()
-# The cases that run the secured stack through a move or a foreign CA's handshakes also carry the
-# label secured_stack, which the sanitizer run leaves out (deploy/run-sanitizers.sh says why).
-set(crane_secured_stack_cases paper_job strangers capture)
+# The cases that run the secured stack through a move (operator_reset: the job after the reset) or
+# a foreign CA's handshakes also carry the label secured_stack, which the sanitizer run leaves out
+# (deploy/run-sanitizers.sh says why).
+set(crane_secured_stack_cases paper_job strangers operator_reset capture)
 set(domain 40)
 foreach(case IN LISTS crane_security_cases)
   set(labels "security;dds")

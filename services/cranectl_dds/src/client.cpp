@@ -94,13 +94,8 @@ void CraneClient::handle_status(const crane_dds::JobStatus& s) {
       }
     }
   }
-  if (done) {
-    dds::Writer<crane_dds::JobRequestPubSubType>* requests = nullptr;
-    {
-      std::lock_guard lock(mutex_);
-      requests = requests_.get();
-    }
-    if (requests) requests->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
+  if (auto* requests = requests_writer_.load(); done && requests) {
+    requests->raw()->unregister_instance(&*done, eprosima::fastdds::dds::HANDLE_NIL);
   }
   changed_.notify_all();
   std::lock_guard lock(callback_mutex_);  // held during the call: replacing waits for it
@@ -138,20 +133,24 @@ bool CraneClient::wait_for_telemetry(double timeout_s) {
 }
 
 bool CraneClient::submit(const crane_dds::JobRequest& request) {
-  dds::Writer<crane_dds::JobRequestPubSubType>* requests = nullptr;
   {
-    std::lock_guard lock(mutex_);
+    // Not under mutex_: creating a writer takes Fast DDS's locks, which its threads hold while
+    // they hand us samples (and wait for mutex_).
+    std::lock_guard lock(requests_mutex_);
     if (!requests_) {
       try {
         requests_ = std::make_unique<dds::Writer<crane_dds::JobRequestPubSubType>>(*participant_, dds::kJobRequestTopic);
       } catch (const std::runtime_error&) {
         return false;  // this identity may not publish job requests (DDS Security)
       }
+      requests_writer_.store(requests_.get());
     }
-    requests = requests_.get();
+  }
+  {
+    std::lock_guard lock(mutex_);
     pending_[request.job_id().to_string()] = request;
   }
-  return requests->write(request);
+  return requests_writer_.load()->write(request);
 }
 
 bool CraneClient::cancel(const std::string& job_id, const std::string& submitter) {

@@ -7,6 +7,7 @@
 // messages and the live progress line on `err`, and return cranectl's exit codes (below; the
 // same values as cranectl::ExitCode).
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -159,7 +160,9 @@ class CraneClient {
   config::PlantConfig config_;
   std::string identity_;
   std::unique_ptr<dds::Participant> participant_;
-  std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;  ///< first submit(); mutex_
+  std::mutex requests_mutex_;  ///< guards the creation of requests_ (first submit())
+  std::unique_ptr<dds::Writer<crane_dds::JobRequestPubSubType>> requests_;
+  std::atomic<dds::Writer<crane_dds::JobRequestPubSubType>*> requests_writer_{nullptr};  ///< requests_, once made
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Writer<crane_dds::ResetCommandPubSubType>> resets_;  ///< open_resets()
   std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
