@@ -41,8 +41,8 @@ struct Session {
   int exit_code = kOk;
 };
 
-Session open_session(const std::string& config_file, const std::string& identity, double discovery_timeout_s,
-                     std::ostream& err) {
+/// Config + client, without waiting for anything on the bus.
+Session open_client(const std::string& config_file, const std::string& identity, std::ostream& err) {
   Session s;
   auto config = load_config(config_file);
   if (!config) {
@@ -57,6 +57,13 @@ Session open_session(const std::string& config_file, const std::string& identity
     return s;
   }
   s.client = std::move(client).value();
+  return s;
+}
+
+Session open_session(const std::string& config_file, const std::string& identity, double discovery_timeout_s,
+                     std::ostream& err) {
+  Session s = open_client(config_file, identity, err);
+  if (s.exit_code != kOk) return s;
   if (!s.client->wait_for_dispatcher(discovery_timeout_s)) {
     err << "cranectl: no dispatcher answered within " << discovery_timeout_s << " s (" << s.client->bus() << ")\n";
     s.exit_code = kNoSystem;
@@ -105,17 +112,9 @@ double confirm_timeout(const CancelOptions& o, const CraneClient& client) {
 /// `cranectl cancel --emergency`: no discovery first; the command is written at once and kept in
 /// force until the controller and the dispatcher confirm it, or the timeout.
 int emergency_stop(const CancelOptions& o, const std::string& submitter, std::ostream& out, std::ostream& err) {
-  auto config = load_config(o.config_file);
-  if (!config) {
-    err << "cranectl: " << config.error().message << "\n";
-    return kConfigError;
-  }
-  auto made = CraneClient::create(*config, o.identity);
-  if (!made) {
-    err << "cranectl: " << made.error().message << "\n";
-    return made.error().code == "bad_domain_id" ? kConfigError : kNoSystem;
-  }
-  CraneClient& client = **made;
+  Session session = open_client(o.config_file, o.identity, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
   const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
   const double timeout_s = confirm_timeout(o, client);
   const Confirmation c = client.emergency_stop_confirmed(crane, submitter, timeout_s);
@@ -253,17 +252,9 @@ int cmd_status(const StatusOptions& o) {
 int cmd_watch(const WatchOptions& o) {
   std::ostream& out = out_of(o.out);
   std::ostream& err = err_of(o.err);
-  auto config = load_config(o.config_file);
-  if (!config) {
-    err << "cranectl: " << config.error().message << "\n";
-    return kConfigError;
-  }
-  auto made = CraneClient::create(*config, o.identity);
-  if (!made) {
-    err << "cranectl: " << made.error().message << "\n";
-    return kNoSystem;
-  }
-  CraneClient& client = **made;
+  Session session = open_client(o.config_file, o.identity, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
 
   std::ofstream csv;
   std::mutex csv_mutex;
