@@ -266,6 +266,12 @@ TEST_F(CraneSystemTest, EmergencyStopCancelsRunningAndQueuedJobs) {
     std::lock_guard lock(m);
     swing_rad = std::max(swing_rad, std::abs(t.swing_rad()));
   });
+  // The callback uses this scope's mutex: it goes before the scope does, also when an assertion
+  // returns early (the DDS thread would lock a destroyed mutex).
+  struct Unhook {
+    client::CraneClient& c;
+    ~Unhook() { c.on_telemetry({}); }
+  } unhook{*mes_};
   ASSERT_TRUE(mes_->emergency_stop(config_.crane.id, "integration-test"));
   for (const char* id : {"running", "waiting", "urgent"}) {
     const auto s = mes_->wait_final(id, 20.0);

@@ -838,6 +838,31 @@ TEST(DispatcherCore, EmergencyStopLatchesCancelsAndRejectsUntilReset) {
 // still braking in it): the reset is then judged on the first sample after it, at most
 // kResetWaitS on. A newest sample at rest decides at once (after the controller's release its
 // idle hold may move the trolley before the next sample).
+// The same reset reaches the controller first: it releases at rest (on its full-rate telemetry)
+// and its idle hold moves the trolley to damp the swing before the dispatcher judges the reset.
+// The dispatcher, whose controller had reported the emergency stop and now reports it released,
+// accepts it; without that report it refuses a moving trolley as before.
+TEST(DispatcherCore, AResetTheControllerAlreadyTookIsAcceptedWhileItsIdleHoldMoves) {
+  Harness h;
+  h.stop(StopKind::kEmergency, "a");
+  h.controller("a", ControllerState::kEmergencyStop, "", true);
+  h.advance(0.1);
+  h.controller("a", ControllerState::kIdle, "", false);  // released by the same reset
+  h.telemetry("a", 0.047);                                // the idle hold damps the swing
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  h.telemetry("a", 0.047);
+  EXPECT_FALSE(h.core().emergency_stopped("a")) << "the controller had released at rest";
+
+  // A controller that never reported the emergency stop proves nothing: refused.
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.047);
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  h.telemetry("a", 0.047);
+  EXPECT_TRUE(h.core().emergency_stopped("a"));
+}
+
 TEST(DispatcherCore, AResetIsJudgedOnTheFirstTelemetryAfterIt) {
   Harness h;
   h.stop(StopKind::kEmergency, "a");

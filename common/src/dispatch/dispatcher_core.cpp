@@ -705,6 +705,7 @@ Effects DispatcherCore::on_controller_report(const ControllerReport& report, Now
   lane->controller_lost = false;
   lane->controller_s = std::max(lane->controller_s, now.mono_s);
   lane->controller = report;
+  if (report.state == ControllerState::kEmergencyStop && lane->latch) lane->latch->controller_latched = true;
   if (report.state == ControllerState::kEmergencyStop && !lane->latch &&
       now.mono_s - lane->reset_s > kResetGraceS) {
     latch(*lane, "the controller of crane '" + lane->crane.id + "' reports its emergency stop", now, out);
@@ -1208,12 +1209,23 @@ void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effe
     log(id, "reset of crane '" + id + "' refused: no fresh telemetry says the trolley is at rest; latch kept", out);
     return;
   }
-  if (std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps) {
+  // The controller released its own latch (at rest, on its full-rate telemetry) before this reset
+  // reached the dispatcher: the trolley now moves under its idle hold, damping the swing.
+  const bool released_by_controller = lane.latch->controller_latched && lane.controller_seen &&
+                                      !lane.controller_lost &&
+                                      lane.controller.state != ControllerState::kEmergencyStop &&
+                                      now.mono_s - lane.controller_s <= config_.dispatcher.component_timeout_s * 0.5;
+  if (std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps && !released_by_controller) {
     log(id,
         "reset of crane '" + id + "' refused: the trolley moves at " + num(lane.latest->trolley_speed_mps) +
             " m/s; latch kept",
         out);
     return;
+  }
+  if (std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps) {
+    log(id, "reset of crane '" + id + "': its controller released its emergency stop at rest; the trolley now moves at " +
+                num(lane.latest->trolley_speed_mps) + " m/s under the controller's idle hold",
+        out);
   }
   lane.latch.reset();
   lane.reset_s = now.mono_s;

@@ -56,7 +56,10 @@
 // kReset for it, which is accepted only while the crane's telemetry shows the trolley at rest:
 // the newest sample at the reset, or, when that one still shows it moving, the first that
 // arrives after the reset (the dispatcher reads the down-sampled monitor stream, whose newest
-// sample can be a period old), at most kResetWaitS later (then the newest one).
+// sample can be a period old), at most kResetWaitS later (then the newest one). A trolley that
+// moves once the crane's controller, which had reported its emergency stop, reports it released
+// (it releases only at rest, on its own full-rate telemetry) moves under the controller's idle
+// hold: the reset is accepted (the same reset can reach the dispatcher after the controller).
 // While latched: queued jobs and a job that has not moved are Cancelled [emergency_stop], a
 // moving one goes Stopping, new jobs are Rejected [emergency_stopped], and the crane is listed in
 // heartbeat().emergency_stopped_cranes. A controller reporting kEmergencyStop latches the crane too
@@ -205,6 +208,7 @@ class DispatcherCore {
     std::string by;  ///< who (or what) set it
     double at_s = 0.0;  ///< monotonic, when it was set (or restored)
     bool disagreement_logged = false;  ///< the controller's missing confirmation was logged
+    bool controller_latched = false;   ///< the controller reported its emergency stop since
   };
   struct Lane {
     config::CraneConfig crane;
