@@ -263,12 +263,11 @@ void ControlledCrane::tick() {
     std::lock_guard lock(mutex_);
     latest = latest_;
   }
-  if (const double heard = supervision_.latest().first; heard >= 0.0) {
+  if (const auto [heard, listed] = supervision_.listing(config_.crane.id); heard >= 0.0) {
     core_.heard_supervisor(heard);
     // The live supervisor's latch list: a second path to the brake (a heartbeat gone stale
     // decides nothing; supervision loss is the core's business).
-    const auto [listing_s, listed] = supervision_.listing(config_.crane.id);
-    if (now - listing_s <= config_.controller.supervision_timeout_s) core_.supervisor_lists(listed, listing_s);
+    if (now - heard <= config_.controller.supervision_timeout_s) core_.supervisor_lists(listed, heard);
   }
   check_waiting_plan();
   const control::StepOutput out = core_.step(now, latest);

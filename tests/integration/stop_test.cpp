@@ -128,9 +128,7 @@ std::future<std::optional<std::int64_t>> watch_for_emergency_stop(const client::
 
 bool latched_at_dispatcher(const client::CraneClient& c, const std::string& crane) {
   const auto d = c.dispatcher_status();
-  if (!d) return false;
-  const auto& list = d->emergency_stopped_cranes();
-  return std::any_of(list.begin(), list.end(), [&](const auto& id) { return id == crane; });
+  return d && client::lists_crane(*d, crane);
 }
 
 /// Resets the crane once its trolley is at rest, and waits until both latches are released.
@@ -140,12 +138,12 @@ bool latched_at_dispatcher(const client::CraneClient& c, const std::string& cran
   }
   if (auto refused = c.open_resets()) return ::testing::AssertionFailure() << refused->message;
   const auto released = [&](const auto& s, const auto& d) {
-    if (!s || s->state() == crane_dds::CONTROLLER_EMERGENCY_STOP || !d) return false;
-    const auto& list = d->emergency_stopped_cranes();
-    return std::none_of(list.begin(), list.end(), [&](const auto& id) { return id == crane; });
+    return s && s->state() != crane_dds::CONTROLLER_EMERGENCY_STOP && d && !client::lists_crane(*d, crane);
   };
+  // Written again until taken, also after a refusal (unlike reset_confirmed, which answers the
+  // refusal): the test wants the crane free.
   bool done = false;
-  for (int i = 0; i < 50 && !done; ++i) {  // written again until taken: one sample can be lost
+  for (int i = 0; i < 50 && !done; ++i) {
     c.reset(crane, "integration-test");
     done = c.wait_crane(crane, released, 0.2);
   }

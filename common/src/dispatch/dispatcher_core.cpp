@@ -1215,14 +1215,15 @@ void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effe
                                       !lane.controller_lost &&
                                       lane.controller.state != ControllerState::kEmergencyStop &&
                                       now.mono_s - lane.controller_s <= config_.dispatcher.component_timeout_s * 0.5;
-  if (std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps && !released_by_controller) {
+  const bool moving = std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps;
+  if (moving && !released_by_controller) {
     log(id,
         "reset of crane '" + id + "' refused: the trolley moves at " + num(lane.latest->trolley_speed_mps) +
             " m/s; latch kept",
         out);
     return;
   }
-  if (std::abs(lane.latest->trolley_speed_mps) >= config_.dispatcher.rest_speed_mps) {
+  if (moving) {
     log(id, "reset of crane '" + id + "': its controller released its emergency stop at rest; the trolley now moves at " +
                 num(lane.latest->trolley_speed_mps) + " m/s under the controller's idle hold",
         out);

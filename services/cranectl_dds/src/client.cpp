@@ -175,6 +175,11 @@ bool CraneClient::emergency_stop(const std::string& crane_id, const std::string&
 std::string CraneClient::bus() const { return participant_->describe(); }
 bool CraneClient::secured() const { return participant_->security().rfind("secured", 0) == 0; }
 
+bool lists_crane(const crane_dds::DispatcherStatus& heartbeat, const std::string& crane_id) {
+  const auto& latched = heartbeat.emergency_stopped_cranes();
+  return std::any_of(latched.begin(), latched.end(), [&](const auto& c) { return c == crane_id; });
+}
+
 std::string Confirmation::missing() const {
   if (controller && dispatcher) return "";
   if (!controller && !dispatcher) return "the controller and the dispatcher";
@@ -185,10 +190,6 @@ bool CraneClient::keep_until(const std::function<bool()>& send, const std::funct
                              double timeout_s) {
   const auto deadline = Clock::now() + seconds(timeout_s);
   while (true) {
-    {
-      std::lock_guard lock(mutex_);
-      if (done()) return true;
-    }
     send();
     const auto next = std::min(deadline, Clock::now() + seconds(period_s));
     std::unique_lock lock(mutex_);
@@ -213,9 +214,7 @@ Confirmation CraneClient::emergency_stop_confirmed(const std::string& crane_id, 
     for (const auto& id : cranes) {
       const auto it = controllers_.find(id);
       controllers = controllers && it != controllers_.end() && it->second.state() == crane_dds::CONTROLLER_EMERGENCY_STOP;
-      if (!dispatcher_) continue;
-      const auto& latched = dispatcher_->emergency_stopped_cranes();
-      listed = listed && std::any_of(latched.begin(), latched.end(), [&](const auto& c) { return c == id; });
+      listed = listed && lists_crane(*dispatcher_, id);
     }
     if (controllers && !result.controller) result.controller_s = since();
     if (listed && !result.dispatcher) result.dispatcher_s = since();
@@ -260,6 +259,24 @@ bool CraneClient::reset(const std::string& crane_id, const std::string& person) 
   r.person(person);
   r.issued_ns(dds::wall_ns());
   return resets_->write(r);
+}
+
+ResetAnswer CraneClient::reset_confirmed(const std::string& crane_id, const std::string& person, double timeout_s) {
+  wait_crane(crane_id, [](const auto& c, const auto& d) { return c && d; }, 2.0);
+  const auto before = controller_status(crane_id);
+  const std::uint32_t refusals = before ? before->refusals() : 0;
+  ResetAnswer answer;
+  const auto done = [&] {  // under mutex_
+    const auto it = controllers_.find(crane_id);
+    const crane_dds::ControllerStatus* c = it == controllers_.end() ? nullptr : &it->second;
+    answer.refused = c && c->refusals() > refusals && c->refusal_code() == std::string("reset_refused");
+    if (answer.refused) answer.refusal_text = c->refusal_text().to_string();
+    answer.controller_released = c && c->state() != crane_dds::CONTROLLER_EMERGENCY_STOP;
+    answer.dispatcher_released = dispatcher_ && !lists_crane(*dispatcher_, crane_id);
+    return answer.refused || answer.done();
+  };
+  keep_until([&] { return reset(crane_id, person); }, done, 4 * kResendPeriodS, timeout_s);
+  return answer;
 }
 
 std::optional<crane_dds::ControllerStatus> CraneClient::controller_status(const std::string& crane_id) const {

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "crane/util/text.h"
 #include "crane_client/client.h"
 #include "crane_dds/convert.h"
 
@@ -99,12 +100,6 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
   return line.str();
 }
 
-std::string seconds_text(double s) {
-  std::ostringstream t;
-  t << std::fixed << std::setprecision(3) << s << " s";
-  return t.str();
-}
-
 double confirm_timeout(const CancelOptions& o, const CraneClient& client) {
   return o.confirm_timeout_s.value_or(client.secured() ? 3.0 : 1.0);
 }
@@ -132,9 +127,9 @@ int emergency_stop(const CancelOptions& o, const std::string& submitter, std::os
         << " s: " << c.missing() << " did not confirm (" << client.bus() << "); treat the crane as not stopped\n";
     return kNoSystem;
   }
-  err << "cranectl: emergency stop of crane '" << crane << "' confirmed in " << seconds_text(c.elapsed_s)
-      << " (controller braking after " << seconds_text(c.controller_s) << ", dispatcher latched after "
-      << seconds_text(c.dispatcher_s) << ")\n";
+  err << "cranectl: emergency stop of crane '" << crane << "' confirmed in " << text::number(c.elapsed_s, 3)
+      << " s (controller braking after " << text::number(c.controller_s, 3) << " s, dispatcher latched after "
+      << text::number(c.dispatcher_s, 3) << " s)\n";
   return kOk;
 }
 
@@ -347,9 +342,10 @@ int cmd_cancel(const CancelOptions& o) {
     return kJobFailed;
   }
   // Kept in force until the dispatcher's status shows it: one sample can be lost.
-  if (!client.cancel_confirmed(o.job_id, submitter, confirm_timeout(o, client))) {
-    err << "cranectl: the dispatcher did not confirm the cancel of job '" << o.job_id << "' within "
-        << confirm_timeout(o, client) << " s\n";
+  const double timeout_s = confirm_timeout(o, client);
+  if (!client.cancel_confirmed(o.job_id, submitter, timeout_s)) {
+    err << "cranectl: the dispatcher did not confirm the cancel of job '" << o.job_id << "' within " << timeout_s
+        << " s\n";
     return kNoSystem;
   }
   auto final_status = client.wait_final(o.job_id, o.wait_s);
@@ -376,54 +372,29 @@ int cmd_reset(const ResetOptions& o) {
     return kConfigError;
   }
   const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
-  // The controller's refusal count before the reset: a new refusal is the answer to ours.
-  client.wait_crane(crane, [](const auto& c, const auto& d) { return c && d; }, 2.0);
-  const auto before = client.controller_status(crane);
-  const std::uint32_t refusals = before ? before->refusals() : 0;
   const std::string person = default_submitter(o.submitter);
-  const auto latched_at_dispatcher = [&](const std::optional<crane_dds::DispatcherStatus>& d) {
-    if (!d) return false;
-    for (const auto& c : d->emergency_stopped_cranes()) {
-      if (c == crane) return true;
-    }
-    return false;
-  };
-  bool refused = false, answered = false;
-  const auto answer = [&](const std::optional<crane_dds::ControllerStatus>& c,
-                          const std::optional<crane_dds::DispatcherStatus>& d) {
-    refused = c && c->refusals() > refusals && c->refusal_code() == std::string("reset_refused");
-    const bool controller_released = c && c->state() != crane_dds::CONTROLLER_EMERGENCY_STOP;
-    answered = refused || controller_released;
-    return refused || (controller_released && d && !latched_at_dispatcher(d));
-  };
-  // Written again until the controller refuses it or both have released: one sample can be lost
-  // to a reader that has not matched yet, and a dispatcher that judged the trolley still moving
-  // judges a later copy again (a released controller ignores the copies).
-  bool done = false;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_s);
-  while (!done && std::chrono::steady_clock::now() < deadline) {
-    client.reset(crane, person);
-    done = client.wait_crane(crane, answer, 4 * CraneClient::kResendPeriodS);
-  }
+  const ResetAnswer answer = client.reset_confirmed(crane, person, o.wait_s);
   err << "cranectl: reset of crane '" << crane << "' sent as " << client.identity() << " for " << person << "\n";
   const auto c = client.controller_status(crane);
+  const auto d = client.dispatcher_status();
   nlohmann::json j{{"crane_id", crane},
                    {"identity", client.identity()},
                    {"person", person},
                    {"controller_state", c ? dds::to_string(c->state()) : "unknown"},
-                   {"latched_at_dispatcher", latched_at_dispatcher(client.dispatcher_status())}};
-  if (refused) {
+                   {"latched_at_dispatcher", d && lists_crane(*d, crane)}};
+  if (answer.refused) {
     j["reset"] = "refused";
-    j["reason"] = c->refusal_text().to_string();
+    j["reason"] = answer.refusal_text;
     out << j.dump(2) << "\n";
-    err << "cranectl: reset refused by crane '" << crane << "': " << c->refusal_text().to_string() << "\n";
+    err << "cranectl: reset refused by crane '" << crane << "': " << answer.refusal_text << "\n";
     return kJobFailed;
   }
-  if (!done) {
+  if (!answer.done()) {
     j["reset"] = "no_answer";
     out << j.dump(2) << "\n";
     err << "cranectl: crane '" << crane << "' did not confirm the reset within " << o.wait_s << " s ("
-        << (answered ? "the dispatcher still lists it as latched" : "no answer from its controller") << ")\n";
+        << (answer.controller_released ? "the dispatcher still lists it as latched" : "no answer from its controller")
+        << ")\n";
     return kNoSystem;
   }
   j["reset"] = "done";

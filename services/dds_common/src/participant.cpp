@@ -24,9 +24,11 @@ namespace {
 namespace fd = eprosima::fastdds::dds;
 namespace fs = std::filesystem;
 
-Expected<int> domain_from_env(int configured) {
+/// The domain id: $CRANE_DOMAIN_ID when set (then *from_env is true), else `configured`.
+Expected<int> domain_from_env(int configured, bool* from_env) {
   const char* env = std::getenv("CRANE_DOMAIN_ID");
-  if (env == nullptr || *env == '\0') return configured;
+  *from_env = env != nullptr && *env != '\0';
+  if (!*from_env) return configured;
   char* end = nullptr;
   errno = 0;
   const long v = std::strtol(env, &end, 10);
@@ -126,11 +128,9 @@ std::string DdsSettings::describe() const {
 
 Expected<DdsSettings> resolve_dds_settings(const config::PlantConfig& config) {
   DdsSettings settings;
-  auto domain = domain_from_env(config.dds.domain_id);
+  auto domain = domain_from_env(config.dds.domain_id, &settings.domain_from_env);
   if (!domain) return domain.error();
   settings.domain_id = *domain;
-  const char* env = std::getenv("CRANE_DOMAIN_ID");
-  settings.domain_from_env = env != nullptr && *env != '\0';
   const std::string& file = config.dds.profile_file;
   if (!file.empty()) {
     fs::path path(file);

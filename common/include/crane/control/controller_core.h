@@ -5,8 +5,8 @@
 //      local time it arrived), once per control period; now is this process's monotonic clock [s].
 //      Commands between ticks: execute(order), cancel(job), emergency_stop(), reset(),
 //      shutdown(), heard_supervisor(now), supervisor_lists(listed, heard): the supervising
-//      dispatcher's emergency-stop latch of this crane, a second path to the brake. They take effect at the next step, so within one
-//      control period of their arrival.
+//      dispatcher's emergency-stop latch of this crane, a second path to the brake. They take
+//      effect at the next step, so within one control period of their arrival.
 // Out: step() returns the actuator command for this tick (trolley force, hoist set-point, brake)
 //      and the statuses to publish now (one per state change, in order); status() is the current
 //      report at any time.

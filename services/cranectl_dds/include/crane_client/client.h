@@ -56,6 +56,18 @@ struct Confirmation {
   std::string missing() const;
 };
 
+/// What a reset saw (CraneClient::reset_confirmed).
+struct ResetAnswer {
+  bool refused = false;              ///< the controller refused it (refusal_code reset_refused)
+  std::string refusal_text;          ///< the controller's reason, when refused
+  bool controller_released = false;  ///< the controller is out of CONTROLLER_EMERGENCY_STOP
+  bool dispatcher_released = false;  ///< the dispatcher's heartbeat no longer lists the crane
+  bool done() const { return controller_released && dispatcher_released; }
+};
+
+/// Whether the dispatcher's heartbeat lists crane `crane_id` as emergency-stopped.
+bool lists_crane(const crane_dds::DispatcherStatus& heartbeat, const std::string& crane_id);
+
 /// One MES-side participant: writes job requests and stop commands, reads job status and
 /// telemetry. Thread-safe; status and telemetry arrive on Fast DDS threads.
 class CraneClient {
@@ -102,6 +114,13 @@ class CraneClient {
   /// Asks crane `crane_id` to release its emergency-stop latch (crane/reset_command), naming
   /// `person` and this client's identity. False before open_resets() succeeded.
   bool reset(const std::string& crane_id, const std::string& person);
+  /// A reset kept in force: waits up to 2 s for the crane's controller status and a dispatcher
+  /// heartbeat (the controller's refusal count before the reset: a new refusal is the answer to
+  /// it), then writes the reset every 4 kResendPeriodS until the controller refuses it or both the
+  /// controller and the dispatcher have released, or `timeout_s`. One sample can be lost to a
+  /// reader that has not matched yet, and a dispatcher that judged the trolley still moving judges
+  /// a later copy again (a released controller ignores the copies). After open_resets().
+  ResetAnswer reset_confirmed(const std::string& crane_id, const std::string& person, double timeout_s);
   /// The security identity this client took (or would take on a secured bus).
   const std::string& identity() const { return identity_; }
   /// The bus in force: domain (and whether $CRANE_DOMAIN_ID set it), profile, transports,
