@@ -144,6 +144,13 @@ bool CraneClient::submit(const crane_dds::JobRequest& request) {
         return false;  // this identity may not publish job requests (DDS Security)
       }
       requests_writer_.store(requests_.get());
+      // A dispatcher is on the bus (its status reached us): let it read the new writer before the
+      // first request, so that requests arrive in submission order. (Requests written before a
+      // reader matches arrive too, the topic is transient-local, but as a history replayed per
+      // instance, in no particular order.) Without a dispatcher nothing waits.
+      if (status_reader_->wait_matched(1, std::chrono::milliseconds(0))) {
+        requests_->wait_matched(1, ms(kRequestMatchS));
+      }
     }
   }
   {

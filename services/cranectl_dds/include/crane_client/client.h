@@ -86,9 +86,11 @@ class CraneClient {
   /// Waits until some crane's telemetry arrives.
   bool wait_for_telemetry(double timeout_s);
 
-  /// Sends a job request (the first one creates the request writer; false when this identity
-  /// may not publish job requests). The request stays on the (transient-local) request topic
-  /// until the job's final status arrives, then its instance is unregistered.
+  /// Sends a job request (the first one creates the request writer, and when a dispatcher is on
+  /// the bus waits up to kRequestMatchS for it to read that writer, so that requests arrive in
+  /// submission order; false when this identity may not publish job requests). The request
+  /// stays on the (transient-local) request topic until the job's final status arrives, then its
+  /// instance is unregistered.
   bool submit(const crane_dds::JobRequest& request);
   /// Writes one cancel / emergency stop. One sample can be lost (a reader that has not matched
   /// this writer yet drops it): use the *_confirmed calls where it matters.
@@ -96,6 +98,8 @@ class CraneClient {
   bool emergency_stop(const std::string& crane_id, const std::string& submitter);
   /// How often the *_confirmed calls write their command again while it is not confirmed [s].
   static constexpr double kResendPeriodS = 0.05;
+  /// The first submit() waits at most this long for the dispatcher to read the new writer [s].
+  static constexpr double kRequestMatchS = 2.0;
   /// Emergency-stops crane `crane_id` ("" = every crane of the plant) and keeps the command in
   /// force, writing it again every kResendPeriodS, until the controller of each crane reports
   /// CONTROLLER_EMERGENCY_STOP and the dispatcher's heartbeat lists each as latched, or
