@@ -17,6 +17,19 @@ option(CRANE_BUILD_BENCH "Build benchmarks" ON)
 option(CRANE_BUILD_DDS "Build the DDS services (needs Fast DDS and fastddsgen)" ON)
 option(CRANE_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
+# A compiler cache when there is one (deploy/install-deps.sh installs ccache): the CI phases and
+# rebuilds on one machine share objects. CCACHE_BASEDIR makes paths relative to the source tree,
+# so two checkouts of one commit share them too. CRANE_CCACHE=OFF builds without it.
+option(CRANE_CCACHE "Compile through ccache when it is installed" ON)
+if(CRANE_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(CRANE_CCACHE_PROGRAM ccache)
+  if(CRANE_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER
+        ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+        ${CRANE_CCACHE_PROGRAM})
+  endif()
+endif()
+
 add_compile_options(-Wall -Wextra)
 if(CRANE_WERROR)
   add_compile_options(-Werror)

@@ -7,6 +7,9 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config
+  # compiler cache: CI and rebuilds on the same machine reuse objects (CMakeLists.txt uses it when
+  # present; a build without it is the same build, only slower)
+  ccache
   # core libraries
   libeigen3-dev libyaml-cpp-dev libasio-dev
   # DDS middleware and its IDL compiler and tools
