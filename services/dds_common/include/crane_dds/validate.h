@@ -49,6 +49,7 @@
 #include <string>
 
 #include "crane/util/expected.h"
+#include "crane/util/interface_bounds.h"
 #include "crane_dds/crane.h"
 
 namespace crane::dds {
@@ -71,9 +72,9 @@ bool echoable_id(const std::string& id);
 
 /// The plausibility ranges validate() applies (see the table above).
 namespace bounds {
-inline constexpr std::size_t kIdBytes = 63;     ///< string<64>: at most 63 bytes
-inline constexpr std::size_t kTextBytes = 255;  ///< string<256>: at most 255 bytes
-inline constexpr std::size_t kPlanSamples = 4096;
+using crane::bounds::kIdBytes;      ///< string<64>: at most 63 bytes (crane/util/interface_bounds.h)
+using crane::bounds::kTextBytes;    ///< string<256>: at most 255 bytes
+using crane::bounds::kPlanSamples;  ///< Plan.samples: at most 4096 points
 inline constexpr std::size_t kStoppedCranes = 64;
 inline constexpr double kPositionM = 1e4;
 inline constexpr double kSpeedMps = 1e3;

@@ -1,0 +1,20 @@
+#pragma once
+// The size bounds of the DDS interface (idl/crane.idl), in one place for every part that
+// checks, stores or cuts to them: the transport's validation (crane_dds/validate.h), the
+// dispatcher core, the job store and the services.
+//
+// A bounded IDL string<N> holds at most N-1 bytes (Fast DDS 2.9 refuses to send a string of
+// exactly N), so a value this project writes or accepts is at most N-1 bytes long.
+
+#include <cstddef>
+
+namespace crane::bounds {
+
+/// Ids and codes (crane, job, submitter, planner, reason code): string<64>.
+inline constexpr std::size_t kIdBytes = 63;
+/// Texts (reason text, messages): string<256>.
+inline constexpr std::size_t kTextBytes = 255;
+/// Points of a Plan's trajectory: sequence<PlanSample, 4096>.
+inline constexpr std::size_t kPlanSamples = 4096;
+
+}  // namespace crane::bounds
