@@ -16,7 +16,10 @@ add_library(crane_common
   src/control/closed_loop.cpp
   src/control/controller_core.cpp
   src/config/plant_config.cpp
-  src/dispatch/dispatcher_core.cpp src/dispatch/effect_queue.cpp src/dispatch/journal_records.cpp
+  src/dispatch/dispatcher_core.cpp src/dispatch/intake.cpp src/dispatch/scheduling.cpp
+  src/dispatch/execution.cpp src/dispatch/health.cpp src/dispatch/stops.cpp src/dispatch/endings.cpp
+  src/dispatch/restore.cpp src/dispatch/lane.cpp src/dispatch/phase.cpp src/dispatch/resolve.cpp
+  src/dispatch/effect_queue.cpp src/dispatch/store_records.cpp
   src/util/text.cpp
 )
 target_include_directories(crane_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -162,8 +162,7 @@ void DispatcherNode::apply(const dispatch::Effect& effect) {
         } else if constexpr (std::is_same_v<A, dispatch::SendStop>) {
           stop_writer_->write(to_idl(a.command));
         } else if constexpr (std::is_same_v<A, dispatch::Log>) {
-          // The core's lines carry no level: dds::level_of_message reads it from their words.
-          dds::LogLine(dds::level_of_message(a.line)).crane(effect.lane) << a.line;
+          dds::LogLine(dds::level_of(a.severity)).crane(effect.lane) << a.line;
         }
         // StoreAppend / LookupJob go to submit_store (EffectQueue).
       },
@@ -185,13 +184,18 @@ void DispatcherNode::open_store() {
   dds::LogLine() << "job store '" << store_path_ << "' opened: " << restored.stored_jobs << " jobs stored, "
                  << restored.live_jobs << " live, " << restored.final_jobs
                  << " recent final ones restored; retention " << config_.dispatcher.retention_days << " days";
+  if (restored.unreadable > 0) {
+    dds::LogLine(dds::Level::kWarn) << "job store '" << store_path_ << "': " << restored.unreadable
+                                    << " stored job(s) unreadable, skipped (first: " << restored.unreadable_first
+                                    << ")";
+  }
   store_ = std::make_unique<store::StoreWriter>(
       std::move(opened).value(), [this, alive = std::weak_ptr<int>(alive_)](const store::Done& done) {
         asio::post(io_, [this, alive, done] {
           if (alive.lock()) store_done(done);
         });
       });
-  effects_.push(core_.restore(restored.records, now()));
+  effects_.push(core_.restore(restored.state, now()));
   schedule_purge(std::chrono::seconds(0));
 }
 
@@ -275,7 +279,7 @@ void DispatcherNode::schedule_tick() {
 
 void DispatcherNode::tick() {
   const dispatch::Now t = now();
-  if (t.mono_s - last_beat_s_ >= 0.1) {  // heartbeat, 10 Hz, whatever the journal does
+  if (t.mono_s - last_beat_s_ >= 0.1) {  // heartbeat, 10 Hz, whatever the job store does
     last_beat_s_ = t.mono_s;
     const dispatch::HeartbeatInfo info = core_.heartbeat();
     DispatcherMetrics::instance(config_).heartbeat(info);
@@ -288,9 +292,9 @@ void DispatcherNode::tick() {
                                                           info.emergency_stopped_cranes.end()));
     heartbeat_->write(beat_);
   }
-  constexpr double kForgetPlannerS = 60.0;
   for (auto it = planner_writers_.begin(); it != planner_writers_.end();) {
-    it = t.mono_s - it->second.seen_s > kForgetPlannerS ? planner_writers_.erase(it) : std::next(it);
+    it = t.mono_s - it->second.seen_s > dispatch::DispatcherCore::kForgetPlannerS ? planner_writers_.erase(it)
+                                                                                  : std::next(it);
   }
   effects_.push(core_.tick(t, links()));
   // The plan requests and plans handed over, unregistered once delivered (dds::Writer::write_once).

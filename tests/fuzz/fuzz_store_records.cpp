@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <string>
 
-#include "crane/dispatch/journal_records.h"
+#include "crane/dispatch/store_records.h"
 #include "crane/store/job_store.h"
 
 namespace {
@@ -21,7 +21,7 @@ void decode_and_reencode(const std::string& payload) {
     if (record.error().code != "bad_record") std::abort();
     return;
   }
-  using Kind = crane::dispatch::JournalRecord::Kind;
+  using Kind = crane::dispatch::StoreRecord::Kind;
   const auto& r = record.value();
   const auto again = r.kind == Kind::kFinal    ? crane::dispatch::encode_final(r.request, r.status)
                      : r.kind == Kind::kAccept ? crane::dispatch::encode_accept(r.request, r.ns)

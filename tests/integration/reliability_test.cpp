@@ -1,5 +1,5 @@
 // Reliability of the DDS system (issue 4): lost links, killed components, a killed dispatcher
-// with its journal, graceful shutdown, several cranes and overload. The real service executables
+// with its job store, graceful shutdown, several cranes and overload. The real service executables
 // run as child processes on a loopback DDS domain of their own (CRANE_DOMAIN_ID per CTest test);
 // every wait polls a condition with a timeout.
 #include <signal.h>

@@ -10,6 +10,9 @@ add_executable(crane_unit_tests
   config_test.cpp
   controller_core_test.cpp
   dispatcher_core_test.cpp
+  dispatcher_parts_test.cpp
+  store_records_test.cpp
+  effect_queue_test.cpp
   swing_feedback_test.cpp
   fair_queue_test.cpp
 )

@@ -4,7 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <atomic>
+#include <filesystem>
 #include <chrono>
 #include <condition_variable>
 #include <cmath>
@@ -14,7 +17,8 @@
 
 #include "crane/dispatch/dispatcher_core.h"
 #include "crane/dispatch/effect_queue.h"
-#include "crane/dispatch/journal_records.h"
+#include "crane/dispatch/store_records.h"
+#include "crane/store/job_store.h"
 #include "crane/store/store_writer.h"
 #include "crane/util/text.h"
 
@@ -65,6 +69,7 @@ std::vector<A> all_of(const Effects& effects) {
 /// The core with a fake clock, two healthy cranes "a" and "b" and a planner "p".
 class Harness {
  public:
+  ~Harness() { EXPECT_EQ(core_.illegal_transitions(), 0u) << "a phase change the phase graph does not allow"; }
   explicit Harness(bool store = false) : config_(plant()), core_(config_, store) {
     links_.planner_reader_matched["p"] = true;
     links_.controller_reader_matched = {"a", "b"};
@@ -150,8 +155,12 @@ class Harness {
       if (const auto* s = std::get_if<SendStop>(&e.action)) stops_.push_back(s->command);
       if (const auto* j = std::get_if<StoreAppend>(&e.action)) {
         records_.push_back(j->record);
-        if (auto r = decode_record(j->record); r && r->kind == JournalRecord::Kind::kFinal) {
-          stored_finals_[r->request.job_id] = j->record;
+        if (auto r = decode_record(j->record); r && r->kind == StoreRecord::Kind::kFinal) {
+          StoredJob job;
+          job.request = r->request;
+          job.submitted_ns = r->status.submitted_ns;
+          job.final = r->status;
+          stored_finals_[r->request.job_id] = job;
         }
       }
       if (const auto* l = std::get_if<LookupJob>(&e.action)) lookups_.push_back(l->job_id);
@@ -168,7 +177,7 @@ class Harness {
   /// The fake store's answer to a lookup of `id`: its stored final record, or unknown.
   Effects answer_lookup(const std::string& id) {
     auto it = stored_finals_.find(id);
-    return run(core_.on_lookup(id, it == stored_finals_.end() ? std::nullopt : std::optional<std::string>(it->second),
+    return run(core_.on_lookup(id, it == stored_finals_.end() ? std::nullopt : std::optional<StoredJob>(it->second),
                                now_));
   }
   void hold_lookups() { answer_lookups_ = false; }
@@ -225,6 +234,24 @@ class Harness {
   const std::vector<std::string>& handed_over() const { return handed_over_; }
   const std::vector<StopCommand>& stops() const { return stops_; }
   const std::vector<std::string>& records() const { return records_; }
+  /// What the job store returns to a restarted dispatcher after the records so far: they are
+  /// applied to a real store (an SQLite file in the temporary directory) that is then reopened.
+  StoredState stored() const {
+    const auto path = std::filesystem::temp_directory_path() /
+                      ("crane-core-test-" + std::to_string(::getpid()) + "-" + std::to_string(++reopened_) + ".sqlite");
+    std::filesystem::remove(path);
+    {
+      auto store = store::JobStore::open(path.string(), DispatcherCore::kRetainedFinalStatuses, nullptr);
+      EXPECT_TRUE(store.ok()) << store.error().message;
+      std::vector<std::string_view> views(records_.begin(), records_.end());
+      const auto error = store.value()->append_all(views);
+      EXPECT_FALSE(error.has_value()) << error->message;
+    }
+    store::Restored restored;
+    EXPECT_TRUE(store::JobStore::open(path.string(), DispatcherCore::kRetainedFinalStatuses, &restored).ok());
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path.string() + suffix);
+    return restored.state;
+  }
   const Effects& effects() const { return effects_; }
 
  private:
@@ -240,10 +267,11 @@ class Harness {
   std::vector<std::string> handed_over_;
   std::vector<StopCommand> stops_;
   std::vector<std::string> records_;
-  std::map<std::string, std::string> stored_finals_;  ///< the fake store: job id -> final record
+  std::map<std::string, StoredJob> stored_finals_;  ///< the fake store: job id -> its final state
   std::vector<std::string> lookups_;                  ///< lookups not answered yet
   bool answer_lookups_ = true;
   Effects effects_;
+  mutable int reopened_ = 0;
 };
 
 // ---------------------------------------------------------------------------- the happy path
@@ -952,20 +980,13 @@ TEST(DispatcherCore, RestartKeepsFinalsRequeuesAcceptedAndFailsStartedJobs) {
   h.submit(request("queued", 0.3));
 
   Harness restarted(true);
-  std::vector<std::string> records = h.records();
-  records.insert(records.begin() + 1, "not json at all");
-  records.push_back(*encode_accept(request("done"), 1));  // a stray record after a final one
-  restarted.run(restarted.core().restore(records, restarted.now()));
+  restarted.run(restarted.core().restore(h.stored(), restarted.now()));
   EXPECT_EQ(restarted.status("done").state, JobState::kSucceeded);
   EXPECT_EQ(restarted.status("rejected").state, JobState::kRejected);
   EXPECT_EQ(restarted.status("started").state, JobState::kFailed);
   EXPECT_EQ(restarted.status("started").reason_code, "dispatcher_restarted");
   EXPECT_EQ(restarted.status("queued").state, JobState::kQueued);
-  bool warned = false;
-  for (const auto& log : all_of<Log>(restarted.effects())) {
-    warned = warned || log.line.find("unreadable") != std::string::npos;
-  }
-  EXPECT_TRUE(warned);
+  // (A stored job the store cannot read is skipped there: JobStore.UnreadableRowsAreSkippedAndCounted.)
   restarted.advance(0.1);
   EXPECT_EQ(restarted.core().phase("queued"), Phase::kPlanning);
   EXPECT_EQ(restarted.plan_requests().size(), 1u) << "only the queued job runs";
@@ -975,7 +996,7 @@ TEST(DispatcherCore, EmergencyStopLatchSurvivesARestart) {
   Harness h(true);
   h.stop(StopKind::kEmergency, "b");
   Harness restarted(true);
-  restarted.run(restarted.core().restore(h.records(), restarted.now()));
+  restarted.run(restarted.core().restore(h.stored(), restarted.now()));
   EXPECT_TRUE(restarted.core().emergency_stopped("b"));
   EXPECT_EQ(restarted.core().heartbeat().emergency_stopped_cranes, std::vector<std::string>{"b"});
   restarted.submit(request("x", 0.5, "b"));
@@ -983,7 +1004,7 @@ TEST(DispatcherCore, EmergencyStopLatchSurvivesARestart) {
   // After a reset, a restart finds the crane released.
   h.stop(StopKind::kReset, "b");
   Harness released(true);
-  released.run(released.core().restore(h.records(), released.now()));
+  released.run(released.core().restore(h.stored(), released.now()));
   EXPECT_FALSE(released.core().emergency_stopped("b"));
 }
 
@@ -995,7 +1016,7 @@ TEST(DispatcherCore, HostileRequestStoredAndReplayedDoesNotCrash) {
   h.run(h.core().on_invalid_request(r, Error{"bad_field", "submitter: invalid_utf8"}, h.now()));
   ASSERT_EQ(h.records().size(), 1u);
   Harness restarted(true);
-  restarted.run(restarted.core().restore(h.records(), restarted.now()));
+  restarted.run(restarted.core().restore(h.stored(), restarted.now()));
   EXPECT_EQ(restarted.status("evil").state, JobState::kRejected);
   // ... and handed the same request again.
   restarted.run(restarted.core().on_invalid_request(r, Error{"bad_field", "x"}, restarted.now()));
@@ -1072,133 +1093,6 @@ TEST(DispatcherCore, WithoutAStoreAForgottenIdIsANewJob) {
   EXPECT_TRUE(h.pending_lookups().empty()) << "no store, no lookup";
   h.advance(0.04);
   EXPECT_EQ(h.core().phase("old"), Phase::kPlanning);
-}
-
-// ---------------------------------------------------------------------------- store records
-
-TEST(JournalRecords, RoundTripIncludingNonFiniteNumbers) {
-  JobRequest r = request("rt", std::numeric_limits<double>::infinity());
-  r.alpha_s_per_rad = std::numeric_limits<double>::quiet_NaN();
-  JobStatus st;
-  st.state = JobState::kCancelled;
-  st.reason_code = "emergency_stop";
-  st.reason_text = "é stop";
-  st.outcome = {true, 0.4, 0.1, 0.02, 0.01, 0.3, 42, 0.004};
-  st.plan = {true, 4.0, 0.05, 0.2, 4.25, 1.0, 3.0};
-  const auto encoded = encode_final(r, st);
-  ASSERT_TRUE(encoded.ok());
-  const auto decoded = decode_record(encoded.value());
-  ASSERT_TRUE(decoded.ok()) << decoded.error().message;
-  EXPECT_EQ(decoded->kind, JournalRecord::Kind::kFinal);
-  EXPECT_TRUE(std::isinf(decoded->request.target_position_m));
-  EXPECT_TRUE(std::isnan(decoded->request.alpha_s_per_rad));
-  EXPECT_EQ(decoded->status.reason_text, "é stop");
-  EXPECT_EQ(decoded->status.outcome.telemetry_samples, 42u);
-  EXPECT_EQ(decoded->status.plan.tf2_s, 3.0);
-}
-
-TEST(JournalRecords, EncodingAndDecodingNeverThrow) {
-  JobRequest r = request(std::string("\xff\xc3", 2));
-  r.submitter = std::string("\x80\x00\x01", 3);
-  EXPECT_TRUE(encode_accept(r, 1).ok());  // invalid UTF-8 replaced, not thrown on
-  for (const char* bad : {"", "{", "[]", "null", R"({"e":"final"})", R"({"e":"start","job_id":7})",
-                                R"({"e":"accept","request":{"job_id":"x\u0001"},"submitted_ns":1})",
-                                R"({"e":"final","request":{},"state":99})", R"({"e":"estop","crane_id":""})",
-                                "\xff\xfe",
-                                // integers beyond their type: JSON reads the first as a float
-                                R"({"e":"start","job_id":"j","started_ns":1700000000000009999999999999999999})",
-                                R"({"e":"start","job_id":"j","started_ns":1.5e300})",
-                                R"({"e":"reset","crane_id":"c","ns":18446744073709551615})"}) {
-    const auto d = decode_record(bad);
-    EXPECT_FALSE(d.ok()) << bad;
-    if (!d.ok()) {
-      EXPECT_EQ(d.error().code, "bad_record");
-    }
-  }
-}
-
-// ---------------------------------------------------------------------------- the effect queue
-
-/// A job store whose appends take `delay` (a stalled disk).
-class SlowStore : public store::Backend {
- public:
-  explicit SlowStore(std::chrono::milliseconds delay) : delay_(delay) {}
-  std::optional<Error> append_all(const std::vector<std::string_view>& payloads) override {
-    std::this_thread::sleep_for(delay_);
-    appended_ += payloads.size();
-    return std::nullopt;
-  }
-  Expected<std::optional<std::string>> lookup(const std::string&) override { return std::optional<std::string>(); }
-  Expected<std::size_t> purge(std::int64_t) override { return std::size_t{0}; }
-  std::uint64_t size_bytes() const override { return 0; }
-  std::atomic<std::size_t> appended_{0};
-
- private:
-  std::chrono::milliseconds delay_;
-};
-
-TEST(EffectQueue, ASlowStoreHoldsOnlyItsLaneAndNeverTheCaller) {
-  using Clock = std::chrono::steady_clock;
-  std::mutex m;
-  std::condition_variable cv;
-  std::vector<std::uint64_t> completions;  // posted back by the writer thread
-  store::StoreWriter writer(std::make_unique<SlowStore>(std::chrono::milliseconds(400)), [&](const store::Done& d) {
-    std::lock_guard lock(m);
-    completions.push_back(d.seq);
-    cv.notify_all();
-  });
-  std::vector<std::string> applied;
-  EffectQueue queue({[&](const Effect& e) {
-                       if (const auto* s = std::get_if<PublishStatus>(&e.action)) applied.push_back(s->status.job_id);
-                       if (const auto* h = std::get_if<HandOverPlan>(&e.action)) applied.push_back("handover:" + h->job_id);
-                       if (std::holds_alternative<SendStop>(e.action)) applied.push_back("stop");
-                     },
-                     [&](const Effect& e) {
-                       return writer.submit(store::Op{store::Op::Kind::kAppend,
-                                                      std::get<StoreAppend>(e.action).record});
-                     }});
-  JobStatus a_status, b_status;
-  a_status.job_id = "a-job";
-  b_status.job_id = "b-job";
-  const auto t0 = Clock::now();
-  queue.push({{"a", StoreAppend{"start of a-job"}},
-              {"a", HandOverPlan{"a-job", "a", {}}},
-              {"a", PublishStatus{a_status}},
-              {"b", PublishStatus{b_status}},
-              {"a", SendStop{}}});
-  const double push_s = std::chrono::duration<double>(Clock::now() - t0).count();
-  EXPECT_LT(push_s, 0.05) << "the event loop (and its heartbeat) must not wait for the disk";
-  EXPECT_EQ(applied, (std::vector<std::string>{"b-job", "stop"})) << "another crane's effects do not wait";
-  EXPECT_EQ(queue.held(), 2u);
-  // A heartbeat-like tick meanwhile keeps running: the writer is still busy.
-  for (int i = 0; i < 3; ++i) {
-    const auto t = Clock::now();
-    queue.push({{"b", PublishStatus{b_status}}});
-    EXPECT_LT(std::chrono::duration<double>(Clock::now() - t).count(), 0.01);
-  }
-  {
-    std::unique_lock lock(m);
-    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(5), [&] { return !completions.empty(); }));
-  }
-  queue.store_done(completions.front());
-  EXPECT_EQ(applied, (std::vector<std::string>{"b-job", "stop", "b-job", "b-job", "b-job", "handover:a-job",
-                                               "a-job"}))
-      << "the hand-over follows its durable start record";
-  EXPECT_EQ(queue.held(), 0u);
-}
-
-TEST(EffectQueue, StoreOpsAreSubmittedInTheCoresOrderAcrossLanes) {
-  std::vector<std::string> submitted;
-  std::uint64_t seq = 0;
-  EffectQueue queue({[](const Effect&) {},
-                     [&](const Effect& e) {
-                       if (const auto* a = std::get_if<StoreAppend>(&e.action)) submitted.push_back(a->record);
-                       if (std::holds_alternative<LookupJob>(e.action)) submitted.push_back("lookup");
-                       return ++seq;
-                     }});
-  queue.push({{"a", StoreAppend{"1"}}, {"a", PublishStatus{}}, {"a", StoreAppend{"2"}}});
-  queue.push({{"b", StoreAppend{"3"}}, {"", LookupJob{"x"}}, {"a", StoreAppend{"4"}}});
-  EXPECT_EQ(submitted, (std::vector<std::string>{"1", "2", "3", "lookup", "4"}));
 }
 
 }  // namespace

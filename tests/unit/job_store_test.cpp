@@ -10,7 +10,7 @@
 #include <fstream>
 #include <mutex>
 
-#include "crane/dispatch/journal_records.h"
+#include "crane/dispatch/store_records.h"
 #include "crane/store/job_store.h"
 #include "crane/store/store_writer.h"
 
@@ -86,7 +86,8 @@ TEST_F(JobStoreTest, ANewStoreIsAnSQLiteFileInWalModeWithTheSchema) {
   Restored restored;
   auto store = open(&restored);
   ASSERT_NE(store, nullptr);
-  EXPECT_TRUE(restored.records.empty());
+  EXPECT_TRUE(restored.state.jobs.empty());
+  EXPECT_TRUE(restored.state.latches.empty());
   EXPECT_EQ(restored.stored_jobs, 0u);
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &db, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
@@ -119,18 +120,18 @@ TEST_F(JobStoreTest, RestoreGivesLiveJobsLatchesAndTheNewestFinalsInArrivalOrder
   EXPECT_EQ(restored.live_jobs, 2u);
   EXPECT_EQ(restored.final_jobs, 2u);
   std::vector<std::string> kinds;
-  for (const auto& r : restored.records) {
-    const auto d = dispatch::decode_record(r);
-    ASSERT_TRUE(d.ok()) << r;
-    using K = dispatch::JournalRecord::Kind;
-    const std::string id = d->kind == K::kStart ? d->job_id : d->request.job_id;
-    kinds.push_back(d->kind == K::kEmergencyStop ? "estop:" + d->crane_id
-                    : d->kind == K::kAccept      ? "accept:" + id
-                    : d->kind == K::kStart       ? "start:" + id
-                                                 : "final:" + id);
+  for (const auto& l : restored.state.latches) kinds.push_back("estop:" + l.crane_id + ":" + l.by);
+  for (const auto& j : restored.state.jobs) {
+    kinds.push_back(j.final           ? "final:" + j.request.job_id
+                    : j.started_ns != 0 ? "started:" + j.request.job_id
+                                        : "accepted:" + j.request.job_id);
   }
-  EXPECT_EQ(kinds, (std::vector<std::string>{"estop:b", "final:done", "accept:started", "start:started",
-                                             "accept:queued", "final:rejected"}));
+  EXPECT_EQ(kinds, (std::vector<std::string>{"estop:b:operator", "final:done", "started:started", "accepted:queued",
+                                             "final:rejected"}));
+  EXPECT_EQ(restored.state.jobs[0].final->state, JobState::kSucceeded);
+  EXPECT_EQ(restored.state.jobs[1].started_ns, kT0 + 4);
+  EXPECT_EQ(restored.state.jobs[2].submitted_ns, kT0 + 5);
+  EXPECT_EQ(restored.unreadable, 0u);
   // Only the newest finals come back when asked for fewer.
   store.reset();
   Restored fewer;
@@ -147,12 +148,41 @@ TEST_F(JobStoreTest, LookupAnswersWithTheFinalRecordOnly) {
   auto found = store->lookup("done");
   ASSERT_TRUE(found.ok());
   ASSERT_TRUE(found.value().has_value());
-  EXPECT_EQ(*found.value(), done);
+  EXPECT_EQ(found.value()->request.job_id, "done");
+  ASSERT_TRUE(found.value()->final.has_value());
+  EXPECT_EQ(found.value()->final->state, JobState::kFailed);
   EXPECT_FALSE(store->lookup("live").value().has_value());
   EXPECT_FALSE(store->lookup("never").value().has_value());
   // A final record never changes once written (a late duplicate cannot rewrite history).
   append(*store, {final_record("done", JobState::kSucceeded, kT0 + 5)});
-  EXPECT_EQ(*store->lookup("done").value(), done);
+  EXPECT_EQ(store->lookup("done").value()->final->state, JobState::kFailed);
+}
+
+TEST_F(JobStoreTest, UnreadableRowsAreSkippedAndCounted) {
+  {
+    auto store = open();
+    ASSERT_NE(store, nullptr);
+    append(*store, {accept("good", kT0), accept("edited", kT0 + 1), final_record("old", JobState::kFailed, kT0 + 2)});
+  }
+  {  // someone edits the file by hand
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(path_.c_str(), &db, SQLITE_OPEN_READWRITE, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "UPDATE jobs SET request = 'not json at all' WHERE job_id = 'edited'", nullptr, nullptr,
+                           nullptr),
+              SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, "UPDATE jobs SET final = '{}' WHERE job_id = 'old'", nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Restored restored;
+  auto store = open(&restored);
+  ASSERT_NE(store, nullptr);
+  EXPECT_EQ(restored.unreadable, 2u);
+  EXPECT_NE(restored.unreadable_first.find("'edited'"), std::string::npos) << restored.unreadable_first;
+  ASSERT_EQ(restored.state.jobs.size(), 1u);
+  EXPECT_EQ(restored.state.jobs[0].request.job_id, "good");
+  // The id of an unreadable final row is known: a lookup says the store cannot tell, never "new".
+  EXPECT_FALSE(store->lookup("old").ok());
 }
 
 TEST_F(JobStoreTest, PurgeDeletesFinalJobsOlderThanTheHorizonAndNothingLive) {

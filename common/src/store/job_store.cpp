@@ -11,7 +11,8 @@
 #include <filesystem>
 #include <map>
 
-#include "crane/dispatch/journal_records.h"
+#include "crane/dispatch/store_records.h"
+#include "crane/util/text.h"
 
 namespace crane::store {
 namespace {
@@ -153,6 +154,23 @@ std::string history_sql(const HistoryQuery& q) {
 
 }  // namespace
 
+namespace {
+
+/// A final row's record as the core takes it back.
+Expected<dispatch::StoredJob> stored_final(const std::string& record) {
+  auto decoded = dispatch::decode_record(record);
+  if (!decoded) return decoded.error();
+  if (decoded->kind != dispatch::StoreRecord::Kind::kFinal) return Error{"bad_record", "not a final record"};
+  dispatch::StoredJob job;
+  job.request = decoded->request;
+  job.submitted_ns = decoded->status.submitted_ns;
+  job.started_ns = decoded->status.started_ns;
+  job.final = decoded->status;
+  return job;
+}
+
+}  // namespace
+
 std::string resolve_job_store(const std::string& configured) {
   if (const char* env = std::getenv("CRANE_JOB_STORE"); env != nullptr && *env != '\0') {
     return std::string(env) == "none" ? std::string() : std::string(env);
@@ -194,43 +212,50 @@ Expected<std::unique_ptr<JobStore>> JobStore::open(const std::string& path, std:
       Statement latches(db, "SELECT crane_id, since_ns, set_by FROM latches ORDER BY crane_id");
       if (!latches.ok()) return store_error(path, "cannot read the latches", db);
       while (latches.step() == SQLITE_ROW) {
-        auto record = dispatch::encode_emergency_stop(latches.column_text(0), latches.column_int(1),
-                                                      latches.column_text(2));
-        if (record) r.records.push_back(std::move(record).value());
+        r.state.latches.push_back({latches.column_text(0), latches.column_int(1), latches.column_text(2)});
       }
     }
+    const auto unreadable = [&](const std::string& job_id, const std::string& why) {
+      if (r.unreadable++ == 0) r.unreadable_first = "job '" + text::printable(job_id, 64) + "': " + why;
+    };
     // Live jobs, and the newest final ones, in arrival order.
-    std::map<std::int64_t, std::vector<std::string>> by_id;
+    std::map<std::int64_t, dispatch::StoredJob> by_id;
     {
       Statement live(db, "SELECT id, request, job_id, started_ns FROM jobs WHERE final IS NULL ORDER BY id");
       if (!live.ok()) return store_error(path, "cannot read the live jobs", db);
       int step = SQLITE_ROW;
       while ((step = live.step()) == SQLITE_ROW) {
-        auto& records = by_id[live.column_int(0)];
-        records.push_back(live.column_text(1));
-        if (!live.column_null(3)) {
-          if (auto start = dispatch::encode_start(live.column_text(2), live.column_int(3))) {
-            records.push_back(std::move(start).value());
-          }
-        }
         ++r.live_jobs;
+        auto accept = dispatch::decode_record(live.column_text(1));
+        if (!accept || accept->kind != dispatch::StoreRecord::Kind::kAccept) {
+          unreadable(live.column_text(2), accept ? "not an accept record" : accept.error().message);
+          continue;
+        }
+        dispatch::StoredJob job;
+        job.request = accept->request;
+        job.submitted_ns = accept->ns;
+        if (!live.column_null(3)) job.started_ns = live.column_int(3);
+        by_id[live.column_int(0)] = std::move(job);
       }
       if (step != SQLITE_DONE) return store_error(path, "cannot read the live jobs", db);
     }
     if (recent_finals > 0) {
-      Statement finals(db, "SELECT id, final FROM jobs WHERE final IS NOT NULL ORDER BY id DESC LIMIT ?1");
+      Statement finals(db, "SELECT id, final, job_id FROM jobs WHERE final IS NOT NULL ORDER BY id DESC LIMIT ?1");
       if (!finals.ok()) return store_error(path, "cannot read the final jobs", db);
       finals.integer(1, static_cast<std::int64_t>(recent_finals));
       int step = SQLITE_ROW;
       while ((step = finals.step()) == SQLITE_ROW) {
-        by_id[finals.column_int(0)].push_back(finals.column_text(1));
         ++r.final_jobs;
+        auto job = stored_final(finals.column_text(1));
+        if (!job) {
+          unreadable(finals.column_text(2), job.error().message);
+          continue;
+        }
+        by_id[finals.column_int(0)] = std::move(job).value();
       }
       if (step != SQLITE_DONE) return store_error(path, "cannot read the final jobs", db);
     }
-    for (auto& [id, records] : by_id) {
-      for (auto& record : records) r.records.push_back(std::move(record));
-    }
+    for (auto& [id, job] : by_id) r.state.jobs.push_back(std::move(job));
     *restored = std::move(r);
   }
   return store;
@@ -265,11 +290,11 @@ std::optional<Error> JobStore::append_all(const std::vector<std::string_view>& r
 }
 
 std::optional<Error> JobStore::apply(std::string_view payload) {
-  using Kind = dispatch::JournalRecord::Kind;
+  using Kind = dispatch::StoreRecord::Kind;
   auto decoded = dispatch::decode_record(payload);
   // The core encodes what it appends: an undecodable record is a bug, not a disk problem.
   if (!decoded) return Error{"bad_record", "job store '" + path_ + "': " + decoded.error().message};
-  const dispatch::JournalRecord& rec = decoded.value();
+  const dispatch::StoreRecord& rec = decoded.value();
   auto done = [&](Statement& s) -> std::optional<Error> {
     if (!s.ok() || s.step() != SQLITE_DONE) return store_error(path_, "write failed", db_);
     return std::nullopt;
@@ -355,15 +380,21 @@ std::optional<Error> JobStore::apply(std::string_view payload) {
   return std::nullopt;
 }
 
-Expected<std::optional<std::string>> JobStore::lookup(const std::string& job_id) {
+Expected<std::optional<dispatch::StoredJob>> JobStore::lookup(const std::string& job_id) {
+  using Found = std::optional<dispatch::StoredJob>;
   Statement s(db_, "SELECT final FROM jobs WHERE job_id = ?1");
   if (!s.ok()) return store_error(path_, "lookup failed", db_);
   s.text(1, job_id);
   const int rc = s.step();
-  if (rc == SQLITE_DONE) return std::optional<std::string>();
+  if (rc == SQLITE_DONE) return Found();
   if (rc != SQLITE_ROW) return store_error(path_, "lookup failed", db_);
-  if (s.column_null(0)) return std::optional<std::string>();
-  return std::optional<std::string>(s.column_text(0));
+  if (s.column_null(0)) return Found();
+  auto job = stored_final(s.column_text(0));
+  if (!job) return Error{"job_store", "job store '" + path_ + "': job '" + job_id + "': " + job.error().message};
+  if (job->request.job_id != job_id) {
+    return Error{"job_store", "job store '" + path_ + "': the final record of job '" + job_id + "' names another job"};
+  }
+  return Found(std::move(job).value());
 }
 
 Expected<std::size_t> JobStore::purge(std::int64_t before_ns) {

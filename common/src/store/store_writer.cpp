@@ -44,7 +44,7 @@ void StoreWriter::run() {
     }
     const Op& first = batch.front().second;
     std::optional<Error> error;
-    std::optional<std::string> found;
+    std::optional<dispatch::StoredJob> found;
     std::size_t purged = 0;
     if (first.kind == Op::Kind::kAppend) {
       std::vector<std::string_view> records;

@@ -15,19 +15,8 @@
 //      arrival), the job it runs, its components' health (newest telemetry, controller report,
 //      liveliness), the measurements of the running move, and its emergency-stop latch.
 //
-// Phases of a job (one at a time; `public_state` maps a phase to the JobState it publishes):
-//   Queued        accepted, in its crane's queue                                  QUEUED
-//   AwaitingRest  the crane's turn: waits for the crane at rest and a planner      PLANNING
-//                 whose reader is matched, then sends the plan request
-//   Planning      plan request sent, waits for the plan                           PLANNING
-//   HandingOver   feasible plan in hand, waits for the controller's reader        PLANNING
-//   Executing     start record written, plan handed over, the controller tracks   EXECUTING
-//   Stopping      a cancel / emergency stop of the running move: waits until the  EXECUTING
-//                 controller reports the trolley at rest (reason_code "stopping")
-//   OutOfContact  controller and telemetry both silent during the move            EXECUTING
-//                 (reason_code "link_lost"): waits for contact, then the controller's report
-//                 says how the move ended
-//   Succeeded / Failed / Rejected / Cancelled                                      final
+// Phases of a job: one at a time, the graph and what each waits for in crane/dispatch/phase.h
+// (set_phase checks every change against its table; a status's state is derived from the phase).
 //
 // Transitions (reason codes in brackets):
 //   new          -> Queued | Rejected [bad_job_id bad_crane_id bad_field unknown_crane
@@ -68,10 +57,17 @@
 //
 // Job store (when enabled): an accept record per queued job, a start record before each
 // hand-over, a final record per final job (rejections included), estop / reset records.
-// restore() replays what the store returns (live jobs, latches, the newest final jobs): final
+// restore() takes what the store returns (live jobs, latches, the newest final jobs): final
 // jobs keep their status, accepted jobs are queued again, started ones fail
 // [dispatcher_restarted] (never run again: the move may have happened), latches are set again;
 // every status is re-published.
+//
+// Files: dispatcher_core.cpp (set-up, ticks, observers), intake.cpp (requests, store lookups),
+// scheduling.cpp (a lane's queue to a plan handed over), execution.cpp (following the move),
+// health.cpp (components, loss of contact), stops.cpp (cancel, emergency stop, latch, reset),
+// endings.cpp (final states, statuses), restore.cpp (start-up from the store); the lane
+// (crane/dispatch/lane.h), the phase graph (phase.h), a request resolved against the plant
+// (resolve.h).
 //
 // Memory: the live jobs, plus the newest kRetainedFinalStatuses final jobs (whose statuses the
 // status topic keeps). An older final job is forgotten here; with the store enabled a request
@@ -88,26 +84,14 @@
 
 #include "crane/config/plant_config.h"
 #include "crane/dispatch/effects.h"
+#include "crane/dispatch/lane.h"
+#include "crane/dispatch/phase.h"
+#include "crane/dispatch/resolve.h"
+#include "crane/dispatch/store_records.h"
 #include "crane/dispatch/types.h"
 #include "crane/util/expected.h"
 
 namespace crane::dispatch {
-
-enum class Phase {
-  kQueued,
-  kAwaitingRest,
-  kPlanning,
-  kHandingOver,
-  kExecuting,
-  kStopping,
-  kOutOfContact,
-  kSucceeded,
-  kFailed,
-  kRejected,
-  kCancelled,
-};
-const char* to_string(Phase phase);
-JobState public_state(Phase phase);
 
 class DispatcherCore {
  public:
@@ -128,6 +112,8 @@ class DispatcherCore {
   static constexpr double kResetWaitS = 0.25;
   /// A cancel / emergency stop repeated to a controller still tracking the job after this long.
   static constexpr double kStopRepeatS = 0.5;
+  /// A planner silent this long is forgotten (the node forgets its writers as late).
+  static constexpr double kForgetPlannerS = 60.0;
   /// Progress statuses of an executing job, at most this often.
   static constexpr double kProgressPeriodS = 0.2;
   /// Final jobs kept in memory and their statuses on the transient-local status topic (older
@@ -139,10 +125,10 @@ class DispatcherCore {
   /// `store`: emit store records and look unknown ids up (dispatcher.job_store set).
   DispatcherCore(const config::PlantConfig& config, bool store);
 
-  /// Rebuilds the jobs from the store's records (in arrival order) at start-up.
-  Effects restore(const std::vector<std::string>& records, Now now);
-  /// The store's answer to LookupJob{job_id}: the job's final record, or nullopt (unknown).
-  Effects on_lookup(const std::string& job_id, const std::optional<std::string>& final_record, Now now);
+  /// Rebuilds the jobs and latches the store holds (jobs in arrival order) at start-up.
+  Effects restore(const StoredState& stored, Now now);
+  /// The store's answer to LookupJob{job_id}: the job, final, or nullopt (unknown, or not final).
+  Effects on_lookup(const std::string& job_id, const std::optional<StoredJob>& stored, Now now);
   /// The store could not answer LookupJob{job_id}: the request is rejected "job_store_error" and
   /// not remembered (a retry is looked up again); it never runs without the answer.
   Effects on_lookup_failed(const std::string& job_id, const Error& error, Now now);
@@ -158,7 +144,7 @@ class DispatcherCore {
   Effects on_planner_heartbeat(const std::string& planner_id, Now now);
   Effects on_component_lost(const std::string& crane_id, Component component, Now now);
   Effects tick(Now now, const Links& links);
-  /// The adapter is about to hand over the plan of `job_id` (a HandOverPlan effect whose journal
+  /// The adapter is about to hand over the plan of `job_id` (a HandOverPlan effect whose store
   /// record is now durable). False: do not, the job has moved on meanwhile (a stop came first,
   /// or it failed): the plan must never reach the controller.
   bool on_hand_over(const std::string& job_id, Now now);
@@ -171,6 +157,8 @@ class DispatcherCore {
   bool emergency_stopped(const std::string& crane_id) const;
   std::size_t jobs() const { return jobs_.size(); }
   std::size_t pending_lookups() const { return lookups_.size(); }
+  /// Phase changes the phase graph does not allow (each also logged as an error): 0, or a bug.
+  std::size_t illegal_transitions() const { return illegal_transitions_; }
 
  private:
   struct StopRequest {
@@ -181,11 +169,10 @@ class DispatcherCore {
   };
   struct Job {
     JobRequest request;
-    JobStatus status;
+    JobStatus status;  ///< status.state follows the phase (set_phase)
     Phase phase = Phase::kQueued;
     std::uint64_t order = 0;
-    double max_speed_mps = 0.0;  ///< resolved against the plant
-    double alpha = 0.0;          ///< resolved against the plant
+    ResolvedJob resolved;        ///< the request resolved against the plant (admit, restore)
     double phase_start_s = 0.0;  ///< monotonic, when the current phase (or attempt) began
     int plan_attempts = 0;
     bool controller_seen = false;  ///< the controller reported this job
@@ -197,60 +184,37 @@ class DispatcherCore {
     double out_of_contact_s = 0.0;  ///< OutOfContact: when the loss was noticed
     double contact_back_s = 0.0;    ///< OutOfContact: when both streams came back (0: not yet)
   };
-  struct Metrics {
-    std::uint32_t samples = 0;
-    double last_sample_s = 0.0, max_gap_s = 0.0;
-    double max_swing = 0.0, residual_swing = 0.0, max_speed = 0.0;
-    bool settling = false;
-  };
-  struct Latch {
-    std::int64_t since_ns = 0;
-    std::string by;  ///< who (or what) set it
-    double at_s = 0.0;  ///< monotonic, when it was set (or restored)
-    bool disagreement_logged = false;  ///< the controller's missing confirmation was logged
-    bool controller_latched = false;   ///< the controller reported its emergency stop since
-  };
-  struct Lane {
-    config::CraneConfig crane;
-    bool simulator_lost = false, controller_lost = false;  ///< liveliness, until the next sample
-    bool controller_seen = false;
-    double controller_s = 0.0;  ///< monotonic, newest controller report
-    ControllerReport controller;
-    std::optional<TelemetrySummary> latest;
-    double latest_s = 0.0;
-    std::uint64_t non_finite_samples = 0;
-    std::string waiting_for;         ///< what the queue waits for (logged on change)
-    std::vector<std::string> queue;  ///< waiting jobs, in run order
-    std::string active;              ///< the job past Queued and not final, "" when free
-    Metrics metrics;
-    std::optional<Latch> latch;
-    double reset_s = -1e300;  ///< monotonic, the last accepted reset
-    /// A reset waiting for a telemetry sample newer than itself, and when it arrived (monotonic).
-    std::optional<std::pair<StopCommand, double>> pending_reset;
-  };
 
-  // intake
+  // intake (intake.cpp)
   /// A request for an id not in memory: looked up in the store first (true), or not (false).
   bool look_up(const JobRequest& request, const std::optional<Error>& invalid, Now now, Effects& out);
   void take_new(const JobRequest& request, Now now, Effects& out);
   void take_invalid(const JobRequest& request, const Error& error, Now now, Effects& out);
+  /// The one way a Job comes to be: `request` (its ids already checked or cleared), numbered in
+  /// arrival order, its status echoing the request. Stored under its job id.
+  Job& new_job(const JobRequest& request, std::int64_t submitted_ns);
+  /// A job the store holds as final, back in memory with its stored status.
+  Job& take_final(const StoredJob& stored);
   Effects admit(Job& job, Now now);
-  std::optional<Error> validate(const JobRequest& request, Job& job) const;
-  // scheduling
+  std::optional<Error> validate(const Lane& lane, Job& job) const;
+  // scheduling (scheduling.cpp)
   void pump(Lane& lane, Now now, Effects& out);
   void advance(Lane& lane, Job& job, Now now, Effects& out);
   void advance_awaiting_rest(Lane& lane, Job& job, Now now, Effects& out);
   void advance_handing_over(Lane& lane, Job& job, Now now, Effects& out);
-  void advance_moving(Lane& lane, Job& job, Now now, Effects& out);
-  bool check_components(Lane& lane, Job& job, Now now, Effects& out);
-  std::string missing_component(const Lane& lane, bool need_planner, double now) const;
-  bool crane_unreachable(const Lane& lane, double now) const;
-  void reconcile_contact(Lane& lane, Job& job, Now now, Effects& out);
+  bool planner_reachable(double now_s) const;
+  // execution (execution.cpp)
   void follow_report(Lane& lane, Job& job, Now now, Effects& out);
+  void advance_moving(Lane& lane, Job& job, Now now, Effects& out);
   /// Ends a move the controller reports over (`end`) with its final state; `lost_for`: after a
   /// loss of contact (texts say so; a stop without a cancel is the supervision-loss policy).
   void conclude(Lane& lane, Job& job, MoveEnd end, Now now, Effects& out, const std::string* lost_for = nullptr);
-  // stopping
+  // health (health.cpp)
+  bool check_components(Lane& lane, Job& job, Now now, Effects& out);
+  /// The lane's missing component ("" when up); `need_planner`: a live planner counts too.
+  std::string missing_component(const Lane& lane, bool need_planner, double now_s) const;
+  void reconcile_contact(Lane& lane, Job& job, Now now, Effects& out);
+  // stops (stops.cpp)
   void stop_job(Lane& lane, Job& job, StopKind kind, const std::string& code, const std::string& text, Now now,
                 Effects& out);
   void latch(Lane& lane, const std::string& by, Now now, Effects& out);
@@ -259,18 +223,23 @@ class DispatcherCore {
   void reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
   /// Accepts or refuses a reset on the lane's newest telemetry.
   void judge_reset(Lane& lane, const StopCommand& stop, Now now, Effects& out);
-  // endings
+  void check_latch_agreement(Lane& lane, Now now, Effects& out);
+  // endings (endings.cpp)
   void fill_outcome(const Lane& lane, Job& job) const;
   void finish(Lane* lane, Job& job, Phase phase, const std::string& code, const std::string& text, Now now,
               Effects& out);
-  void set_phase(Job& job, Phase phase, double now);
+  /// Moves `job` to `phase` (checked against the phase graph) and its status's state with it.
+  void set_phase(Job& job, Phase phase, double now_s, Effects& out);
   void publish(const Job& job, Effects& out) const;
   void publish_queue_positions(Lane& lane, Effects& out);
-  void sort_queue(Lane& lane);
-  void log(const std::string& lane, const std::string& line, Effects& out) const;
-  // store
-  void record(const std::string& lane, Expected<std::string> record, Effects& out);
   void remember_final(const std::string& job_id, Effects& out);
+  // the rest (dispatcher_core.cpp)
+  /// A component (simulator, controller, planner) silent this long is missing: half of
+  /// dispatcher.component_timeout_s, several of its report periods, so that the loss is
+  /// detected within the timeout.
+  double silent_after_s() const { return config_.dispatcher.component_timeout_s * 0.5; }
+  void log(const std::string& lane, Severity severity, const std::string& line, Effects& out) const;
+  void record(const std::string& lane, Expected<std::string> record, Effects& out);
   Lane* lane_of(const std::string& crane_id);
   const Lane* lane_of(const std::string& crane_id) const;
   std::string lane_key(const std::string& crane_id) const;
@@ -287,6 +256,7 @@ class DispatcherCore {
   std::map<std::string, double> planner_beats_;  ///< planner id -> monotonic time of its last beat
   Links links_;                                   ///< as of the last tick
   std::uint64_t next_order_ = 0;
+  std::size_t illegal_transitions_ = 0;
   std::deque<std::string> final_order_;  ///< final jobs in memory and on the status topic, oldest first
 };
 

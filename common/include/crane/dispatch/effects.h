@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "crane/dispatch/types.h"
+#include "crane/util/severity.h"
 
 namespace crane::dispatch {
 
@@ -40,7 +41,7 @@ struct HandOverPlan {
 struct SendStop {
   StopCommand command;
 };
-/// Append one record to the job store (durably; crane/dispatch/journal_records.h).
+/// Append one record to the job store (durably; crane/dispatch/store_records.h).
 struct StoreAppend {
   std::string record;
 };
@@ -49,9 +50,10 @@ struct StoreAppend {
 struct LookupJob {
   std::string job_id;
 };
-/// A line for the service log (without the "crane-dispatcher: " prefix).
+/// A line for the service log (without the "crane-dispatcher: " prefix), with its severity.
 struct Log {
   std::string line;
+  Severity severity = Severity::kInfo;
 };
 
 using Action = std::variant<PublishStatus, RetireStatus, SendPlanRequest, HandOverPlan, SendStop, StoreAppend,

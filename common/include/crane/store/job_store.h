@@ -3,7 +3,7 @@
 // the cranes' emergency-stop latches. `sqlite3 FILE` opens it; `cranectl history` queries it.
 //
 // Durability: WAL mode, synchronous=FULL. append_all() applies the dispatcher core's records
-// (crane/dispatch/journal_records.h: accept, start, final, estop, reset) in one transaction and
+// (crane/dispatch/store_records.h: accept, start, final, estop, reset) in one transaction and
 // returns once it is committed, so a job whose accept record was appended is on disk.
 //
 // Schema (version 1):
@@ -30,18 +30,23 @@
 #include <string_view>
 #include <vector>
 
+#include "crane/dispatch/store_records.h"
 #include "crane/util/expected.h"
 
 struct sqlite3;
 
 namespace crane::store {
 
-/// What a restarted dispatcher needs, as records for DispatcherCore::restore (in arrival order).
+/// What a restarted dispatcher needs (DispatcherCore::restore), and what the store found.
 struct Restored {
-  std::vector<std::string> records;
+  dispatch::StoredState state;   ///< live jobs and the newest final ones, in arrival order; latches
   std::size_t live_jobs = 0;     ///< jobs not final (queued again or failed dispatcher_restarted)
   std::size_t final_jobs = 0;    ///< recent final jobs restored into the cache (statuses re-sent)
   std::size_t stored_jobs = 0;   ///< every job row in the store
+  /// Rows whose stored record cannot be read (hand-edited, or written by a newer dispatcher):
+  /// skipped; `unreadable_first` says which and why.
+  std::size_t unreadable = 0;
+  std::string unreadable_first;
 };
 
 /// One job as `cranectl history` shows it.
@@ -69,8 +74,9 @@ class Backend {
   virtual ~Backend() = default;
   /// Applies the records in one transaction; returns once committed (durable).
   virtual std::optional<Error> append_all(const std::vector<std::string_view>& records) = 0;
-  /// The final record of `job_id` (nullopt: unknown, or not final).
-  virtual Expected<std::optional<std::string>> lookup(const std::string& job_id) = 0;
+  /// The final state of `job_id` (nullopt: unknown, or not final). A final row whose record
+  /// cannot be read is an Error (the id is known: it must not run again).
+  virtual Expected<std::optional<dispatch::StoredJob>> lookup(const std::string& job_id) = 0;
   /// Deletes final jobs that finished before `before_ns`; returns how many.
   virtual Expected<std::size_t> purge(std::int64_t before_ns) = 0;
   virtual std::uint64_t size_bytes() const = 0;
@@ -90,7 +96,7 @@ class JobStore : public Backend {
   JobStore& operator=(const JobStore&) = delete;
 
   std::optional<Error> append_all(const std::vector<std::string_view>& records) override;
-  Expected<std::optional<std::string>> lookup(const std::string& job_id) override;
+  Expected<std::optional<dispatch::StoredJob>> lookup(const std::string& job_id) override;
   Expected<std::size_t> purge(std::int64_t before_ns) override;
   std::uint64_t size_bytes() const override;
 

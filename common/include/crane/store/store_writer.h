@@ -38,7 +38,7 @@ struct Done {
   Op::Kind kind = Op::Kind::kAppend;
   std::optional<Error> error;
   std::string job_id;                ///< kLookup
-  std::optional<std::string> found;  ///< kLookup: the job's final record
+  std::optional<dispatch::StoredJob> found;  ///< kLookup: the job, when it is final
   std::size_t purged = 0;            ///< kPurge
   std::uint64_t size_bytes = 0;      ///< the store's size after the op
 };

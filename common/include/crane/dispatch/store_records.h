@@ -1,6 +1,9 @@
 #pragma once
-// The dispatcher's journal records: one JSON object per record, "e" the event. The framing and
-// durability are crane::journal's; this is the payload.
+// What the dispatcher core keeps in its job store (crane/store/job_store.h).
+//
+// Out of the core: records, one JSON object per record, "e" the event, in StoreAppend effects.
+// The store applies them to its rows and keeps the accept and final records as they are (the
+// `request` and `final` columns):
 //
 //   {"e":"accept","request":{...},"submitted_ns":N}     a job was queued
 //   {"e":"start","job_id":"...","started_ns":N}          a plan is about to be handed over
@@ -15,15 +18,17 @@
 // an Error with code "bad_record".
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "crane/dispatch/types.h"
 #include "crane/util/expected.h"
 
 namespace crane::dispatch {
 
-struct JournalRecord {
+struct StoreRecord {
   enum class Kind { kAccept, kStart, kFinal, kEmergencyStop, kReset };
   Kind kind = Kind::kAccept;
   JobRequest request;       ///< kAccept, kFinal
@@ -40,6 +45,26 @@ Expected<std::string> encode_final(const JobRequest& request, const JobStatus& s
 Expected<std::string> encode_emergency_stop(const std::string& crane_id, std::int64_t ns, const std::string& by);
 Expected<std::string> encode_reset(const std::string& crane_id, std::int64_t ns);
 
-Expected<JournalRecord> decode_record(std::string_view payload);
+Expected<StoreRecord> decode_record(std::string_view payload);
+
+/// Into the core: what the store holds, typed (DispatcherCore::restore at start-up, on_lookup).
+struct StoredJob {
+  JobRequest request;
+  std::int64_t submitted_ns = 0;
+  std::int64_t started_ns = 0;    ///< 0: no start record (the plan was never handed over)
+  std::optional<JobStatus> final; ///< the final status, once the job ended
+};
+/// A crane's emergency-stop latch as stored.
+struct StoredLatch {
+  std::string crane_id;
+  std::int64_t since_ns = 0;
+  std::string by;
+};
+/// What a restarted dispatcher gets back: the live jobs and the newest final ones in arrival
+/// order, the latches set.
+struct StoredState {
+  std::vector<StoredJob> jobs;
+  std::vector<StoredLatch> latches;
+};
 
 }  // namespace crane::dispatch

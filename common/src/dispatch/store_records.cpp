@@ -1,9 +1,10 @@
-#include "crane/dispatch/journal_records.h"
+#include "crane/dispatch/store_records.h"
 
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"
 
 namespace crane::dispatch {
@@ -11,8 +12,8 @@ namespace {
 
 using nlohmann::json;
 
-constexpr std::size_t kIdBytes = 63;
-constexpr std::size_t kTextBytes = 255;
+using bounds::kIdBytes;
+using bounds::kTextBytes;
 
 /// A double as JSON: a number, or "nan" / "inf" / "-inf".
 json number(double v) {
@@ -56,7 +57,7 @@ Expected<std::string> dump(const json& j) {
     // replaced rather than thrown on.
     return j.dump(-1, ' ', false, json::error_handler_t::replace);
   } catch (const json::exception& e) {
-    return Error{"bad_record", std::string("cannot encode journal record: ") + e.what()};
+    return Error{"bad_record", std::string("cannot encode store record: ") + e.what()};
   }
 }
 
@@ -73,7 +74,7 @@ json request_json(const JobRequest& r) {
           {"payload_kg", number(r.payload_mass_kg)}};
 }
 
-/// An id read back: clean text within its bound (a hand-edited or hostile journal must not put
+/// An id read back: clean text within its bound (a hand-edited or hostile store must not put
 /// anything into a status that the bus would not accept).
 std::string id_of(const json& j, bool allow_empty) {
   std::string s = j.get<std::string>();
@@ -100,22 +101,22 @@ JobRequest request_of(const json& j) {
   r.alpha_s_per_rad = number_of(j.at("alpha"));
   r.priority = integer_of<std::int32_t>(j.at("priority"));
   r.submitter = text_of(j.at("submitter"), kIdBytes);
-  // Journals written before interface version 4 carry no payload: the plant model's.
+  // Records written before interface version 4 carry no payload: the plant model's.
   if (j.contains("payload_kg")) r.payload_mass_kg = number_of(j.at("payload_kg"));
   return r;
 }
 
-JournalRecord decode(const json& j) {
-  JournalRecord out;
+StoreRecord decode(const json& j) {
+  StoreRecord out;
   const std::string e = j.at("e").get<std::string>();
   if (e == "start") {
-    out.kind = JournalRecord::Kind::kStart;
+    out.kind = StoreRecord::Kind::kStart;
     out.job_id = id_of(j.at("job_id"), false);
     out.ns = integer_of<std::int64_t>(j.at("started_ns"));
     return out;
   }
   if (e == "estop" || e == "reset") {
-    out.kind = e == "estop" ? JournalRecord::Kind::kEmergencyStop : JournalRecord::Kind::kReset;
+    out.kind = e == "estop" ? StoreRecord::Kind::kEmergencyStop : StoreRecord::Kind::kReset;
     out.crane_id = id_of(j.at("crane_id"), false);
     out.ns = integer_of<std::int64_t>(j.at("ns"));
     if (e == "estop" && j.contains("by")) out.by = text_of(j.at("by"), kTextBytes);
@@ -125,10 +126,10 @@ JournalRecord decode(const json& j) {
   out.request = request_of(j.at("request"));
   out.ns = integer_of<std::int64_t>(j.at("submitted_ns"));
   if (e == "accept") {
-    out.kind = JournalRecord::Kind::kAccept;
+    out.kind = StoreRecord::Kind::kAccept;
     return out;
   }
-  out.kind = JournalRecord::Kind::kFinal;
+  out.kind = StoreRecord::Kind::kFinal;
   JobStatus& st = out.status;
   const int state = integer_of<int>(j.at("state"));
   if (state < static_cast<int>(JobState::kSucceeded) || state > static_cast<int>(JobState::kCancelled)) {
@@ -209,7 +210,7 @@ Expected<std::string> encode_reset(const std::string& crane_id, std::int64_t ns)
   return dump({{"e", "reset"}, {"crane_id", crane_id}, {"ns", ns}});
 }
 
-Expected<JournalRecord> decode_record(std::string_view payload) {
+Expected<StoreRecord> decode_record(std::string_view payload) {
   try {
     return decode(json::parse(payload.begin(), payload.end()));
   } catch (const json::exception& e) {  // parse_error, type_error (wrong type), out_of_range (missing)

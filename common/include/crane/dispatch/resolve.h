@@ -1,0 +1,40 @@
+#pragma once
+// A job request resolved against its crane and the plant: the one place that says what a
+// request's 0 means (the plant's value), which numbers a request may ask for, and from where a
+// plan starts. Every path that builds a job (a new request, a job restored from the store) or a
+// plan request uses it.
+//
+//   request field     0 means                      otherwise
+//   max_speed_mps     the crane's speed limit      (0, crane limit]       "bad_speed_limit"
+//   alpha_s_per_rad   planner.alpha                (0, planner.alpha_max] "bad_alpha"
+//   payload_mass_kg   the plant model's payload    (0, crane.payload_max_kg] "overload"
+//   every number      -                            finite                 "not_finite"
+// The speed-limit and α rules are the planner's own (plan::apply_overrides), so the dispatcher
+// refuses exactly what a planner would.
+
+#include "crane/config/plant_config.h"
+#include "crane/dispatch/types.h"
+#include "crane/plan/task.h"
+#include "crane/util/expected.h"
+
+namespace crane::dispatch {
+
+struct ResolvedJob {
+  double max_speed_mps = 0.0;    ///< the job's speed limit, or the crane's
+  double alpha_s_per_rad = 0.0;  ///< the job's α, or planner.alpha
+  double payload_mass_kg = 0.0;  ///< the job's payload, or the plant model's
+  plan::CraneLimits limits;      ///< the crane's limits, with the job's speed limit
+};
+
+/// Resolves `request` for `crane` of `plant`; an Error (code and message) names what it asks
+/// beyond the crane or the plant.
+Expected<ResolvedJob> resolve(const JobRequest& request, const config::CraneConfig& crane,
+                              const config::PlantConfig& plant);
+
+/// The task of `request` from where the crane is (trolley at `trolley_m`, cable `cable_m`): a
+/// crane measured a hair beyond a rail end or cable limit (within dispatcher.limit_slack_m)
+/// starts from the limit itself.
+plan::Task task_from(const JobRequest& request, double trolley_m, double cable_m, const plan::CraneLimits& limits,
+                     double slack_m);
+
+}  // namespace crane::dispatch

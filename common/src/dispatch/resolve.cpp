@@ -1,0 +1,66 @@
+#include "crane/dispatch/resolve.h"
+
+#include <cmath>
+#include <utility>
+
+#include "crane/plan/planner.h"
+#include "crane/util/text.h"
+
+namespace crane::dispatch {
+namespace {
+
+/// A measured position as a planning start: a hair beyond a limit starts from the limit.
+double onto_range(double value, double lo, double hi, double slack_m) {
+  if (value < lo && value > lo - slack_m) return lo;
+  if (value > hi && value < hi + slack_m) return hi;
+  return value;
+}
+
+}  // namespace
+
+Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& crane,
+                              const config::PlantConfig& plant) {
+  const std::pair<const char*, double> numbers[] = {{"target_position_m", r.target_position_m},
+                                                    {"cable_travel_m", r.cable_travel_m},
+                                                    {"cable_drop_m", r.cable_drop_m},
+                                                    {"max_speed_mps", r.max_speed_mps},
+                                                    {"alpha_s_per_rad", r.alpha_s_per_rad},
+                                                    {"payload_mass_kg", r.payload_mass_kg}};
+  for (const auto& [name, value] : numbers) {
+    if (!std::isfinite(value)) {
+      return Error{"not_finite", std::string(name) + " must be a finite number, got " + text::number(value)};
+    }
+  }
+  ResolvedJob job;
+  job.limits = crane.limits;
+  plan::PlannerSettings settings = plant.planner;
+  plan::JobOverrides overrides;
+  if (r.max_speed_mps != 0.0) overrides.vmax_mps = r.max_speed_mps;
+  if (r.alpha_s_per_rad != 0.0) overrides.alpha = r.alpha_s_per_rad;
+  if (auto error = plan::apply_overrides(overrides, job.limits, settings, true)) {
+    error->message += error->code == "bad_alpha" ? " (0 = the plant's planner.alpha)" : " (0 = the crane's limit)";
+    return *error;
+  }
+  job.max_speed_mps = job.limits.trolley_speed_max_mps;
+  job.alpha_s_per_rad = settings.alpha;
+  if (r.payload_mass_kg < 0.0 || r.payload_mass_kg > crane.payload_max_kg) {
+    return Error{"overload", "payload_mass_kg must be at most " + text::number(crane.payload_max_kg) +
+                                 " kg (crane.payload_max_kg, the rated load; 0 = the plant model's payload), got " +
+                                 text::number(r.payload_mass_kg)};
+  }
+  job.payload_mass_kg = r.payload_mass_kg > 0.0 ? r.payload_mass_kg : plant.model.payload_mass_kg;
+  return job;
+}
+
+plan::Task task_from(const JobRequest& r, double trolley_m, double cable_m, const plan::CraneLimits& limits,
+                     double slack_m) {
+  plan::Task task;
+  task.start_m = onto_range(trolley_m, limits.rail_min_m, limits.rail_max_m, slack_m);
+  task.cable_start_m = onto_range(cable_m, limits.cable_min_m, limits.cable_max_m, slack_m);
+  task.target_m = r.target_position_m;
+  task.cable_travel_m = r.cable_travel_m;
+  task.cable_end_m = r.cable_drop_m;
+  return task;
+}
+
+}  // namespace crane::dispatch
