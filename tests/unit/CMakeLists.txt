@@ -58,3 +58,10 @@ if(TARGET crane_dds_common)
     ${PROJECT_SOURCE_DIR}/services/dispatcher/dispatcher_metrics.cpp)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/dispatcher)
 endif()
+
+# The reason codes: the list in crane/dispatch/reason_codes.h against the table in idl/README.md
+# and the codes the sources under common/src and services emit (read from the source tree).
+add_executable(crane_reason_codes_unit_tests reason_codes_test.cpp)
+target_link_libraries(crane_reason_codes_unit_tests PRIVATE crane_common GTest::gtest_main)
+target_compile_definitions(crane_reason_codes_unit_tests PRIVATE CRANE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(crane_reason_codes_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
