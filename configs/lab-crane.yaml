@@ -17,7 +17,7 @@ crane:
   end_stop_overtravel_m: 0.02    # rail limit switches this far beyond each rail end (default 0.02)
   payload_max_kg: 2.0            # rated load: a job naming a heavier payload is rejected (default 1e6)
 
-simulator:                       # the crane's truth: its dynamics (method.md, "Crane dynamics")
+simulator:                       # the crane's truth: its dynamics (common/METHOD.md, "The crane model")
   trolley_mass_kg: 7.0           # M
   payload_mass_kg: 1.025         # m
   friction_static_n: 4.4         # f_r0 in f_r = f_r0·tanh(ẋ/ε) − k_r·|ẋ|·ẋ

@@ -1,6 +1,6 @@
 #pragma once
 // The swing-free stop ramp: how a running move is brought to rest early (a cancel) without
-// leaving the payload swinging (method.md, "Stopping a move early").
+// leaving the payload swinging (common/METHOD.md, "Stopping early").
 //
 // In:  the reference state at the instant the stop begins (StopStart) and the crane's limits.
 // Out: a reference over τ ∈ [0, Ts], τ the time since the stop began, that continues the running

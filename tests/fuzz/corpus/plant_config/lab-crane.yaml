@@ -14,7 +14,7 @@ crane:
   park_position_m: 0.0           # where the (simulated) trolley starts
   park_cable_m: 0.4              # cable length it starts with
 
-simulator:                       # the crane's truth: its dynamics (method.md, "Crane dynamics")
+simulator:                       # the crane's truth: its dynamics (common/METHOD.md, "The crane model")
   trolley_mass_kg: 7.0           # M
   payload_mass_kg: 1.025         # m
   friction_static_n: 4.4         # f_r0 in f_r = f_r0·tanh(ẋ/ε) − k_r·|ẋ|·ẋ
