@@ -9,9 +9,10 @@
 // ActuatorCommand (trolley force held, hoist set-point extrapolated to second order since it
 // arrived) on an Asio steady timer at simulator.telemetry_rate_hz, and publishes a Telemetry
 // sample every tick, and every simulator.monitor_every()-th of them on crane/telemetry_monitor. When commands stop for simulator.command_timeout_s (or never came), the
-// drive brake holds the trolley and the hoist; a fresh command releases it. The command reader
-// requests that deadline from DDS (the controller's writer offers it), so a missed deadline
-// brakes at once; the age of the newest command is checked on every tick as well. A command with
+// drive brake holds the trolley and the hoist; a fresh command releases it. What brakes is the
+// age of the newest command, checked on every tick on the crane's clock. The command reader also
+// requests that deadline from DDS (the controller's writer offers it), which only decides
+// matching: no hook acts on a missed deadline. A command with
 // brake = true holds the trolley and the hoist at its current length (its force and set-point
 // are ignored).
 //
