@@ -59,7 +59,8 @@ struct Plan {
 
 /// Plans `task`. Errors: a task that fails validate_task (its code), "move_too_long" when the
 /// travel at the speed limit alone exceeds settings.max_duration_s, "infeasible" with the
-/// constraint that cannot be met, or "no_feasible_particle" when the search box holds none.
+/// constraint that cannot be met (also when the search box holds no feasible candidate), or
+/// "bad_bounds" when the search box is empty. The codes: idl/README.md, "Reason codes".
 Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
                          const PlannerSettings& settings);
 
