@@ -16,7 +16,6 @@
 // before their participant (declare the participant first).
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -329,18 +328,12 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   bool wait_matched(int n, std::chrono::milliseconds timeout) const { return matched_.wait_for(n, timeout); }
   eprosima::fastdds::dds::DataReader* raw() const { return reader_; }
 
-  /// Writers of this topic currently alive (liveliness QoS), as Fast DDS reports them.
-  int alive_writers() const { return alive_.load(); }
-  /// Samples dropped by validation since the reader was created.
-  std::uint64_t invalid_samples() const { return invalid_.load(); }
-
   void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
     Sample sample;
     eprosima::fastdds::dds::SampleInfo info;
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (auto error = validate(sample)) {
-        invalid_.fetch_add(1);
         report_invalid_sample(topic_name_, *error);
         if (hooks_.on_invalid) hooks_.on_invalid(sample, *error);
         continue;
@@ -354,28 +347,18 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   }
   void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
                              const eprosima::fastdds::dds::LivelinessChangedStatus& status) override {
-    alive_.store(status.alive_count);
     if (status.not_alive_count_change > 0 && hooks_.on_liveliness_lost) {
       hooks_.on_liveliness_lost(status.last_publication_handle);
     }
   }
-  /// Samples Fast DDS refused or lost below this reader (e.g. a payload larger than the type's
-  /// bound): counted and logged as invalid samples are, so that no drop goes unseen.
+  /// Samples Fast DDS refused below this reader (e.g. a payload larger than the type's bound):
+  /// logged as invalid samples are, so that no drop goes unseen.
   void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
                           const eprosima::fastdds::dds::SampleRejectedStatus& status) override {
     if (status.total_count_change <= 0) return;
-    invalid_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
     report_invalid_sample(topic_name_, Error{"rejected", "refused by the DDS layer (" +
                                                              std::to_string(status.total_count) + " in all)"});
   }
-  void on_sample_lost(eprosima::fastdds::dds::DataReader*,
-                      const eprosima::fastdds::dds::SampleLostStatus& status) override {
-    if (status.total_count_change <= 0) return;
-    lost_.fetch_add(static_cast<std::uint64_t>(status.total_count_change));
-  }
-  /// Samples the DDS layer reports lost (best-effort gaps, or refused before delivery).
-  std::uint64_t lost_samples() const { return lost_.load(); }
-
   void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
                                const eprosima::fastdds::dds::SubscriptionMatchedStatus& info) override {
     matched_.update(info.current_count);
@@ -385,9 +368,6 @@ class Reader : public eprosima::fastdds::dds::DataReaderListener {
   Participant& participant_;
   const Hooks hooks_;
   const std::string topic_name_;
-  std::atomic<int> alive_{0};
-  std::atomic<std::uint64_t> invalid_{0};
-  std::atomic<std::uint64_t> lost_{0};
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   MatchCounter matched_;
 };
