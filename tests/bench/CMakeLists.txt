@@ -35,4 +35,26 @@ if(TARGET crane_client)
     TIMEOUT 240
     RUN_SERIAL TRUE
     LABELS "integration;dds")
+
+  # DDS benchmark (not a CTest test): submit → executing and telemetry latency, open and secured.
+  # Build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
+  add_executable(crane_dds_bench dds_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
+  target_link_libraries(crane_dds_bench PRIVATE crane_client GTest::gtest)
+  target_include_directories(crane_dds_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_compile_definitions(crane_dds_bench PRIVATE
+    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
+    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration")
+  add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+  add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
+
+  # Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
+  # dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
+  add_executable(crane_soak_bench soak_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
+  target_link_libraries(crane_soak_bench PRIVATE crane_client GTest::gtest)
+  target_include_directories(crane_soak_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  target_compile_definitions(crane_soak_bench PRIVATE
+    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
+    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration")
+  add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+  add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
 endif()

@@ -45,25 +45,6 @@ crane_add_dds_cases(integration crane_integration_tests 53 400 "integration;dds"
   CraneSystemTest.EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume
   CraneSystemTest.AHeartbeatListingTheCraneAloneBrakesAndLatchesIt)
 
-# Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
-add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)
-target_link_libraries(crane_dds_bench PRIVATE crane_client GTest::gtest)
-target_compile_definitions(crane_dds_bench PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
-add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
-
-# Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
-# dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
-add_executable(crane_soak_bench soak_bench.cpp system_fixture.cpp)
-target_link_libraries(crane_soak_bench PRIVATE crane_client GTest::gtest)
-target_compile_definitions(crane_soak_bench PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
-add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
-
 # README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
 # paper's experiment, clean shutdown. Passes only when the job succeeds.
 add_test(NAME integration.DemoJobThroughCranectl
