@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);  // help text or the parse error, for people
     if (code == 0) return 0;
     cranectl::print_usage_error(e.what());
-    return cranectl::kUsageError;
+    return crane::kUsageError;
   }
   if (*plan_cmd) return cranectl::run_plan(plan);
   if (*sim_cmd) return cranectl::run_simulate(sim);
@@ -76,5 +76,5 @@ int main(int argc, char** argv) {
 #if CRANECTL_WITH_DDS
   if (const int code = run_dds(); code >= 0) return code;
 #endif
-  return cranectl::kUsageError;
+  return crane::kUsageError;
 }

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "crane/config/plant_config.h"
+#include "crane/util/exit_code.h"
 
 namespace cranectl {
 
@@ -68,14 +69,8 @@ int run_compare(const CompareOptions& options);
 /// Prints a command-line error as the JSON error object every subcommand uses.
 void print_usage_error(const std::string& message);
 
-/// Exit codes of cranectl.
-enum ExitCode : int {
-  kOk = 0,
-  kJobFailed = 1,     ///< the job ran and did not succeed (submit --wait)
-  kJobRejected = 2,   ///< invalid or infeasible job
-  kConfigError = 3,   ///< the plant configuration could not be loaded
-  kUsageError = 4,
-  kNoSystem = 5,      ///< DDS: the services could not be reached in time
-};
+/// Exit codes of cranectl: crane::ExitCode (crane/util/exit_code.h), shared with crane_client.
+using crane::ExitCode;
+using enum crane::ExitCode;
 
 }  // namespace cranectl

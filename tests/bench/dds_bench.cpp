@@ -13,7 +13,7 @@
 // $CRANE_DOMAIN_ID (default 79) with lab-crane-bench.yaml and stops them at its end.
 // Prints p50 / p99 / max per run and, with both runs, a table: open, secured, difference.
 //   crane_dds_bench [--jobs N] [--idle-seconds S] [--security on|off|both]   (default both)
-// Exit codes (crane::client::ExitCode): 0 every job succeeded and every service exited cleanly,
+// Exit codes (crane::ExitCode): 0 every job succeeded and every service exited cleanly,
 // 1 otherwise, 3 plant file, 4 usage, 5 services not reachable or certificates not issued.
 #include <stdlib.h>
 
@@ -36,7 +36,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-using crane::client::ExitCode;
+using crane::ExitCode;
 
 struct Stats {
   std::size_t n = 0;

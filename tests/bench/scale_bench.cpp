@@ -46,7 +46,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-using crane::client::ExitCode;
+using crane::ExitCode;
 
 struct Options {
   std::vector<int> cranes{20};

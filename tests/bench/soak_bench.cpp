@@ -19,7 +19,7 @@
 //   crane_soak_bench [--jobs N] [--executed-every K] [--window W] [--report-every R]
 // Services run on $CRANE_DOMAIN_ID (default 48), logs and the store in
 // <build>/tests/integration/logs/soak/.
-// Exit codes (crane::client::ExitCode): 0 every job reached a final state (whatever the RSS
+// Exit codes (crane::ExitCode): 0 every job reached a final state (whatever the RSS
 // verdict, which is printed), 1 a job never ended or a service did not exit cleanly, 3 plant
 // file, 4 usage, 5 services not reachable.
 #include <stdlib.h>
@@ -44,7 +44,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-using crane::client::ExitCode;
+using crane::ExitCode;
 
 struct Options {
   int jobs = 20000;

@@ -4,8 +4,8 @@
 //
 // CraneClient is the building block (one participant, the MES-facing topics); the cmd_*
 // functions are complete `cranectl` subcommands on top of it. They print JSON on `out`, people's
-// messages and the live progress line on `err`, and return cranectl's exit codes (below; the
-// same values as cranectl::ExitCode).
+// messages and the live progress line on `err`, and return cranectl's exit codes
+// (crane::ExitCode, crane/util/exit_code.h).
 
 #include <atomic>
 #include <chrono>
@@ -23,20 +23,16 @@
 #include <vector>
 
 #include "crane/config/plant_config.h"
+#include "crane/util/exit_code.h"
 #include "crane/util/expected.h"
 #include "crane_dds/cranePubSubTypes.h"
 #include "crane_dds/participant.h"
 
 namespace crane::client {
 
-enum ExitCode : int {
-  kOk = 0,
-  kJobFailed = 1,    ///< the job ran and did not succeed (failed or cancelled), or no such job
-  kJobRejected = 2,  ///< invalid or infeasible job
-  kConfigError = 3,  ///< the plant configuration could not be loaded
-  kUsageError = 4,
-  kNoSystem = 5,  ///< the services could not be reached in time
-};
+/// The exit codes the cmd_* functions return (client::kOk, ...): crane::ExitCode.
+using crane::ExitCode;
+using enum crane::ExitCode;
 
 /// The identity a plant system (MES) and cranectl take on a secured bus.
 inline constexpr const char* kMesIdentity = "mes";
