@@ -1,5 +1,6 @@
 #include "crane/config/plant_config.h"
 
+#include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"
 
 #include <yaml-cpp/yaml.h>
@@ -21,7 +22,9 @@ struct ConfigError {
   std::string text;
 };
 
-// The largest plant the DDS contract can describe (the bus bounds of crane_dds/validate.h).
+// The largest plant the DDS contract can describe: the plausibility ranges the transport checks
+// every sample against (positions, cable lengths, speeds, α; namespace crane::dds::bounds of
+// services/dds_common). Written out here because common/ knows nothing of DDS.
 constexpr double kMaxPositionM = 1e4, kMaxCableM = 1e4, kMaxSpeedMps = 1e3, kMaxAlpha = 1e6;
 
 std::string fmt(double v) { return text::number(v, 9); }
@@ -178,11 +181,13 @@ class Section {
 void read_crane(Section s, CraneConfig& c) {
   auto& l = c.limits;
   s.text("id", c.id);
-  s.require(text::is_clean_text(c.id, 63, false), "id",
-            "must be at most 63 bytes of UTF-8 without control characters (a DDS crane id), got '" +
+  // A crane id travels as an IDL string<64> (crane/util/interface_bounds.h).
+  s.require(text::is_clean_text(c.id, bounds::kIdBytes, false), "id",
+            "must be at most " + std::to_string(bounds::kIdBytes) +
+                " bytes of UTF-8 without control characters (a DDS crane id), got '" +
                 text::printable(c.id, 80) + "'");
-  // Within what the DDS contract carries (services/dds_common/include/crane_dds/validate.h): a
-  // plant beyond it could not be served over the bus.
+  // Within the ranges the DDS contract carries (kMaxPositionM and the others above): a plant
+  // beyond them could not be served over the bus.
   s.number("rail_min_m", l.rail_min_m, -kMaxPositionM, kMaxPositionM);
   s.number("rail_max_m", l.rail_max_m, -kMaxPositionM, kMaxPositionM);
   s.number("cable_min_m", l.cable_min_m, 0.0, kMaxCableM);

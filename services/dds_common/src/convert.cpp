@@ -1,5 +1,6 @@
 #include "crane_dds/convert.h"
 
+#include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"
 
 #include <algorithm>
@@ -20,8 +21,9 @@ double mono_s() {
 }
 
 std::string process_id() {
-  // A heartbeat key is a string<64>: at most 63 bytes of clean text (validate.h). The pid is kept
-  // whole; a long host name is cut, and any byte that is not printable ASCII becomes '_'.
+  // A heartbeat key is a string<64>: at most kIdBytes (63) bytes of clean text
+  // (crane/util/interface_bounds.h). The pid is kept whole; a long host name is cut, and any byte
+  // that is not printable ASCII becomes '_'.
   char buffer[256] = {};
   std::string host = gethostname(buffer, sizeof buffer - 1) == 0 ? std::string(buffer) : std::string();
   if (host.empty()) host = "host";
@@ -29,7 +31,7 @@ std::string process_id() {
     if (c < 0x21 || c > 0x7e) c = '_';
   }
   const std::string pid = "-" + std::to_string(getpid());
-  return host.substr(0, 63 - pid.size()) + pid;
+  return host.substr(0, crane::bounds::kIdBytes - pid.size()) + pid;
 }
 
 crane_dds::RampParameters to_idl(const plan::RampShape& s) {
@@ -132,8 +134,8 @@ plan::Plan core_plan(const crane_dds::Plan& p) {
 }
 
 std::string who_asked(const crane_dds::ResetCommand& r) {
-  const std::string person = text::printable(r.person().to_string(), 63);
-  const std::string identity = text::printable(r.identity().to_string(), 63);
+  const std::string person = text::printable(r.person().to_string(), crane::bounds::kIdBytes);
+  const std::string identity = text::printable(r.identity().to_string(), crane::bounds::kIdBytes);
   std::string who = person.empty() ? std::string() : "person '" + person + "'";
   if (!identity.empty()) who += (who.empty() ? "" : " as ") + std::string("identity '") + identity + "'";
   return who.empty() ? "nobody named" : who;
