@@ -1,5 +1,6 @@
 #include "crane/plan/planner.h"
 
+#include "crane/util/numeric.h"
 #include "crane/util/text.h"
 
 #include <algorithm>
@@ -12,7 +13,6 @@ namespace crane::plan {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kInvPhi = 0.6180339887498949;
 
 std::string fmt(double v) { return text::number(v); }
 
@@ -148,23 +148,6 @@ class Evaluator {
   mutable int evaluations_ = 0;
 };
 
-/// Golden-section minimisation of f on [lo, hi]; f may return +inf for infeasible points.
-template <typename F>
-std::pair<double, double> golden_minimize(F&& f, double lo, double hi, double rel_tol) {
-  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  while (hi - lo > rel_tol * std::max(std::abs(lo), std::abs(hi))) {
-    if (f1 <= f2) {
-      hi = x2; x2 = x1; f2 = f1;
-      x1 = hi - kInvPhi * (hi - lo); f1 = f(x1);
-    } else {
-      lo = x1; x1 = x2; f1 = f2;
-      x2 = lo + kInvPhi * (hi - lo); f2 = f(x2);
-    }
-  }
-  return f1 <= f2 ? std::pair{x1, f1} : std::pair{x2, f2};
-}
-
 /// The finishing step. For fixed ramp durations the constraints that bind as k0 grows (speed,
 /// swing, cruise, sign) are monotone in k0, so the best k0 is either the largest feasible one —
 /// found by a bracketing root search on the combined slack — or an interior minimum of F.
@@ -192,13 +175,11 @@ class Finisher {
     // If F still falls towards the bound, the bound is the optimum (F is convex in k0 here).
     const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, true);
     if (!inside.feasible || inside.objective >= at_bound.objective) return at_bound;
-    const double k_best = golden_minimize(
-                              [&](double k) {
-                                const Candidate c = eval_(tf1, k, tf3, false);
-                                return c.feasible ? c.objective : kInf;
-                              },
-                              1e-6 * k_up, k_up, 1e-9)
-                              .first;
+    const auto objective = [&](double k) {
+      const Candidate c = eval_(tf1, k, tf3, false);
+      return c.feasible ? c.objective : kInf;
+    };
+    const double k_best = numeric::golden_section_minimize_to(objective, 1e-6 * k_up, k_up, 1e-9).x;
     const Candidate c = eval_(tf1, k_best, tf3, true);
     return c.feasible && c.objective < at_bound.objective ? c : at_bound;
   }
@@ -403,15 +384,16 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
     };
     if (symmetric) {
       const auto [lo, hi] = clamp_box(t1, 0.25);
-      t1 = golden_minimize([&](double t) { return reduced(t, std::nullopt); }, lo, hi, 1e-6).first;
+      const auto along_t = [&](double t) { return reduced(t, std::nullopt); };
+      t1 = numeric::golden_section_minimize_to(along_t, lo, hi, 1e-6).x;
     } else {
       const auto best_t3 = [&](double t) {
         const auto [lo, hi] = clamp_box(*pso_t3, 0.5);
-        return golden_minimize([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
+        return numeric::golden_section_minimize_to([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
       };
       const auto [lo, hi] = clamp_box(t1, 0.5);
-      t1 = golden_minimize([&](double t) { return best_t3(t).second; }, lo, hi, 1e-6).first;
-      t3 = best_t3(t1).first;
+      t1 = numeric::golden_section_minimize_to([&](double t) { return best_t3(t).value; }, lo, hi, 1e-6).x;
+      t3 = best_t3(t1).x;
     }
     const Candidate finished = finisher.best_for(t1, t3);
     if (finished.feasible && (!best.feasible || finished.objective < best.objective)) best = finished;

@@ -1,5 +1,7 @@
 #include "crane/plan/ramp.h"
 
+#include "crane/util/numeric.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -7,35 +9,17 @@
 namespace crane::plan {
 namespace {
 
-// 8-point Gauss–Legendre rule on [−1, 1].
-constexpr std::array<double, 8> kGaussNode = {
-    -0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
-    0.1834346424956498,  0.5255324099163290,  0.7966664774136267,  0.9602898564975363};
-constexpr std::array<double, 8> kGaussWeight = {
-    0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
-    0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
-
-// Over [a, b]: Δv = ∫ ẍ ds and Δx − v(a)(b − a) = ∫ (b − s) ẍ(s) ds.
-struct PanelIntegral {
-  double speed_gain = 0.0;
-  double displacement_gain = 0.0;  // excluding the v(a)·(b − a) part
-};
-
+// Over [a, b]: the speed gain Δv = ∫ ẍ ds (`once`) and the displacement gain
+// Δx − v(a)(b − a) = ∫ (b − s) ẍ(s) ds (`twice`); on_node(s, ẍ) at each quadrature node.
 template <typename OnNode>
-PanelIntegral integrate_panel(const RampShape& shape, double a, double b, OnNode&& on_node) {
-  const double half = 0.5 * (b - a);
-  const double mid = 0.5 * (a + b);
-  PanelIntegral out;
-  for (std::size_t i = 0; i < kGaussNode.size(); ++i) {
-    const double s = mid + half * kGaussNode[i];
-    const double acc = shape.trolley_accel(s);
-    on_node(s, acc);
-    out.speed_gain += kGaussWeight[i] * acc;
-    out.displacement_gain += kGaussWeight[i] * (b - s) * acc;
-  }
-  out.speed_gain *= half;
-  out.displacement_gain *= half;
-  return out;
+numeric::PanelIntegral integrate_panel(const RampShape& shape, double a, double b, OnNode&& on_node) {
+  return numeric::integrate_twice(
+      [&](double s) {
+        const double acc = shape.trolley_accel(s);
+        on_node(s, acc);
+        return acc;
+      },
+      a, b);
 }
 
 // ẍ_ref(τ) = 6 k T² L̄ τ (T − τ): the shape ẍ has near both ends of the ramp; dividing by it
@@ -108,8 +92,8 @@ RampSummary summarize_ramp(const RampShape& shape, int panels) {
     const auto panel = integrate_panel(shape, a, a + h, [&](double s, double acc) {
       out.sign_margin = std::min(out.sign_margin, normalized_sign(shape, s, acc));
     });
-    displacement += speed * h + panel.displacement_gain;
-    speed += panel.speed_gain;
+    displacement += speed * h + panel.twice;
+    speed += panel.once;
   }
   out.end_speed_mps = speed;
   out.displacement_m = displacement;
@@ -121,7 +105,7 @@ double sign_margin(const RampShape& shape) {
   const double t = shape.duration_s;
   auto q = [&](double tau) { return normalized_sign(shape, tau, shape.trolley_accel(tau)); };
   // Dense sampling of the open interval, then golden-section refinement around the smallest.
-  constexpr int kSamples = 32;
+  constexpr int kSamples = 32, kRefineSteps = 25;
   int best = 1;
   double best_value = std::numeric_limits<double>::infinity();
   for (int i = 1; i < kSamples; ++i) {
@@ -134,19 +118,7 @@ double sign_margin(const RampShape& shape) {
   double lo = t * (best - 1) / kSamples, hi = t * (best + 1) / kSamples;
   lo = std::max(lo, t * 1e-6);
   hi = std::min(hi, t * (1.0 - 1e-6));
-  constexpr double kInvPhi = 0.6180339887498949;
-  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-  double f1 = q(x1), f2 = q(x2);
-  for (int it = 0; it < 25; ++it) {
-    if (f1 < f2) {
-      hi = x2; x2 = x1; f2 = f1;
-      x1 = hi - kInvPhi * (hi - lo); f1 = q(x1);
-    } else {
-      lo = x1; x1 = x2; f1 = f2;
-      x2 = lo + kInvPhi * (hi - lo); f2 = q(x2);
-    }
-  }
-  return std::min({best_value, f1, f2});
+  return std::min(best_value, numeric::golden_section_minimize(q, lo, hi, kRefineSteps).value);
 }
 
 Ramp::Ramp(const RampShape& shape, int panels) : shape_(shape) {
@@ -157,9 +129,8 @@ Ramp::Ramp(const RampShape& shape, int panels) : shape_(shape) {
   for (int p = 0; p < panels; ++p) {
     const double a = p * panel_s_;
     const auto panel = integrate_panel(shape, a, a + panel_s_, [](double, double) {});
-    node_displacement_[p + 1] = node_displacement_[p] + node_speed_[p] * panel_s_ +
-                                panel.displacement_gain;
-    node_speed_[p + 1] = node_speed_[p] + panel.speed_gain;
+    node_displacement_[p + 1] = node_displacement_[p] + node_speed_[p] * panel_s_ + panel.twice;
+    node_speed_[p + 1] = node_speed_[p] + panel.once;
   }
   end_speed_ = node_speed_.back();
   end_displacement_ = node_displacement_.back();
@@ -179,8 +150,8 @@ Ramp::Trolley Ramp::trolley(double tau) const {
     return out;
   }
   const auto part = integrate_panel(shape_, a, tau, [](double, double) {});
-  out.speed_mps = node_speed_[p] + part.speed_gain;
-  out.displacement_m = node_displacement_[p] + node_speed_[p] * (tau - a) + part.displacement_gain;
+  out.speed_mps = node_speed_[p] + part.once;
+  out.displacement_m = node_displacement_[p] + node_speed_[p] * (tau - a) + part.twice;
   return out;
 }
 

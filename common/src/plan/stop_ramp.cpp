@@ -1,5 +1,6 @@
 #include "crane/plan/stop_ramp.h"
 
+#include "crane/util/numeric.h"
 #include "crane/util/text.h"
 
 #include <algorithm>
@@ -15,19 +16,11 @@ namespace crane::plan {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kInvPhi = 0.6180339887498949;
 
-// 8-point Gauss–Legendre rule on [−1, 1] (the rule of plan/ramp.cpp).
-constexpr std::array<double, 8> kGaussNode = {-0.9602898564975363, -0.7966664774136267, -0.5255324099163290,
-                                              -0.1834346424956498, 0.1834346424956498,  0.5255324099163290,
-                                              0.7966664774136267,  0.9602898564975363};
-constexpr std::array<double, 8> kGaussWeight = {0.1012285362903763, 0.2223810344533745, 0.3137066458778873,
-                                                0.3626837833783620, 0.3626837833783620, 0.3137066458778873,
-                                                0.2223810344533745, 0.1012285362903763};
-
-/// Panels per trial duration in the search (as the planner: relative error ~1e-9 or better).
+/// Panels per trial duration in the search (as the planner: relative error ~1e-9 or better), of
+/// the 8-point Gauss–Legendre rule (util/numeric.h).
 constexpr int kSearchPanels = kPlanningPanels;
-constexpr int kSearchNodes = kSearchPanels * static_cast<int>(kGaussNode.size());
+constexpr int kSearchNodes = kSearchPanels * static_cast<int>(numeric::kGaussPoints);
 
 /// Scan ratio and bisection tolerance of the duration search.
 constexpr double kScanRatio = 1.15;
@@ -103,29 +96,6 @@ std::array<double, N + 1> panel_edges(double ts, double th) {
   for (int i = first + 1; i <= N; ++i) edges[i] = split + (ts - split) * (i - first) / (N - first);
   edges[N] = ts;
   return edges;
-}
-
-/// Golden-section minimisation of f on [lo, hi]; returns the best point seen and its value.
-template <typename F>
-std::pair<double, double> golden_minimize(F&& f, double lo, double hi, int iterations) {
-  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  for (int it = 0; it < iterations; ++it) {
-    if (f1 <= f2) {
-      hi = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = hi - kInvPhi * (hi - lo);
-      f1 = f(x1);
-    } else {
-      lo = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = lo + kInvPhi * (hi - lo);
-      f2 = f(x2);
-    }
-  }
-  return f1 <= f2 ? std::pair{x1, f1} : std::pair{x2, f2};
 }
 
 }  // namespace
@@ -273,7 +243,7 @@ class StopRampBuilder {
     if (best) {
       Trial chosen = tried[*best];
       const auto [lo, hi] = neighbours(*best);
-      golden_minimize(
+      numeric::golden_section_minimize(
           [&](double ts) {
             const Trial trial = evaluate(ts);
             if (!trial.sign_ok()) return kInf;
@@ -292,7 +262,7 @@ class StopRampBuilder {
     if (!best) return std::nullopt;
     Trial chosen = tried[*best];
     const auto [lo, hi] = neighbours(*best);
-    golden_minimize(
+    numeric::golden_section_minimize(
         [&](double ts) {
           const Trial trial = evaluate(ts);
           if (!trial.valid) return kInf;
@@ -316,18 +286,12 @@ class StopRampBuilder {
     solve_free<kTrajectoryPanels>(out.shape_, nullptr);
     out.node_time_ = panel_edges<kTrajectoryPanels>(out.duration_s_, out.shape_.cable_duration_s);
     out.node_speed_[0] = s_.xd_mps;
+    const auto accel = [&](double tau) { return out.shape_.trolley_accel(tau); };
     for (int p = 0; p < kTrajectoryPanels; ++p) {
-      const double a = out.node_time_[p], b = out.node_time_[p + 1], half = 0.5 * (b - a);
-      double speed_gain = 0.0, displacement_gain = 0.0;
-      for (std::size_t i = 0; i < kGaussNode.size(); ++i) {
-        const double tau = a + half * (1.0 + kGaussNode[i]);
-        const double acc = out.shape_.trolley_accel(tau);
-        speed_gain += kGaussWeight[i] * acc;
-        displacement_gain += kGaussWeight[i] * (b - tau) * acc;
-      }
-      out.node_speed_[p + 1] = out.node_speed_[p] + half * speed_gain;
-      out.node_displacement_[p + 1] =
-          out.node_displacement_[p] + out.node_speed_[p] * (b - a) + half * displacement_gain;
+      const double a = out.node_time_[p], b = out.node_time_[p + 1];
+      const numeric::PanelIntegral gain = numeric::integrate_twice(accel, a, b);
+      out.node_speed_[p + 1] = out.node_speed_[p] + gain.once;
+      out.node_displacement_[p + 1] = out.node_displacement_[p] + out.node_speed_[p] * (b - a) + gain.twice;
     }
     out.stop_position_m_ = s_.x_m + out.node_displacement_.back();
     out.end_cable_m_ = out.shape_.cable_at(out.duration_s_).length_m;
@@ -442,8 +406,9 @@ class StopRampBuilder {
       int n = 0;
       for (int p = 0; p < Panels; ++p) {
         const double half = 0.5 * (edges[p + 1] - edges[p]);
-        for (std::size_t i = 0; i < kGaussNode.size(); ++i) {
-          const double tau = edges[p] + half * (1.0 + kGaussNode[i]);
+        const auto taus = numeric::gauss_nodes(edges[p], edges[p + 1]);
+        for (std::size_t i = 0; i < numeric::kGaussPoints; ++i) {
+          const double tau = taus[i];
           const double u = tau * inv;
           const PolyValue b = poly_at(sh.swing_base, u), k = poly_at(kBump, u);
           const model::Cable cable = sh.cable_at(tau);
@@ -457,8 +422,8 @@ class StopRampBuilder {
           const double dnum =
               cable.length_m * k.ddp * inv * inv + 2.0 * cable.speed_mps * k.dp * inv + g_ * cs * k.p;
           const double dxdd = -dnum / cs - num * sn * k.p / (cs * cs);
-          speed += half * kGaussWeight[i] * xdd;
-          slope += half * kGaussWeight[i] * dxdd;
+          speed += half * numeric::kGaussWeight[i] * xdd;
+          slope += half * numeric::kGaussWeight[i] * dxdd;
           if (nodes && n < kSearchNodes) (*nodes)[n++] = {tau, xdd};
         }
       }
@@ -523,16 +488,14 @@ class StopRampBuilder {
     const auto around = [&](std::size_t i) { return std::pair{samples[i - 1].first, samples[i + 1].first}; };
     if (swing_at > 0) {
       const auto [lo, hi] = around(swing_at);
-      const double v =
-          -golden_minimize([&](double tau) { return -std::abs(sh.swing(tau).theta_rad); }, lo, hi, kPeakSteps)
-               .second;
+      const auto swing = [&](double tau) { return -std::abs(sh.swing(tau).theta_rad); };
+      const double v = -numeric::golden_section_minimize(swing, lo, hi, kPeakSteps).value;
       trial.peak_swing = std::max(trial.peak_swing, v);
     }
     if (hoisting_ && hoist_at > 0) {
       const auto [lo, hi] = around(hoist_at);
-      const double v = -golden_minimize([&](double tau) { return -std::abs(sh.cable_at(tau).speed_mps); }, lo,
-                                        hi, kPeakSteps)
-                            .second;
+      const auto hoist = [&](double tau) { return -std::abs(sh.cable_at(tau).speed_mps); };
+      const double v = -numeric::golden_section_minimize(hoist, lo, hi, kPeakSteps).value;
       trial.peak_hoist = std::max(trial.peak_hoist, v);
     }
     trial.valid = true;
@@ -562,7 +525,8 @@ class StopRampBuilder {
       const bool below_left = i == 0 || samples[i].second <= samples[i - 1].second;
       if (below_left && samples[i].second <= samples[i + 1].second) {
         const double lo = samples[i == 0 ? 0 : i - 1].first, hi = samples[i + 1].first;
-        const double dip = std::min(samples[i].second, golden_minimize(dxdd, lo, hi, kRefineSteps).second);
+        const double dip =
+            std::min(samples[i].second, numeric::golden_section_minimize(dxdd, lo, hi, kRefineSteps).value);
         dip_margin = std::min(dip_margin, (dip + negligible) / accel_scale);
       }
     }
@@ -612,7 +576,8 @@ class StopRampBuilder {
       if (below_left && r[i] <= r[i + 1]) {
         const double lo = std::max(i == begin ? tau_star : samples[i - 1].first, tau_lo);
         const double hi = std::min(samples[i + 1].first, tau_hi);
-        if (hi > lo) r_min = std::min(r_min, golden_minimize(ratio, lo, hi, kRefineSteps).second);
+        if (hi > lo)
+          r_min = std::min(r_min, numeric::golden_section_minimize(ratio, lo, hi, kRefineSteps).value);
       }
     }
     trial.sign_margin = std::min(dip_margin, r_max > 0.0 ? r_min / r_max : -1.0);
@@ -628,12 +593,7 @@ class StopRampBuilder {
         const double a = ends[piece], b = ends[piece + 1];
         if (!(b > a)) continue;
         const int panels = std::max(1, static_cast<int>(std::ceil(kSearchPanels * (b - a) / ts - 1e-9)));
-        const double half = 0.5 * (b - a) / panels;
-        for (int p = 0; p < panels; ++p) {
-          for (std::size_t i = 0; i < kGaussNode.size(); ++i) {
-            gain += half * kGaussWeight[i] * sh.trolley_accel(a + half * (2 * p + 1.0 + kGaussNode[i]));
-          }
-        }
+        gain += numeric::integrate([&](double tau) { return sh.trolley_accel(tau); }, a, b, panels);
       }
       trial.peak_speed = std::max(trial.peak_speed, std::abs(s_.xd_mps + gain));
     }
@@ -757,20 +717,10 @@ TrajectorySample StopRamp::at(double tau) const {
   const auto edge = std::upper_bound(node_time_.begin(), node_time_.end(), tau);
   const int p = std::clamp(static_cast<int>(edge - node_time_.begin()) - 1, 0, kTrajectoryPanels - 1);
   const double a = node_time_[p];
-  double speed_gain = 0.0, displacement_gain = 0.0;
-  if (tau > a) {
-    const double half = 0.5 * (tau - a);
-    for (std::size_t i = 0; i < kGaussNode.size(); ++i) {
-      const double s = a + half * (1.0 + kGaussNode[i]);
-      const double acc = shape_.trolley_accel(s);
-      speed_gain += kGaussWeight[i] * acc;
-      displacement_gain += kGaussWeight[i] * (tau - s) * acc;
-    }
-    speed_gain *= half;
-    displacement_gain *= half;
-  }
-  out.xd_mps = node_speed_[p] + speed_gain;
-  out.x_m = start_.x_m + node_displacement_[p] + node_speed_[p] * (tau - a) + displacement_gain;
+  numeric::PanelIntegral gain;
+  if (tau > a) gain = numeric::integrate_twice([&](double s) { return shape_.trolley_accel(s); }, a, tau);
+  out.xd_mps = node_speed_[p] + gain.once;
+  out.x_m = start_.x_m + node_displacement_[p] + node_speed_[p] * (tau - a) + gain.twice;
   return out;
 }
 

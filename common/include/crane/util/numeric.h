@@ -1,0 +1,136 @@
+#pragma once
+// The quadrature and the 1-D search of the planner and the ramps (plan/ramp.h,
+// plan/stop_ramp.h, plan/planner.h), in one place.
+//
+// Quadrature: the 8-point Gauss–Legendre rule. On one panel [a, b] it is exact for polynomials
+// of degree ≤ 15; for the smooth integrands of the ramps (the trolley acceleration of the exact
+// model) its error falls like h¹⁶ with the panel length h. Composite rules split [a, b] into
+// equal panels; the callers choose the panel count (the planner's 4 panels per ramp give a
+// relative error below 1e-9, plan/ramp.h). The integrand is called once per node, in order of
+// increasing s, so a caller may record what it computes there.
+//
+// 1-D search: golden-section minimisation on a bracket, for a fixed number of steps or to a
+// relative width (each step shrinks the bracket by 1/φ ≈ 0.618: 16 steps to ~4.6e-4 of it, 25 to
+// ~6e-6, 32 to ~2e-7). It finds a local minimum of a function that is unimodal on the bracket;
+// the caller finds the bracket (a sampled minimum and its two neighbours, a box around a guess).
+// Used by the ramps' sign margins and peaks, the stop ramp's fallbacks and the planner's
+// finishing step.
+//
+// Header-only templates: the integrands are lambdas that the compiler inlines.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+
+namespace crane::numeric {
+
+/// Nodes of the 8-point Gauss–Legendre rule on [−1, 1], increasing.
+inline constexpr std::array<double, 8> kGaussNode = {
+    -0.9602898564975363, -0.7966664774136267, -0.5255324099163290, -0.1834346424956498,
+    0.1834346424956498,  0.5255324099163290,  0.7966664774136267,  0.9602898564975363};
+/// Weights of the rule, in the order of the nodes (they sum to 2).
+inline constexpr std::array<double, 8> kGaussWeight = {
+    0.1012285362903763, 0.2223810344533745, 0.3137066458778873, 0.3626837833783620,
+    0.3626837833783620, 0.3137066458778873, 0.2223810344533745, 0.1012285362903763};
+inline constexpr std::size_t kGaussPoints = kGaussNode.size();
+
+/// The nodes of the rule mapped onto [a, b]: (a + b)/2 + (b − a)/2 · kGaussNode[i]. The weight
+/// of node i on [a, b] is (b − a)/2 · kGaussWeight[i].
+inline std::array<double, kGaussPoints> gauss_nodes(double a, double b) {
+  const double half = 0.5 * (b - a), mid = 0.5 * (a + b);
+  std::array<double, kGaussPoints> out{};
+  for (std::size_t i = 0; i < kGaussPoints; ++i) out[i] = mid + half * kGaussNode[i];
+  return out;
+}
+
+/// ∫ₐᵇ f(s) ds by the rule on one panel.
+template <typename F>
+double integrate(F&& f, double a, double b) {
+  const auto s = gauss_nodes(a, b);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < kGaussPoints; ++i) sum += kGaussWeight[i] * f(s[i]);
+  return 0.5 * (b - a) * sum;
+}
+
+/// ∫ₐᵇ f(s) ds by the rule on `panels` ≥ 1 equal panels.
+template <typename F>
+double integrate(F&& f, double a, double b, int panels) {
+  const double h = (b - a) / panels;
+  double sum = 0.0;
+  for (int p = 0; p < panels; ++p) sum += integrate(f, a + p * h, p + 1 == panels ? b : a + (p + 1) * h);
+  return sum;
+}
+
+/// One integral and its moment about the panel's end over [a, b]: for an acceleration f, the
+/// speed gained and the displacement beyond v(a)·(b − a).
+struct PanelIntegral {
+  double once = 0.0;   ///< ∫ₐᵇ f(s) ds
+  double twice = 0.0;  ///< ∫ₐᵇ (b − s) f(s) ds = ∫ₐᵇ ∫ₐᵗ f(s) ds dt
+};
+
+/// Both integrals of f over [a, b] by the rule on one panel (f called once per node).
+template <typename F>
+PanelIntegral integrate_twice(F&& f, double a, double b) {
+  const auto s = gauss_nodes(a, b);
+  PanelIntegral out;
+  for (std::size_t i = 0; i < kGaussPoints; ++i) {
+    const double v = f(s[i]);
+    out.once += kGaussWeight[i] * v;
+    out.twice += kGaussWeight[i] * (b - s[i]) * v;
+  }
+  const double half = 0.5 * (b - a);
+  out.once *= half;
+  out.twice *= half;
+  return out;
+}
+
+/// A point found by a search and the function's value there.
+struct Minimum {
+  double x = 0.0;
+  double value = 0.0;
+};
+
+/// Golden-section minimisation of f on [lo, hi], a bracket shrinking by 1/φ per step until
+/// done(lo, hi, steps taken) (one evaluation of f per step, two to start). Returns the better of
+/// the two last interior points (the first on a tie). f should be unimodal on [lo, hi];
+/// otherwise the result is some local minimum. f may return +∞ (an infeasible point) but should
+/// not return NaN: the comparisons treat NaN arbitrarily.
+template <typename F, typename Done>
+Minimum golden_section_minimize_until(F&& f, double lo, double hi, Done&& done) {
+  constexpr double kInvPhi = 0.6180339887498949;  // 1/φ
+  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  for (int it = 0; !done(lo, hi, it); ++it) {
+    if (f1 <= f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - kInvPhi * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + kInvPhi * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  return f1 <= f2 ? Minimum{x1, f1} : Minimum{x2, f2};
+}
+
+/// Golden-section minimisation in a fixed number of steps (2 + steps evaluations of f).
+template <typename F>
+Minimum golden_section_minimize(F&& f, double lo, double hi, int steps) {
+  return golden_section_minimize_until(f, lo, hi, [steps](double, double, int it) { return it >= steps; });
+}
+
+/// Golden-section minimisation until the bracket is at most rel_tol · max(|lo|, |hi|) wide.
+template <typename F>
+Minimum golden_section_minimize_to(F&& f, double lo, double hi, double rel_tol) {
+  return golden_section_minimize_until(f, lo, hi, [rel_tol](double l, double h, int) {
+    return !(h - l > rel_tol * std::max(std::abs(l), std::abs(h)));
+  });
+}
+
+}  // namespace crane::numeric
