@@ -9,10 +9,14 @@
 
 #include "crane/config/plant_config.h"
 #include "crane/store/job_store.h"
+#include "crane/util/text.h"
 #include "offline.h"
 
 namespace cranectl {
 namespace {
+
+using crane::text::number;
+constexpr auto kFixed = crane::text::Notation::kFixed;
 
 std::int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
@@ -28,12 +32,6 @@ std::string iso(std::int64_t ns) {
   char text[96];
   std::snprintf(text, sizeof text, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1,
                 tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>((ns / 1'000'000) % 1000));
-  return text;
-}
-
-std::string fixed(double v, int digits) {
-  char text[40];
-  std::snprintf(text, sizeof text, "%.*f", digits, v);
   return text;
 }
 
@@ -65,11 +63,12 @@ void print_table(const std::vector<crane::store::JobRow>& rows) {
               "TARGET_M", "ERROR_MM", "RESID_DEG", "REASON");
   for (const auto& r : rows) {
     const std::string reason = r.reason_code.empty() ? "" : r.reason_code + ": " + r.reason_text;
-    std::printf("%-24s  %-24s  %-12s  %-10s  %8s  %9s  %10s  %s\n", iso(r.submitted_ns).c_str(), r.job_id.c_str(),
-                r.crane_id.c_str(), r.state.c_str(), fixed(r.target_position_m, 3).c_str(),
-                r.outcome ? fixed(r.final_position_error_m * 1e3, 2).c_str() : "-",
-                r.outcome ? fixed(r.residual_swing_rad * 180.0 / 3.14159265358979323846, 4).c_str() : "-",
-                reason.c_str());
+    std::printf(
+        "%-24s  %-24s  %-12s  %-10s  %8s  %9s  %10s  %s\n", iso(r.submitted_ns).c_str(), r.job_id.c_str(),
+        r.crane_id.c_str(), r.state.c_str(), number(r.target_position_m, 3, kFixed).c_str(),
+        r.outcome ? number(r.final_position_error_m * 1e3, 2, kFixed).c_str() : "-",
+        r.outcome ? number(r.residual_swing_rad * 180.0 / 3.14159265358979323846, 4, kFixed).c_str() : "-",
+        reason.c_str());
   }
   std::printf("(%zu job%s, newest first)\n", rows.size(), rows.size() == 1 ? "" : "s");
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <numbers>
 #include <nlohmann/json.hpp>
@@ -30,6 +31,16 @@ struct PreparedJob {
 };
 
 void print(const json& j) { std::cout << j.dump(2) << std::endl; }
+
+/// One line of a CSV file: the values with 10 significant digits each, comma-separated.
+std::string csv_row(std::initializer_list<double> values) {
+  std::string line;
+  for (double v : values) {
+    if (!line.empty()) line += ',';
+    line += crane::text::number(v, 10);
+  }
+  return line + '\n';
+}
 
 int report_error(const crane::Error& error, int exit_code) {
   print(json{{"feasible", false}, {"error", {{"code", error.code}, {"message", error.message}}}});
@@ -143,14 +154,13 @@ int run_plan(const PlanOptions& options) {
   if (!options.csv_file.empty()) {
     std::ofstream csv(options.csv_file);
     if (!csv) return report_error({"io", "cannot write " + options.csv_file}, kUsageError);
-    csv.precision(10);
     csv << "t,x,xd,xdd,L,Ld,theta,thetad\n";
     const double dt = 1.0 / options.csv_rate_hz;
     const long n = static_cast<long>(trajectory.duration_s() / dt);
     for (long i = 0; i <= n + 1; ++i) {
       const auto s = trajectory.at(std::min(i * dt, trajectory.duration_s()));
-      csv << s.time_s << ',' << s.x_m << ',' << s.xd_mps << ',' << s.xdd_mps2 << ',' << s.cable_m << ','
-          << s.cabled_mps << ',' << s.theta_rad << ',' << s.thetad_radps << '\n';
+      csv << csv_row(
+          {s.time_s, s.x_m, s.xd_mps, s.xdd_mps2, s.cable_m, s.cabled_mps, s.theta_rad, s.thetad_radps});
     }
   }
   print(plan_json(*job, planned->plan, trajectory, planned->plan_time_ms));
@@ -309,7 +319,6 @@ int run_simulate(const SimulateOptions& options) {
   if (!options.csv_file.empty()) {
     csv.open(options.csv_file);
     if (!csv) return report_error({"io", "cannot write " + options.csv_file}, kUsageError);
-    csv.precision(10);
     csv << "t,x_ref,x,xd_ref,xd,theta_ref,theta,L,force\n";
   }
   cranectl::plot::Figure figure;
@@ -328,9 +337,8 @@ int run_simulate(const SimulateOptions& options) {
   const auto result = crane::control::run_closed_loop(
       trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
         if (csv.is_open()) {
-          csv << r.time_s << ',' << r.ref.x_m << ',' << r.state.x_m << ',' << r.ref.xd_mps << ','
-              << r.state.xd_mps << ',' << r.ref.theta_rad << ',' << r.state.theta_rad << ','
-              << r.state.cable_m << ',' << r.force_n << '\n';
+          csv << csv_row({r.time_s, r.ref.x_m, r.state.x_m, r.ref.xd_mps, r.state.xd_mps, r.ref.theta_rad,
+                          r.state.theta_rad, r.state.cable_m, r.force_n});
         }
         if (options.plot_file.empty() || !sampler.take()) return;
         add(0, 0, r.time_s, r.ref.x_m);

@@ -31,12 +31,15 @@
 #include <vector>
 
 #include "crane_dds/convert.h"
+#include "crane/util/text.h"
 #include "system_fixture.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using crane::ExitCode;
+using crane::text::number;
+constexpr auto kFixed = crane::text::Notation::kFixed;
 
 struct Stats {
   std::size_t n = 0;
@@ -71,7 +74,6 @@ constexpr double kStopTimeoutS = 10.0;          // one service's exit after SIGT
 constexpr double kCertificatesTimeoutS = 60.0;  // make-plant-certs.sh
 
 crane::Expected<Options> parse_options(int argc, char** argv);
-std::string fmt(double v, int precision = 3);
 std::optional<std::string> issue_certificates(std::string& error);
 RunResult run(const std::string& mode, const std::string& config_file,
               const crane::config::PlantConfig& config, const Options& options,
@@ -288,10 +290,11 @@ RunResult run(const std::string& mode, const std::string& config_file,
     if (!final_status || final_status->state() != crane_dds::JOB_SUCCEEDED) {
       ++result.failed;
       result.failures.push_back(r.job_id().to_string() + ": " +
-                                (final_status ? std::string(crane::dds::to_string(final_status->state())) +
-                                                    " " + final_status->reason_code().to_string() + " (" +
-                                                    final_status->reason_text().to_string() + ")"
-                                              : "no final status within " + fmt(kJobTimeoutS, 0) + " s"));
+                                (final_status
+                                     ? std::string(crane::dds::to_string(final_status->state())) + " " +
+                                           final_status->reason_code().to_string() + " (" +
+                                           final_status->reason_text().to_string() + ")"
+                                     : "no final status within " + number(kJobTimeoutS, 0, kFixed) + " s"));
       continue;
     }
     std::lock_guard lock(mutex);
@@ -311,20 +314,15 @@ RunResult run(const std::string& mode, const std::string& config_file,
   return result;
 }
 
-std::string fmt(double v, int precision) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(precision) << v;
-  return s.str();
-}
-
 double loss_percent(const RunResult& r) {
   const double total = static_cast<double>(r.received + r.lost);
   return total > 0 ? 100.0 * static_cast<double>(r.lost) / total : 0.0;
 }
 
 void print_stats(const std::string& name, const Stats& s, const std::string& unit) {
-  std::cout << "  " << name << ": n " << s.n << ", p50 " << fmt(s.p50) << " " << unit << ", p99 "
-            << fmt(s.p99) << " " << unit << ", max " << fmt(s.max) << " " << unit << "\n";
+  std::cout << "  " << name << ": n " << s.n << ", p50 " << number(s.p50, 3, kFixed) << " " << unit
+            << ", p99 " << number(s.p99, 3, kFixed) << " " << unit << ", max " << number(s.max, 3, kFixed)
+            << " " << unit << "\n";
 }
 
 void print_run(const RunResult& r, const crane::config::PlantConfig& config) {
@@ -339,7 +337,7 @@ void print_run(const RunResult& r, const crane::config::PlantConfig& config) {
   print_stats("job submit -> executing", r.submit_ms, "ms");
   print_stats("telemetry publish -> receive", r.telemetry_ms, "ms");
   std::cout << "  telemetry samples received " << r.received << ", lost (sequence gaps) " << r.lost << " ("
-            << fmt(loss_percent(r)) << " %)\n";
+            << number(loss_percent(r), 3, kFixed) << " %)\n";
   for (const auto& f : r.failures) std::cout << "  not succeeded: " << f << "\n";
   if (!r.error.empty()) std::cout << "  note: " << r.error << "\n";
 }
@@ -371,9 +369,10 @@ void print_comparison(const RunResult& open, const RunResult& secured) {
   for (const auto& row : rows) {
     const int precision = row.unit == "samples" ? 0 : 3;
     std::cout << std::left << std::setw(26) << row.name << std::right << std::setw(12)
-              << fmt(row.open, precision) << std::setw(12) << fmt(row.secured, precision) << std::setw(12)
-              << ((row.secured >= row.open ? "+" : "") + fmt(row.secured - row.open, precision)) << "  "
-              << row.unit << "\n";
+              << number(row.open, precision, kFixed) << std::setw(12)
+              << number(row.secured, precision, kFixed) << std::setw(12)
+              << ((row.secured >= row.open ? "+" : "") + number(row.secured - row.open, precision, kFixed))
+              << "  " << row.unit << "\n";
   }
 }
 

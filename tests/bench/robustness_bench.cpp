@@ -18,6 +18,7 @@
 #include "crane/control/closed_loop.h"
 #include "crane/control/stability.h"
 #include "crane/plan/planner.h"
+#include "crane/util/text.h"
 
 namespace {
 
@@ -114,13 +115,10 @@ int main(int argc, char** argv) {
       std::string poles;
       for (const auto& p : control::closed_loop_poles(s, sim::pendulum(plant.model, {cable, 0.0, 0.0}).length_m)) {
         if (p.imag() < -1e-9) continue;  // one of each conjugate pair
-        char buf[64];
-        if (std::abs(p.imag()) > 1e-9) {
-          std::snprintf(buf, sizeof buf, "%.2f ± %.2fj", p.real(), p.imag());
-        } else {
-          std::snprintf(buf, sizeof buf, "%.2f", p.real());
-        }
-        poles += (poles.empty() ? "" : ", ") + std::string(buf);
+        constexpr auto kFixed = text::Notation::kFixed;
+        std::string pole = text::number(p.real(), 2, kFixed);
+        if (std::abs(p.imag()) > 1e-9) pole += " ± " + text::number(p.imag(), 2, kFixed) + "j";
+        poles += (poles.empty() ? "" : ", ") + pole;
       }
       std::printf(markdown ? "| %.2f | %s |\n" : "  cable %5.2f m: %s\n", cable, poles.c_str());
     }

@@ -41,12 +41,15 @@
 #include <vector>
 
 #include "crane_dds/convert.h"
+#include "crane/util/text.h"
 #include "system_fixture.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using crane::ExitCode;
+using crane::text::number;
+constexpr auto kFixed = crane::text::Notation::kFixed;
 
 struct Options {
   std::vector<int> cranes{20};
@@ -79,7 +82,6 @@ constexpr double kPi = 3.14159265358979323846;
 std::optional<Options> parse_options(int argc, char** argv, std::string& error);
 std::optional<std::string> write_plant(const std::string& dir, int n, const Options& o);
 std::string http_get(std::uint16_t port, const std::string& path);
-std::string fixed(double v, int precision);
 double quantile(std::vector<double> v, double q);
 
 std::string crane_id(int i) {
@@ -258,24 +260,25 @@ void report(const Result& r, const Options& o) {
     return;
   }
   std::cout << "  jobs succeeded           " << r.succeeded << " of " << r.cranes << " (all final after "
-            << fixed(r.move_s, 1) << " s)\n";
+            << number(r.move_s, 1, kFixed) << " s)\n";
   for (const auto& [what, count] : r.others) std::cout << "    " << what << ": " << count << "\n";
   if (!r.residual_deg.empty()) {
-    std::cout << "  residual swing           p50 " << fixed(quantile(r.residual_deg, 0.5), 4) << "°, max "
-              << fixed(*std::max_element(r.residual_deg.begin(), r.residual_deg.end()), 4) << "° (target < "
-              << kSwingTargetDeg << "°)\n";
+    std::cout << "  residual swing           p50 " << number(quantile(r.residual_deg, 0.5), 4, kFixed)
+              << "°, max "
+              << number(*std::max_element(r.residual_deg.begin(), r.residual_deg.end()), 4, kFixed)
+              << "° (target < " << kSwingTargetDeg << "°)\n";
   }
-  std::cout << "  control-tick lateness    p99 ≤ " << fixed(r.lateness_p99_s * 1e3, 3) << " ms, max ≤ "
-            << fixed(r.lateness_max_s * 1e3, 3) << " ms (period " << fixed(period_s * 1e3, 3)
-            << " ms; histogram bucket bounds, during the moves)\n"
-            << "  ticks over a period late " << fixed(r.late_fraction * 100.0, 2)
+  std::cout << "  control-tick lateness    p99 ≤ " << number(r.lateness_p99_s * 1e3, 3, kFixed)
+            << " ms, max ≤ " << number(r.lateness_max_s * 1e3, 3, kFixed) << " ms (period "
+            << number(period_s * 1e3, 3, kFixed) << " ms; histogram bucket bounds, during the moves)\n"
+            << "  ticks over a period late " << number(r.late_fraction * 100.0, 2, kFixed)
             << "% during the moves (p99 < one period when below 1%); more than two periods late, per crane"
                " since start: at most "
             << r.late_ticks_max << "\n"
-            << "  largest telemetry gap    " << fixed(r.gap_max_s * 1e3, 1)
+            << "  largest telemetry gap    " << number(r.gap_max_s * 1e3, 1, kFixed)
             << " ms (the dispatcher's monitor stream during the moves)\n"
             << "  CPU per crane            ";
-  for (const auto& [name, pct] : r.cpu_per_crane) std::cout << name << " " << fixed(pct, 2) << "%  ";
+  for (const auto& [name, pct] : r.cpu_per_crane) std::cout << name << " " << number(pct, 2, kFixed) << "%  ";
   std::cout << "\n  verdict                  "
             << (holds(r, kSwingTargetDeg, period_s) ? "holds" : "does not hold") << "\n";
 }
@@ -391,9 +394,9 @@ std::optional<std::string> write_plant(const std::string& dir, int n, const Opti
   }
   text.replace(begin, end - begin, cranes.str());
   const std::vector<std::pair<std::string, std::string>> edits{
-      {"  telemetry_rate_hz: 500\n",
-       "  telemetry_rate_hz: " + fixed(o.telemetry_hz, 1) + "\n  monitor_rate_hz: " + fixed(o.monitor_hz, 1) + "\n"},
-      {"\n  rate_hz: 1000\n", "\n  rate_hz: " + fixed(o.control_hz, 1) + "\n"},
+      {"  telemetry_rate_hz: 500\n", "  telemetry_rate_hz: " + number(o.telemetry_hz, 1, kFixed) +
+                                         "\n  monitor_rate_hz: " + number(o.monitor_hz, 1, kFixed) + "\n"},
+      {"\n  rate_hz: 1000\n", "\n  rate_hz: " + number(o.control_hz, 1, kFixed) + "\n"},
       {"settle_s: 2.0", "settle_s: 1.0"},
       {"profile_file: ../../configs/", "profile_file: " CRANE_BENCH_SOURCE_DIR "/../../configs/"}};
   for (const auto& [from, to] : edits) {
@@ -431,12 +434,6 @@ std::string http_get(std::uint16_t port, const std::string& path) {
   ::close(fd);
   const auto body = response.find("\r\n\r\n");
   return body == std::string::npos ? "" : response.substr(body + 4);
-}
-
-std::string fixed(double v, int precision) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(precision) << v;
-  return s.str();
 }
 
 double quantile(std::vector<double> v, double q) {

@@ -39,12 +39,15 @@
 #include <vector>
 
 #include "crane_dds/convert.h"
+#include "crane/util/text.h"
 #include "system_fixture.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 using crane::ExitCode;
+using crane::text::number;
+constexpr auto kFixed = crane::text::Notation::kFixed;
 
 struct Options {
   int jobs = 20000;
@@ -74,7 +77,6 @@ constexpr double kMb = 1024.0 * 1024.0;
 crane::Expected<Options> parse_options(int argc, char** argv);
 std::optional<std::string> write_fast_plant(const std::string& logs);
 Sample sample(pid_t dispatcher, const std::string& store, int jobs_done, double elapsed_s);
-std::string fixed(double v, int precision);
 void print_header();
 void print_row(const Sample& s, const Sample& previous);
 
@@ -170,8 +172,8 @@ int main(int argc, char** argv) {
             << " (settle_s 0), store " << store << "\n";
   const double t0 = it::now_s();
   const Sample start = sample(dispatcher.pid(), store, 0, 0.0);
-  std::cout << "at start: dispatcher RSS " << fixed(start.rss_mb, 1) << " MB, store "
-            << fixed(start.store_mb, 3) << " MB\n";
+  std::cout << "at start: dispatcher RSS " << number(start.rss_mb, 1, kFixed) << " MB, store "
+            << number(start.store_mb, 3, kFixed) << " MB\n";
   print_header();
 
   std::map<std::string, int> by_state;  // "succeeded", "rejected beyond_rail", ...
@@ -201,8 +203,8 @@ int main(int argc, char** argv) {
           id + (s ? std::string(" last ") + crane::dds::to_string(s->state()) : std::string(" no status")));
       if (!give_up_at) {
         give_up_at = it::now_s() + kJobTimeoutS;
-        std::cout << id << " did not end within " << fixed(kJobTimeoutS, 0) << " s: no more jobs submitted"
-                  << std::endl;
+        std::cout << id << " did not end within " << number(kJobTimeoutS, 0, kFixed)
+                  << " s: no more jobs submitted" << std::endl;
       }
     } else {
       const std::string state = crane::dds::to_string(s->state());
@@ -245,34 +247,35 @@ int main(int argc, char** argv) {
   const bool pass = growth_mb < kRssGrowthTargetMb;
   std::cout << "jobs                          " << done << " submitted and awaited, " << lost.size()
             << " never ended\n"
-            << "elapsed                       " << fixed(elapsed_s, 1) << " s\n"
-            << "throughput                    " << fixed(done / elapsed_s, 1) << " jobs/s\n"
-            << "dispatcher RSS at start       " << fixed(start.rss_mb, 2) << " MB\n"
+            << "elapsed                       " << number(elapsed_s, 1, kFixed) << " s\n"
+            << "throughput                    " << number(done / elapsed_s, 1, kFixed) << " jobs/s\n"
+            << "dispatcher RSS at start       " << number(start.rss_mb, 2, kFixed) << " MB\n"
             << "dispatcher RSS after " << std::left << std::setw(9) << baseline->jobs_done << std::right
-            << fixed(baseline->rss_mb, 2) << " MB\n"
-            << "dispatcher RSS final          " << fixed(end.rss_mb, 2) << " MB\n"
+            << number(baseline->rss_mb, 2, kFixed) << " MB\n"
+            << "dispatcher RSS final          " << number(end.rss_mb, 2, kFixed) << " MB\n"
             << "growth after the first " << std::left << std::setw(7) << baseline->jobs_done << std::right
-            << (growth_mb >= 0 ? "+" : "") << fixed(growth_mb, 2) << " MB (target < "
-            << fixed(kRssGrowthTargetMb, 0) << " MB)\n"
-            << "job store                     " << fixed(end.store_mb, 3) << " MB (main file "
-            << fixed(end.store_main_mb, 3) << " MB + -wal " << fixed(end.store_mb - end.store_main_mb, 3)
-            << " MB), " << fixed(done > 0 ? end.store_mb / done * 1000.0 : 0.0, 3) << " MB per 1000 jobs\n"
+            << (growth_mb >= 0 ? "+" : "") << number(growth_mb, 2, kFixed) << " MB (target < "
+            << number(kRssGrowthTargetMb, 0, kFixed) << " MB)\n"
+            << "job store                     " << number(end.store_mb, 3, kFixed) << " MB (main file "
+            << number(end.store_main_mb, 3, kFixed) << " MB + -wal "
+            << number(end.store_mb - end.store_main_mb, 3, kFixed) << " MB), "
+            << number(done > 0 ? end.store_mb / done * 1000.0 : 0.0, 3, kFixed) << " MB per 1000 jobs\n"
             << "store growth per 1000 jobs    "
-            << fixed(done > baseline->jobs_done ? (end.store_main_mb - baseline->store_main_mb) /
-                                                      (done - baseline->jobs_done) * 1000.0
-                                                : 0.0,
-                     3)
+            << number(done > baseline->jobs_done ? (end.store_main_mb - baseline->store_main_mb) /
+                                                       (done - baseline->jobs_done) * 1000.0
+                                                 : 0.0,
+                      3, kFixed)
             << " MB (main file, after the first " << baseline->jobs_done << " jobs)\n"
-            << "dispatcher CPU                " << fixed(end.cpu_s - start.cpu_s, 2) << " s, "
-            << fixed(done > 0 ? (end.cpu_s - start.cpu_s) / done * 1e3 : 0.0, 3) << " ms per job\n"
-            << "bench client RSS              " << fixed(own_rss_kb / 1024.0, 1)
+            << "dispatcher CPU                " << number(end.cpu_s - start.cpu_s, 2, kFixed) << " s, "
+            << number(done > 0 ? (end.cpu_s - start.cpu_s) / done * 1e3 : 0.0, 3, kFixed) << " ms per job\n"
+            << "bench client RSS              " << number(own_rss_kb / 1024.0, 1, kFixed)
             << " MB (keeps every job's statuses, up to 20000 jobs: not measured)\n"
             << "verdict                       ";
   if (!lost.empty()) {
     std::cout << "none: " << lost.size() << " jobs never ended (logs in " << logs << ")\n";
   } else {
-    std::cout << (pass ? "PASS" : "FAIL") << ": RSS growth " << fixed(growth_mb, 2) << " MB "
-              << (pass ? "<" : ">=") << " " << fixed(kRssGrowthTargetMb, 0) << " MB\n";
+    std::cout << (pass ? "PASS" : "FAIL") << ": RSS growth " << number(growth_mb, 2, kFixed) << " MB "
+              << (pass ? "<" : ">=") << " " << number(kRssGrowthTargetMb, 0, kFixed) << " MB\n";
   }
   if (!lost.empty()) code = std::max<int>(code, ExitCode::kJobFailed);
   return code;
@@ -339,14 +342,12 @@ double file_mb(const std::string& path) {
 
 Sample sample(pid_t dispatcher, const std::string& store, int jobs_done, double elapsed_s) {
   const double main_mb = file_mb(store);
-  return Sample{jobs_done, elapsed_s,        rss_mb(dispatcher), main_mb + file_mb(store + "-wal"),
-                main_mb,   crane::it::process_cpu_s(dispatcher)};
-}
-
-std::string fixed(double v, int precision) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(precision) << v;
-  return s.str();
+  return Sample{jobs_done,
+                elapsed_s,
+                rss_mb(dispatcher),
+                main_mb + file_mb(store + "-wal"),
+                main_mb,
+                crane::it::process_cpu_s(dispatcher)};
 }
 
 void print_header() {
@@ -358,10 +359,10 @@ void print_header() {
 void print_row(const Sample& s, const Sample& previous) {
   const int jobs = s.jobs_done - previous.jobs_done;
   const double dt = s.elapsed_s - previous.elapsed_s;
-  std::cout << std::right << std::setw(10) << s.jobs_done << std::setw(11) << fixed(s.elapsed_s, 1)
-            << std::setw(12) << fixed(dt > 0 ? jobs / dt : 0.0, 1) << std::setw(10) << fixed(s.rss_mb, 2)
-            << std::setw(11) << fixed(s.store_mb, 3) << std::setw(16)
-            << fixed(jobs > 0 ? (s.cpu_s - previous.cpu_s) / jobs * 1e3 : 0.0, 3) << std::endl;
+  std::cout << std::right << std::setw(10) << s.jobs_done << std::setw(11) << number(s.elapsed_s, 1, kFixed)
+            << std::setw(12) << number(dt > 0 ? jobs / dt : 0.0, 1, kFixed) << std::setw(10)
+            << number(s.rss_mb, 2, kFixed) << std::setw(11) << number(s.store_mb, 3, kFixed) << std::setw(16)
+            << number(jobs > 0 ? (s.cpu_s - previous.cpu_s) / jobs * 1e3 : 0.0, 3, kFixed) << std::endl;
 }
 
 }  // namespace

@@ -27,8 +27,6 @@ struct ConfigError {
 // services/dds_common). Written out here because common/ knows nothing of DDS.
 constexpr double kMaxPositionM = 1e4, kMaxCableM = 1e4, kMaxSpeedMps = 1e3, kMaxAlpha = 1e6;
 
-std::string fmt(double v) { return text::number(v, 9); }
-
 /// A YAML mapping whose keys are consumed one by one; whatever is left is an unknown key.
 class Section {
  public:
@@ -50,11 +48,14 @@ class Section {
     } catch (const YAML::BadConversion&) {
       fail(value, name(key), "expected a number, got '" + scalar_text(value) + "'");
     }
-    if (!std::isfinite(v)) fail(value, name(key), "must be a finite number, got " + fmt(v));
+    if (!std::isfinite(v)) fail(value, name(key), "must be a finite number, got " + text::number(v, 9));
     if (open_lo ? !(v > lo) : !(v >= lo)) {
-      fail(value, name(key), std::string("must be ") + (open_lo ? "> " : "≥ ") + fmt(lo) + ", got " + fmt(v));
+      fail(value, name(key),
+           std::string("must be ") + (open_lo ? "> " : "≥ ") + text::number(lo, 9) + ", got " +
+               text::number(v, 9));
     }
-    if (!(v <= hi)) fail(value, name(key), "must be ≤ " + fmt(hi) + ", got " + fmt(v));
+    if (!(v <= hi))
+      fail(value, name(key), "must be ≤ " + text::number(hi, 9) + ", got " + text::number(v, 9));
     out = v;
   }
   void positive(const char* key, double& out, double hi = std::numeric_limits<double>::max()) {
@@ -201,15 +202,17 @@ void read_crane(Section s, CraneConfig& c) {
   s.number("end_stop_overtravel_m", c.end_stop_overtravel_m, 0.0, 10.0, true);
   s.positive("payload_max_kg", c.payload_max_kg, 1e6);
   s.require(l.rail_min_m < l.rail_max_m, "rail_max_m",
-            "must be greater than rail_min_m (" + fmt(l.rail_min_m) + "), got " + fmt(l.rail_max_m));
+            "must be greater than rail_min_m (" + text::number(l.rail_min_m, 9) + "), got " +
+                text::number(l.rail_max_m, 9));
   s.require(l.cable_min_m < l.cable_max_m, "cable_max_m",
-            "must be greater than cable_min_m (" + fmt(l.cable_min_m) + "), got " + fmt(l.cable_max_m));
+            "must be greater than cable_min_m (" + text::number(l.cable_min_m, 9) + "), got " +
+                text::number(l.cable_max_m, 9));
   s.require(c.park_position_m >= l.rail_min_m && c.park_position_m <= l.rail_max_m, "park_position_m",
-            "must lie on the rail [" + fmt(l.rail_min_m) + ", " + fmt(l.rail_max_m) + "], got " +
-                fmt(c.park_position_m));
+            "must lie on the rail [" + text::number(l.rail_min_m, 9) + ", " + text::number(l.rail_max_m, 9) +
+                "], got " + text::number(c.park_position_m, 9));
   s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
-            "must lie in the cable range [" + fmt(l.cable_min_m) + ", " + fmt(l.cable_max_m) +
-                "], got " + fmt(c.park_cable_m));
+            "must lie in the cable range [" + text::number(l.cable_min_m, 9) + ", " +
+                text::number(l.cable_max_m, 9) + "], got " + text::number(c.park_cable_m, 9));
   s.finish();
 }
 
@@ -226,7 +229,8 @@ void read_simulator(Section s, SimulatorConfig& c) {
   s.positive("command_timeout_s", c.command_timeout_s, 60.0);
   s.positive("monitor_rate_hz", c.monitor_rate_hz, 10000.0);
   s.require(c.monitor_rate_hz <= c.telemetry_rate_hz, "monitor_rate_hz",
-            "must not exceed telemetry_rate_hz (" + fmt(c.telemetry_rate_hz) + "), got " + fmt(c.monitor_rate_hz));
+            "must not exceed telemetry_rate_hz (" + text::number(c.telemetry_rate_hz, 9) + "), got " +
+                text::number(c.monitor_rate_hz, 9));
   s.finish();
 }
 
@@ -281,7 +285,8 @@ void read_planner(Section s, plan::PlannerSettings& p) {
   s.positive("alpha_max", p.alpha_max, kMaxAlpha);
   s.positive("alpha", p.alpha, kMaxAlpha);
   s.require(p.alpha <= p.alpha_max, "alpha",
-            "must not exceed planner.alpha_max (" + fmt(p.alpha_max) + "), got " + fmt(p.alpha));
+            "must not exceed planner.alpha_max (" + text::number(p.alpha_max, 9) + "), got " +
+                text::number(p.alpha, 9));
   s.boolean("finish", p.finish);
   s.integer("workers", p.workers, 0, 64);
   s.optional_positive("tf1_min_s", p.tf1_min_s);
@@ -289,7 +294,8 @@ void read_planner(Section s, plan::PlannerSettings& p) {
   s.optional_positive("k0_max", p.k0_max);
   if (p.tf1_min_s && p.tf1_max_s) {
     s.require(*p.tf1_min_s < *p.tf1_max_s, "tf1_max_s",
-              "must be greater than tf1_min_s (" + fmt(*p.tf1_min_s) + "), got " + fmt(*p.tf1_max_s));
+              "must be greater than tf1_min_s (" + text::number(*p.tf1_min_s, 9) + "), got " +
+                  text::number(*p.tf1_max_s, 9));
   }
   Section pso = s.child("pso");
   pso.integer("swarm_size", p.pso.swarm_size, 1, 10000);

@@ -73,7 +73,6 @@ SwingState advance_swing(const ShapedTravel& travel, const Hoist& hoist, double 
 std::optional<Error> check_spec(const BaselineSpec& spec);
 /// θ̈ from the exact model for swing (θ, θ̇), trolley acceleration and cable.
 double swing_accel(double theta, double rate, double trolley_accel, const model::Cable& cable, double g);
-std::string fmt(double v) { return text::number(v); }
 
 }  // namespace
 
@@ -131,8 +130,9 @@ Expected<Trajectory> baseline_trajectory(const Task& task, const Trajectory& dir
   const double intervals = std::ceil(duration_s / spec.sample_dt_s * (1.0 - 1e-12));
   if (!(intervals + 1.0 <= kMaxBaselineSamples)) {
     return Error{"move_too_long", std::string("baseline ") + to_string(spec.method) + " lasts " +
-                                      fmt(duration_s) + " s: more than " + fmt(kMaxBaselineSamples) +
-                                      " samples of " + fmt(spec.sample_dt_s) + " s"};
+                                      text::number(duration_s) + " s: more than " +
+                                      text::number(kMaxBaselineSamples) + " samples of " +
+                                      text::number(spec.sample_dt_s) + " s"};
   }
   const auto n = duration_s > 0.0 ? static_cast<std::size_t>(std::max(intervals, 1.0)) : std::size_t{0};
   const double dt = duration_s > 0.0 ? duration_s / static_cast<double>(n) : 0.0;
@@ -195,13 +195,13 @@ std::optional<Error> check_spec(const BaselineSpec& spec) {
                                                      {"sample_dt_s", spec.sample_dt_s}};
   for (const auto& [name, value] : positive) {
     if (!std::isfinite(value) || !(value > 0.0)) {
-      return Error{"bad_baseline",
-                   std::string("baseline ") + name + " must be a finite number > 0, got " + fmt(value)};
+      return Error{"bad_baseline", std::string("baseline ") + name + " must be a finite number > 0, got " +
+                                       text::number(value)};
     }
   }
   const double v = spec.vibration_tolerance;
   if (!(v >= 0.0 && v < 1.0)) {
-    return Error{"bad_baseline", "baseline vibration_tolerance must be in [0, 1), got " + fmt(v)};
+    return Error{"bad_baseline", "baseline vibration_tolerance must be in [0, 1), got " + text::number(v)};
   }
   return std::nullopt;
 }

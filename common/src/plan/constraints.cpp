@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "crane/model/kinematics.h"
+#include "crane/util/text.h"
 
 namespace crane::plan {
 namespace {
@@ -15,19 +15,16 @@ class Report {
 
   // Records a violation when value > limit.
   void at_most(const std::string& name, double value, double limit, const std::string& what) {
-    if (!(value <= limit)) add(name, value, limit, what + " is " + str(value) + ", limit " + str(limit));
+    if (!(value <= limit))
+      add(name, value, limit, what + " is " + text::number(value, 9) + ", limit " + text::number(limit, 9));
   }
   void at_least(const std::string& name, double value, double limit, const std::string& what) {
-    if (!(value >= limit)) add(name, value, limit, what + " is " + str(value) + ", must be ≥ " + str(limit));
+    if (!(value >= limit))
+      add(name, value, limit,
+          what + " is " + text::number(value, 9) + ", must be ≥ " + text::number(limit, 9));
   }
 
  private:
-  static std::string str(double v) {
-    std::ostringstream s;
-    s.precision(9);
-    s << v;
-    return s.str();
-  }
   void add(const std::string& name, double value, double limit, const std::string& message) {
     out_.push_back({name, value, limit, message});
   }

@@ -14,8 +14,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string fmt(double v) { return text::number(v); }
-
 RampShape accel_shape(const Task& task, double gravity, double duration_s, double k) {
   return RampShape{duration_s, k, task.direction(), task.pendulum(task.cable_start_m), task.pendulum(task.cable_travel_m),
                    gravity};
@@ -278,21 +276,24 @@ std::optional<Error> apply_overrides(const JobOverrides& overrides, CraneLimits&
   if (overrides.vmax_mps) {
     const double v = *overrides.vmax_mps;
     if (!std::isfinite(v) || !(v > 0.0)) {
-      return Error{"bad_speed_limit", "job speed limit must be a finite number > 0 m/s, got " + fmt(v)};
+      return Error{"bad_speed_limit",
+                   "job speed limit must be a finite number > 0 m/s, got " + text::number(v)};
     }
     if (cap_at_crane_limit && v > limits.trolley_speed_max_mps) {
-      return Error{"bad_speed_limit", "job speed limit " + fmt(v) + " m/s exceeds the crane's limit " +
-                                          fmt(limits.trolley_speed_max_mps) + " m/s"};
+      return Error{"bad_speed_limit", "job speed limit " + text::number(v) +
+                                          " m/s exceeds the crane's limit " +
+                                          text::number(limits.trolley_speed_max_mps) + " m/s"};
     }
     limits.trolley_speed_max_mps = v;
   }
   if (overrides.alpha) {
     if (!std::isfinite(*overrides.alpha) || !(*overrides.alpha > 0.0)) {
-      return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(*overrides.alpha)};
+      return Error{"bad_alpha", "alpha must be a finite number > 0, got " + text::number(*overrides.alpha)};
     }
     if (*overrides.alpha > settings.alpha_max) {
-      return Error{"bad_alpha", "alpha " + fmt(*overrides.alpha) + " s/rad exceeds the plant's planner.alpha_max " +
-                                    fmt(settings.alpha_max) + " s/rad"};
+      return Error{"bad_alpha", "alpha " + text::number(*overrides.alpha) +
+                                    " s/rad exceeds the plant's planner.alpha_max " +
+                                    text::number(settings.alpha_max) + " s/rad"};
     }
     settings.alpha = *overrides.alpha;
   }
@@ -311,21 +312,22 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
                          const PlannerSettings& settings) {
   if (auto error = validate_task(task, limits)) return *error;
   if (!(settings.alpha > 0.0) || !std::isfinite(settings.alpha)) {
-    return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(settings.alpha)};
+    return Error{"bad_alpha", "alpha must be a finite number > 0, got " + text::number(settings.alpha)};
   }
   if (!task.travels()) return plan_hoist_only(task, limits, settings);
   if (const double at_speed_s = task.distance_m() / limits.trolley_speed_max_mps; !(at_speed_s <= settings.max_duration_s)) {
-    return Error{"move_too_long", "the travel of " + fmt(task.distance_m()) + " m takes " + fmt(at_speed_s) +
-                                      " s at the speed limit alone, more than the " + fmt(settings.max_duration_s) +
-                                      " s a move may last"};
+    return Error{"move_too_long", "the travel of " + text::number(task.distance_m()) + " m takes " +
+                                      text::number(at_speed_s) +
+                                      " s at the speed limit alone, more than the " +
+                                      text::number(settings.max_duration_s) + " s a move may last"};
   }
 
   const bool symmetric = task.symmetric();
   const Evaluator eval(task, limits, settings.alpha, settings.strict_margin);
   const SearchBox box = search_box(task, limits, settings);
   if (!(box.t_lo > 0.0 && box.t_hi > box.t_lo && box.k_hi > 0.0)) {
-    return Error{"bad_bounds", "planner search box is empty: tf1 in [" + fmt(box.t_lo) + ", " +
-                                   fmt(box.t_hi) + "] s, k0 up to " + fmt(box.k_hi)};
+    return Error{"bad_bounds", "planner search box is empty: tf1 in [" + text::number(box.t_lo) + ", " +
+                                   text::number(box.t_hi) + "] s, k0 up to " + text::number(box.k_hi)};
   }
   const double g = limits.gravity_mps2;
 
@@ -363,8 +365,8 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
     for (const auto& [name, n] : rejected) {
       if (n > count) { worst = name; count = n; }
     }
-    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + fmt(box.t_lo) +
-                                   ", " + fmt(box.t_hi) + "] s): most candidates violate " + worst};
+    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + text::number(box.t_lo) +
+                                   ", " + text::number(box.t_hi) + "] s): most candidates violate " + worst};
   }
   const std::optional<double> pso_t3 = symmetric ? std::nullopt : std::optional(pso.best[2]);
   Candidate best = eval(pso.best[0], pso.best[1], pso_t3, true);

@@ -82,8 +82,6 @@ bool finite_start(const StopStart& s) {
   return true;
 }
 
-std::string fmt(double v) { return text::number(v); }
-
 /// Edges of `N` Gauss–Legendre panels on [0, ts], one edge at th when 0 < th < ts: the cable
 /// profile ends there, so ẍ has a kink (a jump in its second derivative) the rule must not straddle.
 template <int N>
@@ -615,10 +613,11 @@ class StopRampBuilder {
 Expected<StopRamp> StopRamp::plan(const StopStart& start, const CraneLimits& limits) {
   if (!finite_start(start)) return Error{"bad_stop_start", "stop start has a non-finite value"};
   if (!(start.cable_m > 0.0)) {
-    return Error{"bad_stop_start", "stop start cable must be > 0 m, got " + fmt(start.cable_m)};
+    return Error{"bad_stop_start", "stop start cable must be > 0 m, got " + text::number(start.cable_m)};
   }
   if (!(std::abs(start.theta_rad) < std::numbers::pi / 2.0)) {
-    return Error{"bad_stop_start", "stop start swing must be within ±π/2 rad, got " + fmt(start.theta_rad)};
+    return Error{"bad_stop_start",
+                 "stop start swing must be within ±π/2 rad, got " + text::number(start.theta_rad)};
   }
   const double g = limits.gravity_mps2;
   const bool trolley_rest = std::abs(start.xd_mps) <= kRestSpeed && std::abs(start.theta_rad) <= kRestSwing &&

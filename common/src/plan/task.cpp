@@ -9,7 +9,6 @@
 namespace crane::plan {
 namespace {
 
-std::string fmt(double v) { return text::number(v); }
 
 }  // namespace
 
@@ -24,24 +23,24 @@ std::optional<Error> validate_task(const Task& task, const CraneLimits& limits) 
       {"end cable", task.cable_end_m},      {"speed limit", limits.trolley_speed_max_mps}};
   for (const auto& [name, value] : fields) {
     if (!std::isfinite(value)) {
-      return Error{"not_finite", std::string(name) + " is not a finite number (" + fmt(value) + ")"};
+      return Error{"not_finite", std::string(name) + " is not a finite number (" + text::number(value) + ")"};
     }
   }
   if (!(limits.trolley_speed_max_mps > 0.0)) {
     return Error{"bad_speed_limit",
-                 "trolley speed limit must be > 0 m/s, got " + fmt(limits.trolley_speed_max_mps)};
+                 "trolley speed limit must be > 0 m/s, got " + text::number(limits.trolley_speed_max_mps)};
   }
   if (!(limits.hoist_speed_max_mps > 0.0)) {
     return Error{"bad_speed_limit",
-                 "hoist speed limit must be > 0 m/s, got " + fmt(limits.hoist_speed_max_mps)};
+                 "hoist speed limit must be > 0 m/s, got " + text::number(limits.hoist_speed_max_mps)};
   }
   const std::pair<const char*, double> positions[] = {{"start position", task.start_m},
                                                       {"target position", task.target_m}};
   for (const auto& [name, value] : positions) {
     if (value < limits.rail_min_m || value > limits.rail_max_m) {
-      return Error{"beyond_rail", std::string(name) + " " + fmt(value) + " m is outside the rail [" +
-                                      fmt(limits.rail_min_m) + ", " + fmt(limits.rail_max_m) +
-                                      "] m"};
+      return Error{"beyond_rail", std::string(name) + " " + text::number(value) + " m is outside the rail [" +
+                                      text::number(limits.rail_min_m) + ", " +
+                                      text::number(limits.rail_max_m) + "] m"};
     }
   }
   const std::pair<const char*, double> cables[] = {{"start cable", task.cable_start_m},
@@ -50,10 +49,10 @@ std::optional<Error> validate_task(const Task& task, const CraneLimits& limits) 
   for (const auto& [name, value] : cables) {
     if (!(value > 0.0) || value < limits.cable_min_m || value > limits.cable_max_m) {
       std::string range = "(0";
-      if (limits.cable_min_m > 0.0) range = "[" + fmt(limits.cable_min_m);
-      return Error{"cable_out_of_range", std::string(name) + " " + fmt(value) +
+      if (limits.cable_min_m > 0.0) range = "[" + text::number(limits.cable_min_m);
+      return Error{"cable_out_of_range", std::string(name) + " " + text::number(value) +
                                              " m is outside the cable range " + range + ", " +
-                                             fmt(limits.cable_max_m) + "] m"};
+                                             text::number(limits.cable_max_m) + "] m"};
     }
   }
   return std::nullopt;

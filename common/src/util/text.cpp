@@ -85,8 +85,9 @@ std::string printable(std::string_view s, std::size_t max_bytes) {
   return out;
 }
 
-std::string number(double v, int digits) {
+std::string number(double v, int digits, Notation notation) {
   std::ostringstream out;
+  if (notation == Notation::kFixed) out << std::fixed;
   out.precision(digits);
   out << v;
   return out.str();

@@ -23,6 +23,8 @@
 namespace crane::client {
 namespace {
 
+constexpr auto kFixed = text::Notation::kFixed;
+
 std::ostream& out_of(std::ostream* s) { return s ? *s : std::cout; }
 std::ostream& err_of(std::ostream* s) { return s ? *s : std::cerr; }
 
@@ -85,17 +87,18 @@ int exit_code_of(const crane_dds::JobStatus& s) {
 
 std::string progress_line(const crane_dds::JobStatus& s, const std::optional<crane_dds::Telemetry>& t) {
   std::ostringstream line;
-  line << std::fixed << std::setprecision(3) << s.job_id().to_string() << " " << std::setw(9) << std::left
-       << dds::to_string(s.state()) << std::right;
+  line << s.job_id().to_string() << " " << std::setw(9) << std::left << dds::to_string(s.state())
+       << std::right;
   if (s.state() == crane_dds::JOB_QUEUED) line << " #" << s.queue_position();
   if (s.state() == crane_dds::JOB_EXECUTING)
     line << " " << std::setw(3) << std::lround(s.progress() * 100) << "%";
   // A job still running with a reason: something the operator must know (e.g. link_lost).
   if (!dds::is_final(s.state()) && !s.reason_code().to_string().empty()) line << " [" << s.reason_code().to_string() << "]";
   if (t) {
-    line << "  x " << std::setw(7) << t->trolley_position_m() << " m  v " << std::setw(6)
-         << t->trolley_speed_mps() << " m/s  L " << t->cable_length_m() << " m  swing "
-         << std::setprecision(2) << std::setw(5) << t->swing_rad() * 180.0 / std::numbers::pi << " deg";
+    line << "  x " << std::setw(7) << text::number(t->trolley_position_m(), 3, kFixed) << " m  v "
+         << std::setw(6) << text::number(t->trolley_speed_mps(), 3, kFixed) << " m/s  L "
+         << text::number(t->cable_length_m(), 3, kFixed) << " m  swing " << std::setw(5)
+         << text::number(t->swing_rad() * 180.0 / std::numbers::pi, 2, kFixed) << " deg";
   }
   return line.str();
 }
@@ -261,16 +264,17 @@ int cmd_watch(const WatchOptions& o) {
     }
     csv << "stamp_ns,crane_id,sample,time_s,trolley_position_m,trolley_speed_mps,cable_length_m,"
            "cable_speed_mps,swing_rad,swing_rate_radps,applied_force_n,braked\n";
-    csv << std::setprecision(9);
   }
   client.on_telemetry([&](const crane_dds::Telemetry& t) {
     if (!o.crane_id.empty() && t.crane_id().to_string() != o.crane_id) return;
     if (!csv.is_open()) return;
     std::lock_guard lock(csv_mutex);
-    csv << t.stamp_ns() << "," << t.crane_id().to_string() << "," << t.sample_number() << "," << t.time_s() << ","
-        << t.trolley_position_m() << "," << t.trolley_speed_mps() << "," << t.cable_length_m() << ","
-        << t.cable_speed_mps() << "," << t.swing_rad() << "," << t.swing_rate_radps() << ","
-        << t.applied_force_n() << "," << (t.braked() ? 1 : 0) << "\n";
+    csv << t.stamp_ns() << "," << t.crane_id().to_string() << "," << t.sample_number() << ","
+        << text::number(t.time_s(), 9) << "," << text::number(t.trolley_position_m(), 9) << ","
+        << text::number(t.trolley_speed_mps(), 9) << "," << text::number(t.cable_length_m(), 9) << ","
+        << text::number(t.cable_speed_mps(), 9) << "," << text::number(t.swing_rad(), 9) << ","
+        << text::number(t.swing_rate_radps(), 9) << "," << text::number(t.applied_force_n(), 9) << ","
+        << (t.braked() ? 1 : 0) << "\n";
   });
   std::mutex out_mutex;
   client.on_status([&](const crane_dds::JobStatus& s) {
@@ -299,11 +303,13 @@ int cmd_watch(const WatchOptions& o) {
           out << id << ": no telemetry\n";
           continue;
         }
-        out << std::fixed << std::setprecision(4) << id << " t " << t->time_s() << " s  x "
-            << t->trolley_position_m() << " m  v " << t->trolley_speed_mps() << " m/s  L "
-            << t->cable_length_m() << " m  swing " << t->swing_rad() * 180.0 / std::numbers::pi << " deg  F "
-            << t->applied_force_n() << " N" << (t->braked() ? "  braked" : "") << "\n"
-            << std::defaultfloat;
+        out << id << " t " << text::number(t->time_s(), 4, kFixed) << " s  x "
+            << text::number(t->trolley_position_m(), 4, kFixed) << " m  v "
+            << text::number(t->trolley_speed_mps(), 4, kFixed) << " m/s  L "
+            << text::number(t->cable_length_m(), 4, kFixed) << " m  swing "
+            << text::number(t->swing_rad() * 180.0 / std::numbers::pi, 4, kFixed) << " deg  F "
+            << text::number(t->applied_force_n(), 4, kFixed) << " N" << (t->braked() ? "  braked" : "")
+            << "\n";
       }
       each_second();
     });

@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
-#include <sstream>
 #include <string_view>
 #include <utility>
 
@@ -53,13 +52,14 @@ class Checker {
   void number(const char* field, double value, double lo, double hi) {
     if (error_ || !finite(field, value)) return;
     if (!(value >= lo && value <= hi))
-      fail("bad_field", field, fmt(value) + " is outside [" + fmt(lo) + ", " + fmt(hi) + "]");
+      fail("bad_field", field,
+           text::number(value, 9) + " is outside [" + text::number(lo, 9) + ", " + text::number(hi, 9) + "]");
   }
   /// A finite number in (0, hi].
   void positive(const char* field, double value, double hi) {
     if (error_ || !finite(field, value)) return;
     if (!(value > 0.0 && value <= hi))
-      fail("bad_field", field, fmt(value) + " is outside (0, " + fmt(hi) + "]");
+      fail("bad_field", field, text::number(value, 9) + " is outside (0, " + text::number(hi, 9) + "]");
   }
   /// |value| <= bound.
   void magnitude(const char* field, double value, double bound) { number(field, value, -bound, bound); }
@@ -67,19 +67,19 @@ class Checker {
   void below(const char* field, double value, double hi) {
     if (error_ || !finite(field, value)) return;
     if (!(value >= 0.0 && value < hi))
-      fail("bad_field", field, fmt(value) + " is outside [0, " + fmt(hi) + ")");
+      fail("bad_field", field, text::number(value, 9) + " is outside [0, " + text::number(hi, 9) + ")");
   }
   /// |value| < bound.
   void magnitude_below(const char* field, double value, double bound) {
     if (error_ || !finite(field, value)) return;
     if (!(std::abs(value) < bound))
-      fail("bad_field", field, "|" + fmt(value) + "| is not below " + fmt(bound));
+      fail("bad_field", field, "|" + text::number(value, 9) + "| is not below " + text::number(bound, 9));
   }
   /// Any finite number (the fields of a part marked not valid).
   bool finite(const char* field, double value) {
     if (error_) return false;
     if (std::isfinite(value)) return true;
-    fail("bad_field", field, "not a finite number (" + fmt(value) + ")");
+    fail("bad_field", field, "not a finite number (" + text::number(value, 9) + ")");
     return false;
   }
   /// Every one of `fields` finite.
@@ -129,13 +129,6 @@ class Checker {
   bool failed() const { return error_.has_value(); }
   std::optional<Error> result() { return std::move(error_); }
 
-  static std::string fmt(double v) {
-    std::ostringstream s;
-    s.precision(9);
-    s << v;
-    return s.str();
-  }
-
  private:
   void fail(const char* code, const char* field, const std::string& what) {
     std::string name = type_;
@@ -161,12 +154,12 @@ void check_ramp(Checker& c, const char* prefix, const crane_dds::RampParameters&
   const std::string duration = p + ".duration_s", k = p + ".k", direction = p + ".direction",
                     from = p + ".cable_from_m", to = p + ".cable_to_m", gravity = p + ".gravity_mps2";
   c.number(duration.c_str(), r.duration_s(), 0.0, kDurationS);
-  c.require(
-      r.duration_s() == 0.0 || r.duration_s() >= kMinRampS, duration.c_str(),
-      Checker::fmt(r.duration_s()) + " s: a ramp lasts 0 or at least " + Checker::fmt(kMinRampS) + " s");
+  c.require(r.duration_s() == 0.0 || r.duration_s() >= kMinRampS, duration.c_str(),
+            text::number(r.duration_s(), 9) + " s: a ramp lasts 0 or at least " + text::number(kMinRampS, 9) +
+                " s");
   c.number(k.c_str(), r.k(), 0.0, std::numeric_limits<double>::max());
   c.require(r.direction() == 1.0 || r.direction() == -1.0, direction.c_str(),
-            Checker::fmt(r.direction()) + ", must be exactly +1 or -1");
+            text::number(r.direction(), 9) + ", must be exactly +1 or -1");
   c.positive(from.c_str(), r.cable_from_m(), kCableM);
   c.positive(to.c_str(), r.cable_to_m(), kCableM);
   c.positive(gravity.c_str(), r.gravity_mps2(), kGravityMps2);
@@ -174,7 +167,7 @@ void check_ramp(Checker& c, const char* prefix, const crane_dds::RampParameters&
   const double t3 = r.duration_s() * r.duration_s() * r.duration_s();
   const double peak = r.k() * t3 * t3 / 64.0;  // |theta|max of the ramp
   c.require(peak < kPlannedSwingRad, k.c_str(),
-            "the ramp's peak swing k T^6 / 64 = " + Checker::fmt(peak) + " rad is not below pi/2");
+            "the ramp's peak swing k T^6 / 64 = " + text::number(peak, 9) + " rad is not below pi/2");
 }
 
 void check_ramp_finite(Checker& c, const char* prefix, const crane_dds::RampParameters& r) {
@@ -203,9 +196,9 @@ void check_trajectory_of(Checker& c, const crane_dds::Plan& p) {
                     tf2 >= tf1 && total >= tf2 && total <= kDurationS;
   c.require(sane && agree(tf1, p.tf1_s()) && agree(tf2, p.tf2_s()) && agree(total, p.duration_s()),
             "duration_s",
-            "the ramps define stage times " + Checker::fmt(tf1) + ", " + Checker::fmt(tf2) + ", " +
-                Checker::fmt(total) + " s, the plan states " + Checker::fmt(p.tf1_s()) + ", " +
-                Checker::fmt(p.tf2_s()) + ", " + Checker::fmt(p.duration_s()) + " s");
+            "the ramps define stage times " + text::number(tf1, 9) + ", " + text::number(tf2, 9) + ", " +
+                text::number(total, 9) + " s, the plan states " + text::number(p.tf1_s(), 9) + ", " +
+                text::number(p.tf2_s(), 9) + ", " + text::number(p.duration_s(), 9) + " s");
 }
 
 void check_point(Checker& c, const crane_dds::TrajectoryPoint& q) {

@@ -28,9 +28,16 @@ bool is_valid_utf8(std::string_view s);
 /// after `max_bytes` bytes of input with "…" appended. Always valid UTF-8.
 std::string printable(std::string_view s, std::size_t max_bytes = 256);
 
-/// A number for people: `digits` significant digits, the shortest form ("0.3", "1e-09", "nan").
-/// The one number formatter of messages and logs.
-std::string number(double v, int digits = 6);
+/// How number() writes a value.
+enum class Notation {
+  kShortest,  ///< `digits` significant digits, the shortest form (printf %.*g: "0.3", "1e-09")
+  kFixed,     ///< `digits` digits after the point (printf %.*f: "0.300", "12.0"), for columns
+};
+
+/// A number for people: by default `digits` significant digits, the shortest form ("0.3",
+/// "1e-09", "nan"); with Notation::kFixed, `digits` decimals ("3.142"). The one number formatter
+/// of messages, logs, tables and CSV files.
+std::string number(double v, int digits = 6, Notation notation = Notation::kShortest);
 
 /// `s` cut to at most `max_bytes` bytes at a UTF-8 character boundary (for a bounded IDL string
 /// that we write ourselves: a reason text built from several parts). `s` must be valid UTF-8.
