@@ -1,5 +1,6 @@
 #include "crane/plan/planner.h"
 
+#include "crane/util/numeric.h"
 #include "crane/util/text.h"
 
 #include <algorithm>
@@ -12,9 +13,6 @@ namespace crane::plan {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kInvPhi = 0.6180339887498949;
-
-std::string fmt(double v) { return text::number(v); }
 
 RampShape accel_shape(const Task& task, double gravity, double duration_s, double k) {
   return RampShape{duration_s, k, task.direction(), task.pendulum(task.cable_start_m), task.pendulum(task.cable_travel_m),
@@ -148,23 +146,6 @@ class Evaluator {
   mutable int evaluations_ = 0;
 };
 
-/// Golden-section minimisation of f on [lo, hi]; f may return +inf for infeasible points.
-template <typename F>
-std::pair<double, double> golden_minimize(F&& f, double lo, double hi, double rel_tol) {
-  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-  double f1 = f(x1), f2 = f(x2);
-  while (hi - lo > rel_tol * std::max(std::abs(lo), std::abs(hi))) {
-    if (f1 <= f2) {
-      hi = x2; x2 = x1; f2 = f1;
-      x1 = hi - kInvPhi * (hi - lo); f1 = f(x1);
-    } else {
-      lo = x1; x1 = x2; f1 = f2;
-      x2 = lo + kInvPhi * (hi - lo); f2 = f(x2);
-    }
-  }
-  return f1 <= f2 ? std::pair{x1, f1} : std::pair{x2, f2};
-}
-
 /// The finishing step. For fixed ramp durations the constraints that bind as k0 grows (speed,
 /// swing, cruise, sign) are monotone in k0, so the best k0 is either the largest feasible one —
 /// found by a bracketing root search on the combined slack — or an interior minimum of F.
@@ -192,13 +173,11 @@ class Finisher {
     // If F still falls towards the bound, the bound is the optimum (F is convex in k0 here).
     const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, true);
     if (!inside.feasible || inside.objective >= at_bound.objective) return at_bound;
-    const double k_best = golden_minimize(
-                              [&](double k) {
-                                const Candidate c = eval_(tf1, k, tf3, false);
-                                return c.feasible ? c.objective : kInf;
-                              },
-                              1e-6 * k_up, k_up, 1e-9)
-                              .first;
+    const auto objective = [&](double k) {
+      const Candidate c = eval_(tf1, k, tf3, false);
+      return c.feasible ? c.objective : kInf;
+    };
+    const double k_best = numeric::golden_section_minimize_to(objective, 1e-6 * k_up, k_up, 1e-9).x;
     const Candidate c = eval_(tf1, k_best, tf3, true);
     return c.feasible && c.objective < at_bound.objective ? c : at_bound;
   }
@@ -297,21 +276,24 @@ std::optional<Error> apply_overrides(const JobOverrides& overrides, CraneLimits&
   if (overrides.vmax_mps) {
     const double v = *overrides.vmax_mps;
     if (!std::isfinite(v) || !(v > 0.0)) {
-      return Error{"bad_speed_limit", "job speed limit must be a finite number > 0 m/s, got " + fmt(v)};
+      return Error{"bad_speed_limit",
+                   "job speed limit must be a finite number > 0 m/s, got " + text::number(v)};
     }
     if (cap_at_crane_limit && v > limits.trolley_speed_max_mps) {
-      return Error{"bad_speed_limit", "job speed limit " + fmt(v) + " m/s exceeds the crane's limit " +
-                                          fmt(limits.trolley_speed_max_mps) + " m/s"};
+      return Error{"bad_speed_limit", "job speed limit " + text::number(v) +
+                                          " m/s exceeds the crane's limit " +
+                                          text::number(limits.trolley_speed_max_mps) + " m/s"};
     }
     limits.trolley_speed_max_mps = v;
   }
   if (overrides.alpha) {
     if (!std::isfinite(*overrides.alpha) || !(*overrides.alpha > 0.0)) {
-      return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(*overrides.alpha)};
+      return Error{"bad_alpha", "alpha must be a finite number > 0, got " + text::number(*overrides.alpha)};
     }
     if (*overrides.alpha > settings.alpha_max) {
-      return Error{"bad_alpha", "alpha " + fmt(*overrides.alpha) + " s/rad exceeds the plant's planner.alpha_max " +
-                                    fmt(settings.alpha_max) + " s/rad"};
+      return Error{"bad_alpha", "alpha " + text::number(*overrides.alpha) +
+                                    " s/rad exceeds the plant's planner.alpha_max " +
+                                    text::number(settings.alpha_max) + " s/rad"};
     }
     settings.alpha = *overrides.alpha;
   }
@@ -330,21 +312,22 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
                          const PlannerSettings& settings) {
   if (auto error = validate_task(task, limits)) return *error;
   if (!(settings.alpha > 0.0) || !std::isfinite(settings.alpha)) {
-    return Error{"bad_alpha", "alpha must be a finite number > 0, got " + fmt(settings.alpha)};
+    return Error{"bad_alpha", "alpha must be a finite number > 0, got " + text::number(settings.alpha)};
   }
   if (!task.travels()) return plan_hoist_only(task, limits, settings);
   if (const double at_speed_s = task.distance_m() / limits.trolley_speed_max_mps; !(at_speed_s <= settings.max_duration_s)) {
-    return Error{"move_too_long", "the travel of " + fmt(task.distance_m()) + " m takes " + fmt(at_speed_s) +
-                                      " s at the speed limit alone, more than the " + fmt(settings.max_duration_s) +
-                                      " s a move may last"};
+    return Error{"move_too_long", "the travel of " + text::number(task.distance_m()) + " m takes " +
+                                      text::number(at_speed_s) +
+                                      " s at the speed limit alone, more than the " +
+                                      text::number(settings.max_duration_s) + " s a move may last"};
   }
 
   const bool symmetric = task.symmetric();
   const Evaluator eval(task, limits, settings.alpha, settings.strict_margin);
   const SearchBox box = search_box(task, limits, settings);
   if (!(box.t_lo > 0.0 && box.t_hi > box.t_lo && box.k_hi > 0.0)) {
-    return Error{"bad_bounds", "planner search box is empty: tf1 in [" + fmt(box.t_lo) + ", " +
-                                   fmt(box.t_hi) + "] s, k0 up to " + fmt(box.k_hi)};
+    return Error{"bad_bounds", "planner search box is empty: tf1 in [" + text::number(box.t_lo) + ", " +
+                                   text::number(box.t_hi) + "] s, k0 up to " + text::number(box.k_hi)};
   }
   const double g = limits.gravity_mps2;
 
@@ -382,8 +365,8 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
     for (const auto& [name, n] : rejected) {
       if (n > count) { worst = name; count = n; }
     }
-    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + fmt(box.t_lo) +
-                                   ", " + fmt(box.t_hi) + "] s): most candidates violate " + worst};
+    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + text::number(box.t_lo) +
+                                   ", " + text::number(box.t_hi) + "] s): most candidates violate " + worst};
   }
   const std::optional<double> pso_t3 = symmetric ? std::nullopt : std::optional(pso.best[2]);
   Candidate best = eval(pso.best[0], pso.best[1], pso_t3, true);
@@ -403,15 +386,16 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
     };
     if (symmetric) {
       const auto [lo, hi] = clamp_box(t1, 0.25);
-      t1 = golden_minimize([&](double t) { return reduced(t, std::nullopt); }, lo, hi, 1e-6).first;
+      const auto along_t = [&](double t) { return reduced(t, std::nullopt); };
+      t1 = numeric::golden_section_minimize_to(along_t, lo, hi, 1e-6).x;
     } else {
       const auto best_t3 = [&](double t) {
         const auto [lo, hi] = clamp_box(*pso_t3, 0.5);
-        return golden_minimize([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
+        return numeric::golden_section_minimize_to([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
       };
       const auto [lo, hi] = clamp_box(t1, 0.5);
-      t1 = golden_minimize([&](double t) { return best_t3(t).second; }, lo, hi, 1e-6).first;
-      t3 = best_t3(t1).first;
+      t1 = numeric::golden_section_minimize_to([&](double t) { return best_t3(t).value; }, lo, hi, 1e-6).x;
+      t3 = best_t3(t1).x;
     }
     const Candidate finished = finisher.best_for(t1, t3);
     if (finished.feasible && (!best.feasible || finished.objective < best.objective)) best = finished;
