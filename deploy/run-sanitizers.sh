@@ -9,6 +9,7 @@ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_
   -DCRANE_BUILD_BENCH=OFF -DCRANE_WERROR=ON \
   -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 cmake --build "$build" --parallel "$(nproc)"
+echo "run-sanitizers: install and build ${SECONDS} s (ctest prints its own total)"
 cd "$build"
 # new_delete_type_mismatch=0: Fast DDS 2.9 itself (uninstrumented, Debian's build) deletes its
 # StatisticsReaderImpl through a base pointer of another size; nothing of ours is involved.
