@@ -1,9 +1,10 @@
 add_subdirectory(unit)
-if(CRANE_BUILD_BENCH)
-  add_subdirectory(bench)
-endif()
+# integration before bench: crane_scale_bench links the integration fixture (crane_it_fixture).
 if(TARGET crane_idl AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
+endif()
+if(CRANE_BUILD_BENCH)
+  add_subdirectory(bench)
 endif()
 if(CRANE_FUZZ)
   add_subdirectory(fuzz)

@@ -16,13 +16,11 @@ target_compile_definitions(crane_robustness_bench PRIVATE CRANE_CONFIG_DIR="${PR
 #   build/tests/bench/crane_scale_bench --cranes 20
 #   build/tests/bench/crane_scale_bench --sweep 10,20,30,40,50 --control-hz 250 --telemetry-hz 250
 # CTest runs a small version (5 cranes) with --check.
-if(TARGET crane_client)
-  add_executable(crane_scale_bench scale_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
-  target_link_libraries(crane_scale_bench PRIVATE crane_client GTest::gtest)
-  target_include_directories(crane_scale_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+if(TARGET crane_it_fixture)
+  # crane_it_fixture: tests/integration's service fixture (its include directory and CRANE_IT_*).
+  add_executable(crane_scale_bench scale_bench.cpp)
+  target_link_libraries(crane_scale_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
   target_compile_definitions(crane_scale_bench PRIVATE
-    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
-    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration"
     CRANE_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
     CRANE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(crane_scale_bench crane_dispatcher crane_planner crane_controller crane_simulator)

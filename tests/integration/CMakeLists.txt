@@ -1,9 +1,16 @@
-# Integration tests: the real service executables as child processes, real DDS over loopback.
-add_executable(crane_integration_tests system_test.cpp stop_test.cpp system_fixture.cpp)
-target_link_libraries(crane_integration_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
-target_compile_definitions(crane_integration_tests PRIVATE
+# The fixture that starts the services (system_fixture.cpp), compiled once for the integration,
+# reliability and hostile tests and the benchmarks (tests/bench's crane_scale_bench links it too).
+# CRANE_IT_SOURCE_DIR / CRANE_IT_BINARY_DIR go to every user: the tests' files and logs are here.
+add_library(crane_it_fixture STATIC system_fixture.cpp)
+target_include_directories(crane_it_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(crane_it_fixture PUBLIC crane_client GTest::gtest)
+target_compile_definitions(crane_it_fixture PUBLIC
   CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+
+# Integration tests: the real service executables as child processes, real DDS over loopback.
+add_executable(crane_integration_tests system_test.cpp stop_test.cpp)
+target_link_libraries(crane_integration_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 # The tests start these executables.
 add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator cranectl)
 
@@ -45,24 +52,22 @@ crane_add_dds_cases(integration crane_integration_tests 53 400 "integration;dds"
   CraneSystemTest.EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume
   CraneSystemTest.AHeartbeatListingTheCraneAloneBrakesAndLatchesIt)
 
-# Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
-add_executable(crane_dds_bench dds_bench.cpp system_fixture.cpp)
-target_link_libraries(crane_dds_bench PRIVATE crane_client GTest::gtest)
-target_compile_definitions(crane_dds_bench PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
-add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
+# The DDS benchmarks (not CTest tests; CRANE_BUILD_BENCH, like tests/bench): nothing runs them
+# in CI, so the sanitizer build (-DCRANE_BUILD_BENCH=OFF) does not compile them.
+if(CRANE_BUILD_BENCH)
+  # Benchmark (not a CTest test): build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
+  add_executable(crane_dds_bench dds_bench.cpp)
+  target_link_libraries(crane_dds_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
+  add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+  add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
 
-# Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
-# dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
-add_executable(crane_soak_bench soak_bench.cpp system_fixture.cpp)
-target_link_libraries(crane_soak_bench PRIVATE crane_client GTest::gtest)
-target_compile_definitions(crane_soak_bench PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
-add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
-add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
+  # Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
+  # dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
+  add_executable(crane_soak_bench soak_bench.cpp)
+  target_link_libraries(crane_soak_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
+  add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
+  add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
+endif()
 
 # README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
 # paper's experiment, clean shutdown. Passes only when the job succeeds.
@@ -75,11 +80,9 @@ set_tests_properties(integration.DemoJobThroughCranectl PROPERTIES
 
 # Reliability (issue 4): lost links, killed components, dispatcher restart with its job store,
 # graceful shutdown, several cranes, overload. Domains 80–99, one per test.
-add_executable(crane_reliability_tests reliability_test.cpp system_fixture.cpp)
-target_link_libraries(crane_reliability_tests PRIVATE crane_client crane_store GTest::gtest GTest::gtest_main)
-target_compile_definitions(crane_reliability_tests PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_executable(crane_reliability_tests reliability_test.cpp)
+target_link_libraries(crane_reliability_tests PRIVATE crane_it_fixture crane_client crane_store GTest::gtest
+  GTest::gtest_main)
 add_dependencies(crane_reliability_tests crane_dispatcher crane_planner crane_controller crane_simulator)
 set(CRANE_RELIABILITY_CASES
   ReliabilityTest.SimulatorBrakesWhenActuatorCommandsStop
@@ -115,11 +118,9 @@ add_executable(crane_hostile_peer hostile_peer.cpp)
 target_link_libraries(crane_hostile_peer PRIVATE crane_dds_security fastrtps fastcdr)
 target_compile_definitions(crane_hostile_peer PRIVATE
   CRANE_HOSTILE_DEFAULT_PROFILE="${PROJECT_SOURCE_DIR}/configs/loopback-profile.xml")
-add_executable(crane_hostile_tests hostile_test.cpp system_fixture.cpp)
-target_link_libraries(crane_hostile_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
+add_executable(crane_hostile_tests hostile_test.cpp)
+target_link_libraries(crane_hostile_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 target_compile_definitions(crane_hostile_tests PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
   CRANE_HOSTILE_PEER="$<TARGET_FILE:crane_hostile_peer>")
 add_dependencies(crane_hostile_tests crane_hostile_peer crane_dispatcher crane_planner crane_controller crane_simulator)
 set(CRANE_HOSTILE_CASES

@@ -27,11 +27,9 @@ gtest_discover_tests(crane_store_unit_tests PROPERTIES LABELS unit DISCOVERY_TIM
 
 # cranectl's own modules (the figures drawn with gnuplot, skipped when gnuplot is not on PATH;
 # history's times).
-add_executable(crane_cranectl_unit_tests plot_test.cpp history_test.cpp ${PROJECT_SOURCE_DIR}/services/cranectl/plot.cpp
-  ${PROJECT_SOURCE_DIR}/services/cranectl/history.cpp)
-target_link_libraries(crane_cranectl_unit_tests PRIVATE crane_common crane_store nlohmann_json::nlohmann_json
-  CLI11::CLI11 GTest::gtest_main)
-target_include_directories(crane_cranectl_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/cranectl)
+add_executable(crane_cranectl_unit_tests plot_test.cpp history_test.cpp)
+target_link_libraries(crane_cranectl_unit_tests PRIVATE crane_cranectl_modules crane_common crane_store
+  nlohmann_json::nlohmann_json CLI11::CLI11 GTest::gtest_main)
 gtest_discover_tests(crane_cranectl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The offline command-line tool, end to end.
