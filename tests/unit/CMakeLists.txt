@@ -15,7 +15,9 @@ add_executable(crane_unit_tests
 )
 target_link_libraries(crane_unit_tests PRIVATE crane_common crane_store GTest::gtest_main)
 target_include_directories(crane_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_compile_definitions(crane_unit_tests PRIVATE
+# The checkout's paths go only to the sources that use them: an object whose flags name the
+# checkout cannot come from ccache for another checkout, the others can (CMakeLists.txt).
+set_property(SOURCE config_test.cpp swing_feedback_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(crane_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
@@ -45,10 +47,14 @@ if(TARGET crane_dds_common)
     dds_logging_test.cpp)
   target_link_libraries(crane_dds_unit_tests PRIVATE crane_dds_common nlohmann_json::nlohmann_json GTest::gtest_main)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-  target_compile_definitions(crane_dds_unit_tests PRIVATE
-    CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
+  # (paths only where used, as above)
+  set_property(SOURCE dds_discovery_test.cpp dds_instances_test.cpp dds_logging_test.cpp dds_metrics_test.cpp
+    APPEND PROPERTY COMPILE_DEFINITIONS CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  set_property(SOURCE dds_logging_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
     CRANE_DISPATCHER_EXE="$<TARGET_FILE:crane_dispatcher>" CRANE_PLANNER_EXE="$<TARGET_FILE:crane_planner>"
     CRANE_CONTROLLER_EXE="$<TARGET_FILE:crane_controller>" CRANE_SIMULATOR_EXE="$<TARGET_FILE:crane_simulator>")
+  set_property(SOURCE dds_metrics_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+    CRANE_PLANNER_EXE="$<TARGET_FILE:crane_planner>")
   add_dependencies(crane_dds_unit_tests crane_dispatcher crane_planner crane_controller crane_simulator)
   gtest_discover_tests(crane_dds_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   # Metrics: the exposer on a free loopback port, a bad --metrics, the dispatcher's job counts.
