@@ -14,7 +14,7 @@ ARG BUILD_JOBS=2
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update -q \
  && apt-get install -y -q --no-install-recommends \
-      build-essential cmake ninja-build pkg-config \
+      build-essential cmake ninja-build pkg-config ccache \
       libeigen3-dev libyaml-cpp-dev libasio-dev \
       libfastrtps-dev libfastcdr-dev fastddsgen \
       libspdlog-dev \
@@ -27,9 +27,12 @@ COPY idl idl
 COPY services services
 COPY configs configs
 # RelWithDebInfo (-O2, the flags CI tests; stripped at install); warnings do not fail this build
-# (CRANE_WERROR is off by default).
-RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCRANE_BUILD_TESTS=OFF -DCRANE_BUILD_BENCH=OFF \
+# (CRANE_WERROR is off by default). A compiler cache only where the builder mounts a writable
+# directory at /ccache (`podman build -v DIR:/ccache`, as tests/deploy/container_test.sh does):
+# a rebuild after a source change then recompiles only what changed. Without it, no ccache.
+RUN if [ -d /ccache ] && [ -w /ccache ]; then export CCACHE_DIR=/ccache; cache=ON; else cache=OFF; fi \
+ && cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      -DCRANE_BUILD_TESTS=OFF -DCRANE_BUILD_BENCH=OFF -DCRANE_CCACHE="$cache" \
  && cmake --build /build --parallel "${BUILD_JOBS}" \
  && cmake --install /build --prefix /opt/crane --strip
 

@@ -21,6 +21,7 @@
 # Environment: CRANE_DOMAIN_ID (DDS domain of the stack and cranectl; default 61),
 # CRANE_TEST_IMAGE (default localhost/crane-automation:ctest), CRANE_TEST_PROMETHEUS_IMAGE
 # (default localhost/crane-prometheus:ctest), CRANE_BASE_IMAGE (default localhost/bookworm-base),
+# CRANE_TEST_IMAGE_CCACHE (the image build's compiler cache; default /var/cache/crane-image-ccache),
 # CRANE_DEBIAN_MIRROR (default: the bookworm mirror of the apt sources), CRANE_TEST_KEEP=1 keeps
 # the work folder (logs).
 set -euo pipefail
@@ -33,6 +34,7 @@ domain="${CRANE_DOMAIN_ID:-61}"
 image="${CRANE_TEST_IMAGE:-localhost/crane-automation:ctest}"
 prometheus_image="${CRANE_TEST_PROMETHEUS_IMAGE:-localhost/crane-prometheus:ctest}"
 base_image="${CRANE_BASE_IMAGE:-localhost/bookworm-base}"
+image_ccache="${CRANE_TEST_IMAGE_CCACHE:-/var/cache/crane-image-ccache}"
 
 # ---- prerequisites: fail clearly ----
 missing=()
@@ -155,8 +157,12 @@ else
 fi
 
 # ---- 2. the project image ----
-log "building $image (podman build; cached layers are reused)"
+# The image's build stage compiles through a ccache directory of this machine (deploy/Dockerfile
+# uses one mounted at /ccache): a changed source tree recompiles only what changed.
+mkdir -p "$image_ccache"
+log "building $image (podman build; cached layers are reused, compiler cache $image_ccache)"
 podman build --network host --build-arg BASE_IMAGE="$base_image" --build-arg BUILD_JOBS=2 \
+  -v "$image_ccache:/ccache" \
   -f "$src/deploy/Dockerfile" -t "$image" "$src" >"$work/build.log" 2>&1 ||
   { tail -n 40 "$work/build.log" >&2; fail "podman build failed (log: $work/build.log)"; }
 log "image built: $(podman image inspect --format '{{.Size}}' "$image" | awk '{printf "%.0f MB", $1/1e6}')"
