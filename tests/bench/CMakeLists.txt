@@ -16,13 +16,11 @@ target_compile_definitions(crane_robustness_bench PRIVATE CRANE_CONFIG_DIR="${PR
 #   build/tests/bench/crane_scale_bench --cranes 20
 #   build/tests/bench/crane_scale_bench --sweep 10,20,30,40,50 --control-hz 250 --telemetry-hz 250
 # CTest runs a small version (5 cranes) with --check.
-if(TARGET crane_client)
-  add_executable(crane_scale_bench scale_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
-  target_link_libraries(crane_scale_bench PRIVATE crane_client GTest::gtest)
-  target_include_directories(crane_scale_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+if(TARGET crane_it_fixture)
+  # crane_it_fixture: tests/integration's service fixture (its include directory and CRANE_IT_*).
+  add_executable(crane_scale_bench scale_bench.cpp)
+  target_link_libraries(crane_scale_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
   target_compile_definitions(crane_scale_bench PRIVATE
-    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
-    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration"
     CRANE_BENCH_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
     CRANE_BENCH_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
   add_dependencies(crane_scale_bench crane_dispatcher crane_planner crane_controller crane_simulator)
@@ -38,23 +36,15 @@ if(TARGET crane_client)
 
   # DDS benchmark (not a CTest test): submit → executing and telemetry latency, open and secured.
   # Build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.
-  add_executable(crane_dds_bench dds_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
-  target_link_libraries(crane_dds_bench PRIVATE crane_client GTest::gtest)
-  target_include_directories(crane_dds_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
-  target_compile_definitions(crane_dds_bench PRIVATE
-    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
-    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration")
+  add_executable(crane_dds_bench dds_bench.cpp)
+  target_link_libraries(crane_dds_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
   add_dependencies(crane_dds_bench crane_dispatcher crane_planner crane_controller crane_simulator)
   add_custom_target(run_dds_bench COMMAND crane_dds_bench DEPENDS crane_dds_bench USES_TERMINAL)
 
   # Soak benchmark (issue 11; not a CTest test): 20 000 executed and rejected jobs through DDS, the
   # dispatcher's RSS, store size and throughput. `crane_soak_bench`, or `cmake --build . -t run_soak_bench`.
-  add_executable(crane_soak_bench soak_bench.cpp ${PROJECT_SOURCE_DIR}/tests/integration/system_fixture.cpp)
-  target_link_libraries(crane_soak_bench PRIVATE crane_client GTest::gtest)
-  target_include_directories(crane_soak_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
-  target_compile_definitions(crane_soak_bench PRIVATE
-    CRANE_IT_SOURCE_DIR="${PROJECT_SOURCE_DIR}/tests/integration"
-    CRANE_IT_BINARY_DIR="${PROJECT_BINARY_DIR}/tests/integration")
+  add_executable(crane_soak_bench soak_bench.cpp)
+  target_link_libraries(crane_soak_bench PRIVATE crane_it_fixture crane_client GTest::gtest)
   add_dependencies(crane_soak_bench crane_dispatcher crane_planner crane_controller crane_simulator)
   add_custom_target(run_soak_bench COMMAND crane_soak_bench DEPENDS crane_soak_bench USES_TERMINAL)
 endif()

@@ -1,9 +1,16 @@
-# Integration tests: the real service executables as child processes, real DDS over loopback.
-add_executable(crane_integration_tests system_test.cpp stop_test.cpp system_fixture.cpp)
-target_link_libraries(crane_integration_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
-target_compile_definitions(crane_integration_tests PRIVATE
+# The fixture that starts the services (system_fixture.cpp), compiled once for the integration,
+# reliability and hostile tests and the benchmarks (tests/bench's crane_scale_bench links it too).
+# CRANE_IT_SOURCE_DIR / CRANE_IT_BINARY_DIR go to every user: the tests' files and logs are here.
+add_library(crane_it_fixture STATIC system_fixture.cpp)
+target_include_directories(crane_it_fixture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(crane_it_fixture PUBLIC crane_client GTest::gtest)
+target_compile_definitions(crane_it_fixture PUBLIC
   CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+
+# Integration tests: the real service executables as child processes, real DDS over loopback.
+add_executable(crane_integration_tests system_test.cpp stop_test.cpp)
+target_link_libraries(crane_integration_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 # The tests start these executables.
 add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator cranectl)
 
@@ -56,11 +63,9 @@ set_tests_properties(integration.DemoJobThroughCranectl PROPERTIES
 
 # Reliability (issue 4): lost links, killed components, dispatcher restart with its job store,
 # graceful shutdown, several cranes, overload. Domains 80–99, one per test.
-add_executable(crane_reliability_tests reliability_test.cpp system_fixture.cpp)
-target_link_libraries(crane_reliability_tests PRIVATE crane_client crane_store GTest::gtest GTest::gtest_main)
-target_compile_definitions(crane_reliability_tests PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+add_executable(crane_reliability_tests reliability_test.cpp)
+target_link_libraries(crane_reliability_tests PRIVATE crane_it_fixture crane_client crane_store GTest::gtest
+  GTest::gtest_main)
 add_dependencies(crane_reliability_tests crane_dispatcher crane_planner crane_controller crane_simulator)
 set(CRANE_RELIABILITY_CASES
   ReliabilityTest.SimulatorBrakesWhenActuatorCommandsStop
@@ -96,11 +101,9 @@ add_executable(crane_hostile_peer hostile_peer.cpp)
 target_link_libraries(crane_hostile_peer PRIVATE crane_dds_security fastrtps fastcdr)
 target_compile_definitions(crane_hostile_peer PRIVATE
   CRANE_HOSTILE_DEFAULT_PROFILE="${PROJECT_SOURCE_DIR}/configs/loopback-profile.xml")
-add_executable(crane_hostile_tests hostile_test.cpp system_fixture.cpp)
-target_link_libraries(crane_hostile_tests PRIVATE crane_client GTest::gtest GTest::gtest_main)
+add_executable(crane_hostile_tests hostile_test.cpp)
+target_link_libraries(crane_hostile_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 target_compile_definitions(crane_hostile_tests PRIVATE
-  CRANE_IT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
-  CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
   CRANE_HOSTILE_PEER="$<TARGET_FILE:crane_hostile_peer>")
 add_dependencies(crane_hostile_tests crane_hostile_peer crane_dispatcher crane_planner crane_controller crane_simulator)
 set(CRANE_HOSTILE_CASES

@@ -20,7 +20,9 @@ add_executable(crane_unit_tests
 )
 target_link_libraries(crane_unit_tests PRIVATE crane_common crane_store GTest::gtest_main)
 target_include_directories(crane_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-target_compile_definitions(crane_unit_tests PRIVATE
+# The checkout's paths go only to the sources that use them: an object whose flags name the
+# checkout cannot come from ccache for another checkout, the others can (CMakeLists.txt).
+set_property(SOURCE config_test.cpp swing_feedback_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(crane_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
@@ -32,11 +34,9 @@ gtest_discover_tests(crane_store_unit_tests PROPERTIES LABELS unit DISCOVERY_TIM
 
 # cranectl's own modules (the figures drawn with gnuplot, skipped when gnuplot is not on PATH;
 # history's times).
-add_executable(crane_cranectl_unit_tests plot_test.cpp history_test.cpp ${PROJECT_SOURCE_DIR}/services/cranectl/plot.cpp
-  ${PROJECT_SOURCE_DIR}/services/cranectl/history.cpp)
-target_link_libraries(crane_cranectl_unit_tests PRIVATE crane_common crane_store nlohmann_json::nlohmann_json
-  CLI11::CLI11 GTest::gtest_main)
-target_include_directories(crane_cranectl_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/cranectl)
+add_executable(crane_cranectl_unit_tests plot_test.cpp history_test.cpp)
+target_link_libraries(crane_cranectl_unit_tests PRIVATE crane_cranectl_modules crane_common crane_store
+  nlohmann_json::nlohmann_json CLI11::CLI11 GTest::gtest_main)
 gtest_discover_tests(crane_cranectl_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The offline command-line tool, end to end.
@@ -52,10 +52,14 @@ if(TARGET crane_dds_common)
     dds_logging_test.cpp)
   target_link_libraries(crane_dds_unit_tests PRIVATE crane_dds_common nlohmann_json::nlohmann_json GTest::gtest_main)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
-  target_compile_definitions(crane_dds_unit_tests PRIVATE
-    CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
+  # (paths only where used, as above)
+  set_property(SOURCE dds_discovery_test.cpp dds_instances_test.cpp dds_logging_test.cpp dds_metrics_test.cpp
+    APPEND PROPERTY COMPILE_DEFINITIONS CRANE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  set_property(SOURCE dds_logging_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
     CRANE_DISPATCHER_EXE="$<TARGET_FILE:crane_dispatcher>" CRANE_PLANNER_EXE="$<TARGET_FILE:crane_planner>"
     CRANE_CONTROLLER_EXE="$<TARGET_FILE:crane_controller>" CRANE_SIMULATOR_EXE="$<TARGET_FILE:crane_simulator>")
+  set_property(SOURCE dds_metrics_test.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+    CRANE_PLANNER_EXE="$<TARGET_FILE:crane_planner>")
   add_dependencies(crane_dds_unit_tests crane_dispatcher crane_planner crane_controller crane_simulator)
   gtest_discover_tests(crane_dds_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   # Metrics: the exposer on a free loopback port, a bad --metrics, the dispatcher's job counts.
