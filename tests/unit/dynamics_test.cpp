@@ -1,11 +1,12 @@
-// Crane dynamics, the PD(+feedforward) controller and the offline closed loop.
+// Crane dynamics and the PD(+feedforward) controller (the offline closed loop: closed_loop_test.cpp).
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "crane/control/closed_loop.h"
+#include "crane/control/pd_controller.h"
 #include "crane/plan/planner.h"
+#include "crane/sim/crane_dynamics.h"
 #include "paper_tasks.h"
 
 namespace crane {
@@ -175,45 +176,6 @@ TEST(DriveLimits, ACommandOutsideTheCranesRangeIsNamed) {
   EXPECT_DOUBLE_EQ(open.cable_min_m, sim::kMinCableM);
   EXPECT_TRUE(sim::drive_command_problem(0.0, {1e-6, 0.0, 0.0}, open));
   EXPECT_FALSE(sim::drive_command_problem(0.0, {1e3, 0.0, 0.0}, open));
-}
-
-control::ClosedLoopResult simulate(bool feedforward, double step_s) {
-  const auto p = test::experiment();
-  auto plan = plan::plan_move(p.task, p.limits, p.settings);
-  EXPECT_TRUE(plan.ok());
-  control::ControllerSettings cs;
-  cs.gains = {700.0, 200.0};
-  cs.mode = feedforward ? control::ControlMode::kPdFf : control::ControlMode::kPd;
-  cs.model = lab_crane();
-  control::ClosedLoopSettings loop;
-  loop.sim_step_s = step_s;
-  loop.settle_s = 3.0;
-  return control::run_closed_loop(plan::make_trajectory(p.task, plan.value()), control::PdController(cs),
-                                  lab_crane(), loop);
-}
-
-TEST(ClosedLoop, PaperGainsLeaveLessThanOneDegreeOfResidualSwing) {
-  const auto r = simulate(false, 2.5e-4);
-  EXPECT_LT(r.residual_swing_deg, 1.0);
-  EXPECT_LT(r.max_swing_deg, 4.5);
-  EXPECT_LT(r.final_position_error_mm, 2.0);
-}
-
-TEST(ClosedLoop, FeedforwardCutsResidualSwingByOrdersOfMagnitude) {
-  const auto pd = simulate(false, 2.5e-4);
-  const auto ff = simulate(true, 2.5e-4);
-  EXPECT_LT(ff.residual_swing_deg, 0.05);
-  EXPECT_LT(ff.residual_swing_deg, pd.residual_swing_deg / 100.0);
-  EXPECT_LT(ff.rms_tracking_error_mm, 0.1);
-  EXPECT_LT(ff.max_speed_mps, 0.3 * 1.01);
-}
-
-TEST(ClosedLoop, HalvingTheIntegratorStepChangesResidualSwingByLessThanAMilliDegree) {
-  for (bool ff : {false, true}) {
-    const auto coarse = simulate(ff, 2.5e-4);
-    const auto fine = simulate(ff, 1.25e-4);
-    EXPECT_LT(std::abs(coarse.residual_swing_deg - fine.residual_swing_deg), 1e-3);
-  }
 }
 
 TEST(Controller, FeedforwardIsTheForceTheModelNeeds) {
