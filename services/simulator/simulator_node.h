@@ -5,29 +5,24 @@
 // command reader, which hands each command to its crane by crane id (a command for a crane not
 // hosted here is ignored). What follows holds for each crane.
 //
-// A SimulatedCrane is the crane in real time. Integrates crane::sim::CraneSimulator from the latest
-// ActuatorCommand (trolley force held, hoist set-point extrapolated to second order since it
-// arrived) on an Asio steady timer at simulator.telemetry_rate_hz, and publishes a Telemetry
-// sample every tick, and every simulator.monitor_every()-th of them on crane/telemetry_monitor. When commands stop for simulator.command_timeout_s (or never came), the
-// drive brake holds the trolley and the hoist; a fresh command releases it. The command reader
-// requests that deadline from DDS (the controller's writer offers it), so a missed deadline
-// brakes at once; the age of the newest command is checked on every tick as well. A command with
-// brake = true holds the trolley and the hoist at its current length (its force and set-point
-// are ignored).
+// A SimulatedCrane is the crane in real time: sim::CraneDrive (crane/sim/crane_drive.h, the one
+// model of how the crane obeys a command, also run by `cranectl simulate`) advanced under the
+// latest accepted ActuatorCommand on an Asio steady timer at simulator.telemetry_rate_hz; it
+// publishes a Telemetry sample every tick, and every simulator.monitor_every()-th of them on
+// crane/telemetry_monitor. The drive, configured from the plant file (crane.limits,
+// crane.end_stop_overtravel_m, simulator.command_timeout_s, simulator.step_s): a command ages on
+// the crane's clock and brakes the crane after simulator.command_timeout_s (or when none came);
+// a command with brake = true holds trolley and hoist; the hoist set-point is extrapolated to
+// second order since the command arrived; rail end stops at rail_min_m - end_stop_overtravel_m
+// and rail_max_m + end_stop_overtravel_m (only when both rail ends are finite) and the hoist's
+// range; telemetry reports end_stop = +1 / -1 and braked = true at an end stop. The command
+// reader requests the command deadline from DDS (the controller's writer offers it), so a
+// missed deadline shows in DDS tools.
 //
 // Commands are checked twice: dds::Reader drops a sample that fails dds::validate() (not finite,
 // implausible for any crane), and on_command ignores one outside this crane's drive range
-// (sim::drive_limits: |force| above 50 (M + m) g, a hoist set-point more than
-// sim::kCableSlackM outside [crane.cable_min_m, crane.cable_max_m], a hoist speed above twice
-// crane.hoist_speed_max_mps, a hoist acceleration above 10 g), logged rate-limited. An ignored
-// command does not refresh the command age: the crane brakes after command_timeout_s exactly as
-// when commands are lost.
-//
-// Limit switches, as on a real crane: rail end stops at rail_min_m - end_stop_overtravel_m and
-// rail_max_m + end_stop_overtravel_m (only when both rail ends are finite) and the hoist's range
-// (the cable range widened by sim::kCableSlackM). At an end stop the trolley is stopped, the drive
-// towards that end cut and the brake on until a force inward drives it back (see
-// sim::CraneSimulator); telemetry then reports end_stop = +1 / -1 and braked = true.
+// (sim::CraneDrive::problem), logged rate-limited; an ignored command does not refresh the
+// command age.
 //
 // In:  crane/actuator_command (hosted cranes only).  Out: crane/telemetry, crane/telemetry_monitor.
 // State: the simulated crane, the latest accepted command and when it arrived.
@@ -46,7 +41,7 @@
 #include <vector>
 
 #include "crane/config/plant_config.h"
-#include "crane/sim/crane_dynamics.h"
+#include "crane/sim/crane_drive.h"
 #include "crane_dds/cranePubSubTypes.h"
 #include "crane_dds/metrics.h"
 #include "crane_dds/participant.h"
@@ -68,11 +63,6 @@ class SimulatedCrane {
   void on_command(const crane_dds::ActuatorCommand& command);
 
  private:
-  struct Command {
-    crane_dds::ActuatorCommand sample;
-    double received_s = 0.0;        // monotonic
-    double received_crane_s = 0.0;  // the simulated crane's clock at arrival
-  };
   void schedule();
   void tick();
 
@@ -82,15 +72,14 @@ class SimulatedCrane {
   asio::steady_timer timer_;
   std::chrono::steady_clock::time_point next_tick_;
   std::chrono::steady_clock::duration period_;
-  sim::CraneSimulator sim_;
+  sim::CraneDrive drive_;  // advanced on the timer; its settings (read by on_command) are fixed
   std::mutex command_mutex_;
-  std::optional<Command> command_;  // guarded by command_mutex_ (written on a DDS thread)
-  double crane_time_s_ = 0.0;       // sim_.time_s() after the last tick, guarded by command_mutex_
+  // The newest accepted command, received_s on dds::mono_s(); guarded by command_mutex_ (written
+  // on a DDS thread).
+  std::optional<sim::ReceivedCommand> command_;
+  double crane_time_s_ = 0.0;  // drive_.time_s() after the last tick, guarded by command_mutex_
   double last_tick_s_ = 0.0;
-  const sim::DriveLimits drive_limits_;
   std::atomic<std::uint64_t> ignored_commands_{0};  // out of this crane's range (on_command)
-  double applied_force_n_ = 0.0;
-  int end_stop_ = 0;                 // sim_.end_stop() at the last tick
   std::uint64_t end_stop_hits_ = 0;  // arrivals at an end stop (for the log)
   std::uint64_t sample_number_ = 0;
   const int monitor_every_;

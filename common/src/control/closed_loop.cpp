@@ -17,7 +17,12 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const Contr
   initial.x_m = task.start_m;
   initial.cable_m = task.cable_start_m;
   initial.theta_rad = settings.initial_swing_rad;
-  sim::CraneSimulator simulator(crane, initial);
+  sim::CraneDrive drive(crane, initial,
+                        sim::drive_settings(crane, controller.limits, settings.end_stop_overtravel_m,
+                                            settings.command_timeout_s, settings.sim_step_s));
+  std::optional<sim::ReceivedCommand> accepted;  // the newest command within the drive's range
+  sim::DriveStep drive_step;                     // what the crane's telemetry reports of its drive
+  drive_step.braked = true;                      // the crane starts braked
   std::mt19937_64 noise_source(settings.noise_seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   // What the crane's telemetry said at each tick, for a delayed measurement (oldest first).
@@ -50,16 +55,17 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const Contr
       core.cancel("");
       stop_command_s = t;
     }
-    const sim::CraneState& state = simulator.state();
+    const sim::CraneState& state = drive.state();
     Measurement now;
-    now.crane_time_s = simulator.time_s();
+    now.crane_time_s = drive.time_s();
     now.x_m = state.x_m;
     now.xd_mps = state.xd_mps;
     now.cable_m = state.cable_m;
     now.cabled_mps = state.cabled_mps;
     now.theta_rad = state.theta_rad;
     now.thetad_radps = state.thetad_radps;
-    now.braked = simulator.braked();
+    now.braked = drive_step.braked;
+    now.end_stop = drive_step.end_stop;
     if (settings.sensor_noise_rad > 0.0) {
       const double length = sim::pendulum(crane, {state.cable_m, 0.0, 0.0}).length_m;
       now.theta_rad += settings.sensor_noise_rad * noise(noise_source);
@@ -90,26 +96,29 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const Contr
     }
     if (log) log({t, ref, state, command.force_n, command.cable_m});
     result.max_force_n = std::max(result.max_force_n, std::abs(command.force_n));
-    if (command.brake && !simulator.braked()) simulator.apply_brake();
-    if (!command.brake && simulator.braked()) simulator.release_brake();
-    simulator.advance(command.force_n, {command.cable_m, command.cabled_mps, command.cabledd_mps2}, period,
-                      settings.sim_step_s);
-    const auto& next = simulator.state();
+    // The crane obeys the command as the deployed simulator does (sim::CraneDrive); it arrives at
+    // once, on the crane's clock t.
+    const sim::DriveCommand drive_command{command.force_n,
+                                          {command.cable_m, command.cabled_mps, command.cabledd_mps2},
+                                          command.brake};
+    if (!drive.problem(drive_command)) accepted = sim::ReceivedCommand{drive_command, drive.time_s(), t};
+    drive_step = drive.advance(accepted, period, t);
+    const auto& next = drive.state();
     const double swing_deg = std::abs(next.theta_rad) * kDeg;
     result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
     result.max_speed_mps = std::max(result.max_speed_mps, std::abs(next.xd_mps));
     const bool after = stop_command_s ? rest_s.has_value() : t + period >= end;
     if (after) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
   }
-  result.final_position_m = simulator.state().x_m;
+  result.final_position_m = drive.state().x_m;
   {
-    const sim::CraneState& last = simulator.state();
+    const sim::CraneState& last = drive.state();
     const double length = sim::pendulum(crane, {last.cable_m, 0.0, 0.0}).length_m;
     result.end_swing_amplitude_deg =
         std::sqrt(last.theta_rad * last.theta_rad + last.thetad_radps * last.thetad_radps * length / crane.gravity_mps2) *
         kDeg;
   }
-  result.final_position_error_mm = std::abs(simulator.state().x_m - task.target_m) * 1e3;
+  result.final_position_error_mm = std::abs(drive.state().x_m - task.target_m) * 1e3;
   result.rms_tracking_error_mm = tracked > 0 ? std::sqrt(sum_sq / tracked) * 1e3 : 0.0;
   if (stop_command_s) {
     result.stop_time_s = rest_s ? *rest_s - *stop_command_s : std::numeric_limits<double>::quiet_NaN();

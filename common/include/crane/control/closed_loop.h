@@ -1,11 +1,14 @@
 #pragma once
 // Offline closed loop: the deployed controller (ControllerCore) tracking a trajectory on the
-// simulated crane (sim::CraneSimulator), faster than real time in one process, with optional
-// cancel and emergency-stop commands at given move times. Used by `cranectl simulate`, by tests
-// and benchmarks. The controller sees the simulated crane's state once per control period (a
-// fresh measurement each tick, optionally late and noisy) and its command is held until the next
-// tick. The crane (`crane`) and the controller's model (controller.pd.model) are separate: a model
-// error is a difference between the two.
+// simulated crane, faster than real time in one process, with optional cancel and emergency-stop
+// commands at given move times. Used by `cranectl simulate`, by tests and benchmarks. The crane
+// obeys the controller's commands as the deployed simulator does (sim::CraneDrive: brake, command
+// age, hoist set-point, drive range, rail end stops `end_stop_overtravel_m` beyond the ends of
+// controller.limits' rail, the hoist's range); each command reaches it at once. The controller
+// sees the simulated crane's state once per control period (a fresh measurement each tick,
+// optionally late and noisy) and its command is held until the next tick. The crane (`crane`) and
+// the controller's model (controller.pd.model) are separate: a model error is a difference
+// between the two.
 
 #include <cstdint>
 #include <functional>
@@ -14,6 +17,7 @@
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
 #include "crane/plan/trajectory.h"
+#include "crane/sim/crane_drive.h"
 #include "crane/sim/crane_dynamics.h"
 
 namespace crane::control {
@@ -31,6 +35,11 @@ struct ClosedLoopSettings {
   std::uint64_t noise_seed = 1;
   /// The controller sees the crane's state this late [s] (the telemetry's age on arrival).
   double telemetry_delay_s = 0.0;
+  /// The crane's drive (sim::CraneDrive): it brakes when the newest command is this old [s]
+  /// (simulator.command_timeout_s; a command arrives every control period), and its rail end
+  /// stops sit this far beyond the rail ends [m] (crane.end_stop_overtravel_m).
+  double command_timeout_s = 0.1;
+  double end_stop_overtravel_m = 0.02;
 };
 
 struct ClosedLoopResult {
