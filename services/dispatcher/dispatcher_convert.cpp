@@ -54,19 +54,19 @@ dispatch::Plan from_idl(const crane_dds::Plan& p) {
 }
 
 std::optional<dispatch::ControllerReport> from_idl(const crane_dds::ControllerStatus& s) {
-  if (s.state() > crane_dds::CONTROLLER_EMERGENCY_STOP || s.last_job_end() > crane_dds::MOVE_END_ABANDONED) {
-    return std::nullopt;
-  }
+  const std::optional<dispatch::ControllerState> state = dds::from_idl(s.state());
+  const std::optional<dispatch::MoveEnd> last_job_end = dds::from_idl(s.last_job_end());
+  if (!state || !last_job_end) return std::nullopt;
   dispatch::ControllerReport out;
   out.crane_id = s.crane_id().to_string();
   out.job_id = s.job_id().to_string();
-  out.state = static_cast<dispatch::ControllerState>(s.state());
+  out.state = *state;
   out.move_time_s = s.move_time_s();
   out.move_duration_s = s.move_duration_s();
   out.max_swing_rad = s.max_swing_rad();
   out.residual_swing_rad = s.residual_swing_rad();
   out.last_job_id = s.last_job_id().to_string();
-  out.last_job_end = static_cast<dispatch::MoveEnd>(s.last_job_end());
+  out.last_job_end = *last_job_end;
   out.last_job_end_position_m = s.last_job_end_position_m();
   out.trolley_at_rest = s.trolley_at_rest();
   out.supervised = s.supervised();

@@ -59,4 +59,6 @@ if(TARGET crane_dds_common)
   target_sources(crane_dds_unit_tests PRIVATE dds_metrics_test.cpp
     ${PROJECT_SOURCE_DIR}/services/dispatcher/dispatcher_metrics.cpp)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/dispatcher)
+  # The controller's states and move ends, core <-> IDL.
+  target_sources(crane_dds_unit_tests PRIVATE dds_crane_states_test.cpp)
 endif()

@@ -68,6 +68,78 @@ crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& s) {
   return p;
 }
 
+crane_dds::ControllerState to_idl(ControllerState state) {
+  switch (state) {
+    case ControllerState::kIdle:
+      return crane_dds::CONTROLLER_IDLE;
+    case ControllerState::kTracking:
+      return crane_dds::CONTROLLER_TRACKING;
+    case ControllerState::kSettling:
+      return crane_dds::CONTROLLER_SETTLING;
+    case ControllerState::kDone:
+      return crane_dds::CONTROLLER_DONE;
+    case ControllerState::kStopping:
+      return crane_dds::CONTROLLER_STOPPING;
+    case ControllerState::kStopped:
+      return crane_dds::CONTROLLER_STOPPED;
+    case ControllerState::kFault:
+      return crane_dds::CONTROLLER_FAULT;
+    case ControllerState::kEmergencyStop:
+      return crane_dds::CONTROLLER_EMERGENCY_STOP;
+  }
+  return crane_dds::CONTROLLER_FAULT;  // not an enumerator: never written by this core
+}
+
+crane_dds::MoveEnd to_idl(MoveEnd end) {
+  switch (end) {
+    case MoveEnd::kNone:
+      return crane_dds::MOVE_END_NONE;
+    case MoveEnd::kCompleted:
+      return crane_dds::MOVE_END_COMPLETED;
+    case MoveEnd::kStopped:
+      return crane_dds::MOVE_END_STOPPED;
+    case MoveEnd::kAbandoned:
+      return crane_dds::MOVE_END_ABANDONED;
+  }
+  return crane_dds::MOVE_END_NONE;  // not an enumerator: never written by this core
+}
+
+std::optional<ControllerState> from_idl(crane_dds::ControllerState state) {
+  switch (state) {
+    case crane_dds::CONTROLLER_IDLE:
+      return ControllerState::kIdle;
+    case crane_dds::CONTROLLER_TRACKING:
+      return ControllerState::kTracking;
+    case crane_dds::CONTROLLER_SETTLING:
+      return ControllerState::kSettling;
+    case crane_dds::CONTROLLER_DONE:
+      return ControllerState::kDone;
+    case crane_dds::CONTROLLER_STOPPING:
+      return ControllerState::kStopping;
+    case crane_dds::CONTROLLER_STOPPED:
+      return ControllerState::kStopped;
+    case crane_dds::CONTROLLER_FAULT:
+      return ControllerState::kFault;
+    case crane_dds::CONTROLLER_EMERGENCY_STOP:
+      return ControllerState::kEmergencyStop;
+  }
+  return std::nullopt;
+}
+
+std::optional<MoveEnd> from_idl(crane_dds::MoveEnd end) {
+  switch (end) {
+    case crane_dds::MOVE_END_NONE:
+      return MoveEnd::kNone;
+    case crane_dds::MOVE_END_COMPLETED:
+      return MoveEnd::kCompleted;
+    case crane_dds::MOVE_END_STOPPED:
+      return MoveEnd::kStopped;
+    case crane_dds::MOVE_END_ABANDONED:
+      return MoveEnd::kAbandoned;
+  }
+  return std::nullopt;
+}
+
 plan::Task task_of(const crane_dds::Plan& p) {
   plan::Task t;
   t.start_m = p.start_position_m();

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "crane/model/crane_states.h"
+
 namespace crane::dispatch {
 
 /// The time an event happens at, passed in (the core reads no clock).
@@ -113,11 +115,11 @@ struct Plan {
   std::any payload;
 };
 
-/// crane_dds::ControllerState.
-enum class ControllerState { kIdle, kTracking, kSettling, kDone, kStopping, kStopped, kFault, kEmergencyStop };
+/// What a controller reports, and how its last move ended: the one set (crane/model/crane_states.h).
+using ControllerState = crane::ControllerState;
+/// Upper case ("EMERGENCY_STOP"), for the dispatcher's texts (crane::to_string is lower case).
 const char* to_string(ControllerState state);
-/// crane_dds::MoveEnd.
-enum class MoveEnd { kNone, kCompleted, kStopped, kAbandoned };
+using MoveEnd = crane::MoveEnd;
 
 /// What the dispatcher reads from a ControllerStatus.
 struct ControllerReport {

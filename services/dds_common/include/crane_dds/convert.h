@@ -2,8 +2,10 @@
 // Mapping between the IDL types (crane_dds::*) and the core types (crane::*), and clocks.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
+#include "crane/model/crane_states.h"
 #include "crane/plan/planner.h"
 #include "crane/plan/task.h"
 #include "crane/plan/trajectory.h"
@@ -22,6 +24,15 @@ std::string process_id();
 crane_dds::RampParameters to_idl(const plan::RampShape& shape);
 plan::RampShape from_idl(const crane_dds::RampParameters& ramp);
 crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& sample);
+
+/// A controller's state and a move's end, core <-> IDL: the only mapping of these enums (the
+/// controller writes them, the dispatcher reads them). Exhaustive switches: a new enumerator on
+/// either side fails the build (-Wswitch). From the IDL, a value outside its enum (a newer or a
+/// broken writer) is nullopt.
+crane_dds::ControllerState to_idl(ControllerState state);
+crane_dds::MoveEnd to_idl(MoveEnd end);
+std::optional<ControllerState> from_idl(crane_dds::ControllerState state);
+std::optional<MoveEnd> from_idl(crane_dds::MoveEnd end);
 
 /// The task a Plan or PlanRequest describes.
 plan::Task task_of(const crane_dds::Plan& plan);
