@@ -163,6 +163,13 @@ TEST(LogLevelNames, ReadBackAndUnknownOnesAreRefused) {
   EXPECT_FALSE(level_from_name("INFO").has_value());
 }
 
+TEST(LogLevelOfSeverity, EachSeverityHasItsLevel) {
+  EXPECT_EQ(level_of(Severity::kDebug), Level::kDebug);
+  EXPECT_EQ(level_of(Severity::kInfo), Level::kInfo);
+  EXPECT_EQ(level_of(Severity::kWarn), Level::kWarn);
+  EXPECT_EQ(level_of(Severity::kError), Level::kError);
+}
+
 TEST(LogLevelOfMessage, TroubleWordsOutsideQuotedIdsWarn) {
   EXPECT_EQ(level_of_message("job 'a': plan with a non-finite figure ignored"), Level::kWarn);
   EXPECT_EQ(level_of_message("crane 'c': simulator lost (liveliness)"), Level::kWarn);

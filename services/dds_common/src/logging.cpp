@@ -232,6 +232,20 @@ void write_log(Level level, std::string_view crane, std::string_view job, std::s
   }
 }
 
+Level level_of(Severity severity) {
+  switch (severity) {
+    case Severity::kDebug:
+      return Level::kDebug;
+    case Severity::kInfo:
+      return Level::kInfo;
+    case Severity::kWarn:
+      return Level::kWarn;
+    case Severity::kError:
+      return Level::kError;
+  }
+  return Level::kError;  // not an enumerator: shown rather than dropped
+}
+
 Level level_of_message(std::string_view message) {
   // Not "error": a succeeded job's line says "final error 0.2 mm".
   // "safety" marks a safety event (a reset of an emergency stop, who asked): always worth a look.

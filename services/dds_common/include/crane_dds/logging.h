@@ -40,6 +40,8 @@
 #include <string>
 #include <string_view>
 
+#include "crane/util/severity.h"
+
 namespace crane::dds {
 
 enum class Level { kTrace, kDebug, kInfo, kWarn, kError, kOff };
@@ -65,6 +67,9 @@ bool log_enabled(Level level) noexcept;
 /// Writes one line at `level` with the given crane and job fields ("" leaves a field out); a
 /// trailing newline of `message` is dropped. Never throws. Call sites use dds::LogLine.
 void write_log(Level level, std::string_view crane, std::string_view job, std::string_view message) noexcept;
+
+/// The level a core's line of this severity is logged at (debug, info, warn, error).
+Level level_of(Severity severity);
 
 /// The level of a free-text line from a core (dispatch::Log, control::StepOutput::log), which
 /// carries none: warn when a word of the line outside '...' quotes (ids are quoted there) says
