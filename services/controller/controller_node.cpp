@@ -6,47 +6,12 @@
 #include <sstream>
 
 #include "crane/plan/planner.h"
+#include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"
 #include "crane_dds/convert.h"
 
 namespace crane::services {
 namespace {
-
-crane_dds::ControllerState to_idl(control::Reported state) {
-  switch (state) {
-    case control::Reported::kIdle:
-      return crane_dds::CONTROLLER_IDLE;
-    case control::Reported::kTracking:
-      return crane_dds::CONTROLLER_TRACKING;
-    case control::Reported::kSettling:
-      return crane_dds::CONTROLLER_SETTLING;
-    case control::Reported::kDone:
-      return crane_dds::CONTROLLER_DONE;
-    case control::Reported::kStopping:
-      return crane_dds::CONTROLLER_STOPPING;
-    case control::Reported::kStopped:
-      return crane_dds::CONTROLLER_STOPPED;
-    case control::Reported::kFault:
-      return crane_dds::CONTROLLER_FAULT;
-    case control::Reported::kEmergencyStop:
-      return crane_dds::CONTROLLER_EMERGENCY_STOP;
-  }
-  return crane_dds::CONTROLLER_FAULT;
-}
-
-crane_dds::MoveEnd to_idl(control::MoveEnd end) {
-  switch (end) {
-    case control::MoveEnd::kNone:
-      return crane_dds::MOVE_END_NONE;
-    case control::MoveEnd::kCompleted:
-      return crane_dds::MOVE_END_COMPLETED;
-    case control::MoveEnd::kStopped:
-      return crane_dds::MOVE_END_STOPPED;
-    case control::MoveEnd::kAbandoned:
-      return crane_dds::MOVE_END_ABANDONED;
-  }
-  return crane_dds::MOVE_END_NONE;
-}
 
 control::Measurement measurement_of(const crane_dds::Telemetry& t, double received_s) {
   control::Measurement m;
@@ -190,7 +155,7 @@ void ControlledCrane::on_stop(const crane_dds::StopCommand& s) {
 
 void ControlledCrane::on_reset(const crane_dds::ResetCommand& r) {
   asio::post(io_, [this, who = dds::who_asked(r)] {
-    log("safety: reset of the emergency stop asked by " + who);
+    log(Severity::kWarn, "safety: reset of the emergency stop asked by " + who);
     core_.reset();
   });
 }
@@ -224,8 +189,9 @@ void ControlledCrane::check_waiting_plan() {
     if (dds::worth_logging(++foreign_plans_)) {
       std::ostringstream who;
       who << waiting_plan_->writer;
-      log("plan for job '" + text::printable(p.job_id().to_string(), 64) + "' from " + who.str() +
-          " ignored: not from the live supervising dispatcher (" + std::to_string(foreign_plans_) + " so far)");
+      log(Severity::kWarn, "plan for job '" + text::printable(p.job_id().to_string(), 64) + "' from " +
+                               who.str() + " ignored: not from the live supervising dispatcher (" +
+                               std::to_string(foreign_plans_) + " so far)");
     }
     waiting_plan_.reset();
   }
@@ -271,7 +237,7 @@ void ControlledCrane::tick() {
   }
   check_waiting_plan();
   const control::StepOutput out = core_.step(now, latest);
-  for (const auto& line : out.log) log(line);
+  for (const auto& line : out.log) log(line.severity, line.text);
   tracking_error_.set(core_.status().tracking_error_m);
   if (latest) swing_.set(latest->theta_rad);
   if (out.command) {
@@ -297,7 +263,7 @@ void ControlledCrane::publish(const control::Status& st) {
   crane_dds::ControllerStatus s;
   s.crane_id(config_.crane.id);
   s.job_id(st.job_id);
-  s.state(to_idl(st.state));
+  s.state(dds::to_idl(st.state));
   s.stamp_ns(dds::wall_ns());
   s.move_time_s(std::max(0.0, st.move_time_s));
   s.move_duration_s(st.move_duration_s);
@@ -310,19 +276,18 @@ void ControlledCrane::publish(const control::Status& st) {
   s.max_swing_rad(st.max_swing_rad);
   s.residual_swing_rad(st.residual_swing_rad);
   s.last_job_id(st.last_job_id);
-  s.last_job_end(to_idl(st.last_job_end));
+  s.last_job_end(dds::to_idl(st.last_job_end));
   s.last_job_end_position_m(st.last_job_end_position_m);
   s.trolley_at_rest(st.trolley_at_rest);
   s.refusals(st.refusals);
   s.refused_job_id(st.refused_job_id);
   s.refusal_code(st.refusal_code);
-  s.refusal_text(text::fit(st.refusal_text, 255));
+  s.refusal_text(text::fit(st.refusal_text, bounds::kTextBytes));
   status_.write(s);
 }
 
-void ControlledCrane::log(const std::string& line) const {
-  // The core's lines carry no level: dds::level_of_message reads it from their words.
-  dds::LogLine(dds::level_of_message(line)).crane(config_.crane.id) << text::printable(line, 512);
+void ControlledCrane::log(Severity severity, const std::string& line) const {
+  dds::LogLine(dds::level_of(severity)).crane(config_.crane.id) << text::printable(line, 512);
 }
 
 }  // namespace crane::services

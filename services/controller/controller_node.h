@@ -104,7 +104,8 @@ class ControlledCrane {
   void schedule();
   void tick();
   void publish(const control::Status& status);
-  void log(const std::string& line) const;
+  /// A line of this crane's log at the level of `severity` (dds::level_of).
+  void log(Severity severity, const std::string& line) const;
 
   asio::io_context& io_;
   const config::PlantConfig config_;

@@ -55,28 +55,6 @@ Reported reported(Mode mode) {
 
 }  // namespace
 
-const char* to_string(Reported state) {
-  switch (state) {
-    case Reported::kIdle:
-      return "idle";
-    case Reported::kTracking:
-      return "tracking";
-    case Reported::kSettling:
-      return "settling";
-    case Reported::kDone:
-      return "done";
-    case Reported::kStopping:
-      return "stopping";
-    case Reported::kStopped:
-      return "stopped";
-    case Reported::kFault:
-      return "fault";
-    case Reported::kEmergencyStop:
-      return "emergency_stop";
-  }
-  return "unknown";
-}
-
 ControllerCore::ControllerCore(const ControllerCoreSettings& settings) : settings_(settings), pd_(settings.pd) {}
 
 // ------------------------------------------------------------------------------ commands in
@@ -121,139 +99,97 @@ bool ControllerCore::quiescent() const {
 
 StepOutput ControllerCore::step(double now, const std::optional<Measurement>& latest) {
   StepOutput out;
-  const Measurement* m = nullptr;
-  if (latest && finite(*latest)) {
-    update_clock(now, *latest);
-    last_x_m_ = latest->x_m;
-    if (now - latest->received_s <= settings_.telemetry_timeout_s) m = &*latest;
-  }
-  const double clock = crane_now_s_;
+  const Measurement* m = fresh_measurement(now, latest);
   // A step far later than its period means this process was not scheduled: stale telemetry then
   // says nothing about the link, and the next on-time step decides.
   const bool on_time = last_step_s_ < 0.0 || now - last_step_s_ <= settings_.telemetry_timeout_s / 4.0;
   last_step_s_ = now;
 
+  detect_fault(m, on_time, out);
+  process_commands(m, out);
+  supervise(now, on_time, out);
+  check_soft_limits(m, out);
+  const plan::TrajectorySample ref = reference(m, crane_now_s_, out);
+  out.command = command(ref, m);
+  return out;
+}
+
+const Measurement* ControllerCore::fresh_measurement(double now, const std::optional<Measurement>& latest) {
+  if (!latest || !finite(*latest)) return nullptr;
+  update_clock(now, *latest);
+  last_x_m_ = latest->x_m;
+  return now - latest->received_s <= settings_.telemetry_timeout_s ? &*latest : nullptr;
+}
+
+void ControllerCore::detect_fault(const Measurement* m, bool on_time, StepOutput& out) {
   if (m && !seen_crane_) {
     seen_crane_ = true;
     reset_hold(m->x_m, m->cable_m);
   }
   if (!m && seen_crane_ && on_time && mode_ != Mode::kFault && mode_ != Mode::kEmergencyStop) enter_fault(out);
   if (m && mode_ == Mode::kFault) {
-    out.log.push_back("telemetry back, holding the trolley where it is");
+    out.log.push_back({Severity::kInfo, "telemetry back, holding the trolley where it is"});
     reset_hold(m->x_m, m->cable_m);
     set_mode(Mode::kIdle, out);
   }
-  process_commands(m, out);
+}
 
-  // Supervision: the supervisor's heartbeat. A late step of ours decides nothing.
+void ControllerCore::supervise(double now, bool on_time, StepOutput& out) {
+  // The supervisor's heartbeat. A late step of ours decides nothing.
   const bool supervised = last_supervisor_s_ >= 0.0 && now - last_supervisor_s_ <= settings_.supervision_timeout_s;
-  if (supervised != status_.supervised && (supervised || on_time)) {
-    status_.supervised = supervised;
-    if (supervised) {
-      out.log.push_back("supervised (dispatcher alive)");
-    } else {
-      const bool tracking = mode_ == Mode::kTracking || mode_ == Mode::kSettling;
-      std::string line = "supervision lost (no dispatcher for " + num(settings_.supervision_timeout_s) + " s)";
-      if (tracking) {
-        line += ": job '" + status_.job_id + "': " +
-                (settings_.finish_on_supervision_loss ? "finishing the move" : "swing-free stop");
-      }
-      out.log.push_back(line);
-      if (mode_ == Mode::kTracking && !settings_.finish_on_supervision_loss) begin_stop("supervision lost", out);
+  if (supervised == status_.supervised || !(supervised || on_time)) return;
+  status_.supervised = supervised;
+  if (supervised) {
+    out.log.push_back({Severity::kInfo, "supervised (dispatcher alive)"});
+  } else {
+    const bool tracking = mode_ == Mode::kTracking || mode_ == Mode::kSettling;
+    std::string line = "supervision lost (no dispatcher for " + num(settings_.supervision_timeout_s) + " s)";
+    if (tracking) {
+      line += ": job '" + status_.job_id + "': " +
+              (settings_.finish_on_supervision_loss ? "finishing the move" : "swing-free stop");
     }
-    report(status_.state, out);
+    out.log.push_back({Severity::kWarn, line});
+    if (mode_ == Mode::kTracking && !settings_.finish_on_supervision_loss) {
+      begin_stop("supervision lost", Severity::kWarn, out);
+    }
   }
+  report(status_.state, out);
+}
 
-  // The reference of this tick.
+double ControllerCore::soft_speed_mps() const {
+  return settings_.limits.trolley_speed_max_mps * (1.0 + settings_.speed_margin);
+}
+
+bool ControllerCore::moving_under_plan() const {
+  return mode_ == Mode::kTracking || mode_ == Mode::kSettling || (mode_ == Mode::kStopping && stop_);
+}
+
+void ControllerCore::check_soft_limits(const Measurement* m, StepOutput& out) {
+  // A measured trolley beyond the rail or too fast during a move: a protective stop.
+  if (!m || !moving_under_plan()) return;
+  const plan::CraneLimits& limits = settings_.limits;
+  const bool off_rail =
+      m->x_m < limits.rail_min_m - settings_.rail_margin_m || m->x_m > limits.rail_max_m + settings_.rail_margin_m;
+  if (!off_rail && std::abs(m->xd_mps) <= soft_speed_mps()) return;
+  begin_brake(m, false,
+              off_rail ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
+                       : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
+              Severity::kInfo, out);
+}
+
+plan::TrajectorySample ControllerCore::reference(const Measurement* m, double clock, StepOutput& out) {
   plan::TrajectorySample ref;
   ref.x_m = hold_x_m_;
   ref.cable_m = hold_cable_m_;
-  const plan::CraneLimits& limits = settings_.limits;
-  const double soft_speed = limits.trolley_speed_max_mps * (1.0 + settings_.speed_margin);
-  if (m && (mode_ == Mode::kTracking || mode_ == Mode::kSettling || (mode_ == Mode::kStopping && stop_))) {
-    const bool off_rail =
-        m->x_m < limits.rail_min_m - settings_.rail_margin_m || m->x_m > limits.rail_max_m + settings_.rail_margin_m;
-    if (off_rail || std::abs(m->xd_mps) > soft_speed) {
-      begin_brake(m, false,
-                  off_rail ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
-                           : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
-                  out);
-    }
-  }
   switch (mode_) {
     case Mode::kTracking:
-    case Mode::kSettling: {
-      const plan::Trajectory& trajectory = move_->trajectory;
-      status_.move_time_s = clock - move_->start_s;
-      ref = trajectory.at(status_.move_time_s);
-      if (mode_ == Mode::kSettling) {
-        // After the planned end the reference is the target at rest, with the payload hanging
-        // still: what a plan of another method (a trapezoid) has left swinging is not wanted.
-        ref.xd_mps = ref.xdd_mps2 = 0.0;
-        ref.theta_rad = ref.thetad_radps = ref.thetadd_radps2 = 0.0;
-        ref.cabled_mps = ref.cabledd_mps2 = 0.0;
-      }
-      if (m) {
-        status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
-        if (mode_ == Mode::kSettling) status_.residual_swing_rad = std::max(status_.residual_swing_rad, std::abs(m->theta_rad));
-      }
-      if (mode_ == Mode::kTracking && status_.move_time_s >= trajectory.duration_s()) {
-        set_mode(Mode::kSettling, out);
-      } else if (mode_ == Mode::kSettling && status_.move_time_s >= trajectory.duration_s() + settings_.settle_s &&
-                 (swing_returned() ||
-                  status_.move_time_s >= trajectory.duration_s() + settings_.settle_s + swing_return_bound_s())) {
-        reset_hold(ref.x_m, ref.cable_m);
-        // The idle hold takes over the swing correction where it stands (no jump in the reference).
-        hold_ref_x_m_ += swing_.x_m;
-        hold_ref_v_mps_ = swing_.v_mps;
-        swing_ = {};
-        remember(move_->job_id);
-        end_move(MoveEnd::kCompleted, m ? m->x_m : ref.x_m, out);
-        move_.reset();
-        status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
-        report(Reported::kDone, out);
-        set_mode(Mode::kIdle, out);
-        ref.x_m = hold_x_m_;
-      }
+    case Mode::kSettling:
+      ref = move_reference(m, clock, out);
       break;
-    }
     case Mode::kStopping:
-    case Mode::kEmergencyStop: {
-      if (mode_ == Mode::kEmergencyStop && !brake_ && m) begin_brake(m, true, "emergency stop (telemetry back)", out);
-      if (stop_) {
-        ref = stop_->at(clock);
-        status_.move_time_s = clock - stop_->start_s;
-      } else if (brake_) {
-        ref = brake_->at(clock);
-        status_.move_time_s = clock - brake_->start_s;
-      }
-      if (m) status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
-      const double end_s = stop_ ? stop_->end_s + (shutting_down_ ? 0.0 : settings_.stop_hold_s)
-                                 : (brake_ ? brake_->end_s() : clock);
-      const bool still = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
-      if (clock >= end_s && still && (stop_ || brake_) && !(mode_ == Mode::kEmergencyStop && brake_reached_rest_)) {
-        if (!stopping_job_.empty()) end_move(MoveEnd::kStopped, m->x_m, out);
-        stopping_job_.clear();
-        if (mode_ == Mode::kEmergencyStop) {
-          brake_reached_rest_ = true;
-          brake_->x0_m = m->x_m;  // hold where it came to rest
-          brake_->v0_mps = 0.0;
-          out.log.push_back("emergency stop: trolley at rest at " + num(m->x_m) + " m; latched until reset");
-          status_.job_id.clear();
-          status_.trolley_at_rest = true;
-          report(Reported::kEmergencyStop, out);
-        } else {
-          reset_hold(m->x_m, ref.cable_m);
-          stop_.reset();
-          brake_.reset();
-          status_.trolley_at_rest = true;
-          report(Reported::kStopped, out);
-          set_mode(Mode::kIdle, out);
-          ref.x_m = hold_x_m_;
-        }
-      }
+    case Mode::kEmergencyStop:
+      stop_reference(ref, m, clock, out);
       break;
-    }
     case Mode::kIdle:
       if (m) ref = hold_reference(*m, clock);
       break;
@@ -262,33 +198,112 @@ StepOutput ControllerCore::step(double now, const std::optional<Measurement>& la
   }
 
   // Swing feedback on top of the reference of a move, its settling and its stop ramp.
-  if (m && (mode_ == Mode::kTracking || mode_ == Mode::kSettling || (mode_ == Mode::kStopping && stop_))) {
+  if (m && moving_under_plan()) {
     correct_for_swing(ref, *m, clock);
   } else {
     swing_ = {};
   }
 
   // Soft limits on the reference itself: on the rail, within the speed bound.
+  const plan::CraneLimits& limits = settings_.limits;
   ref.x_m = std::clamp(ref.x_m, limits.rail_min_m, limits.rail_max_m);
-  ref.xd_mps = std::clamp(ref.xd_mps, -soft_speed, soft_speed);
+  ref.xd_mps = std::clamp(ref.xd_mps, -soft_speed_mps(), soft_speed_mps());
+  return ref;
+}
 
+plan::TrajectorySample ControllerCore::move_reference(const Measurement* m, double clock, StepOutput& out) {
+  const plan::Trajectory& trajectory = move_->trajectory;
+  status_.move_time_s = clock - move_->start_s;
+  plan::TrajectorySample ref = trajectory.at(status_.move_time_s);
+  if (mode_ == Mode::kSettling) {
+    // After the planned end the reference is the target at rest, with the payload hanging
+    // still: what a plan of another method (a trapezoid) has left swinging is not wanted.
+    ref.xd_mps = ref.xdd_mps2 = 0.0;
+    ref.theta_rad = ref.thetad_radps = ref.thetadd_radps2 = 0.0;
+    ref.cabled_mps = ref.cabledd_mps2 = 0.0;
+  }
+  if (m) {
+    status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
+    if (mode_ == Mode::kSettling) status_.residual_swing_rad = std::max(status_.residual_swing_rad, std::abs(m->theta_rad));
+  }
+  if (mode_ == Mode::kTracking && status_.move_time_s >= trajectory.duration_s()) {
+    set_mode(Mode::kSettling, out);
+  } else if (mode_ == Mode::kSettling && status_.move_time_s >= trajectory.duration_s() + settings_.settle_s &&
+             (swing_returned() ||
+              status_.move_time_s >= trajectory.duration_s() + settings_.settle_s + swing_return_bound_s())) {
+    reset_hold(ref.x_m, ref.cable_m);
+    // The idle hold takes over the swing correction where it stands (no jump in the reference).
+    hold_ref_x_m_ += swing_.x_m;
+    hold_ref_v_mps_ = swing_.v_mps;
+    swing_ = {};
+    remember(move_->job_id);
+    end_move(MoveEnd::kCompleted, m ? m->x_m : ref.x_m, out);
+    move_.reset();
+    status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
+    report(Reported::kDone, out);
+    set_mode(Mode::kIdle, out);
+    ref.x_m = hold_x_m_;
+  }
+  return ref;
+}
+
+void ControllerCore::stop_reference(plan::TrajectorySample& ref, const Measurement* m, double clock, StepOutput& out) {
+  if (mode_ == Mode::kEmergencyStop && !brake_ && m) {
+    begin_brake(m, true, "emergency stop (telemetry back)", Severity::kWarn, out);
+  }
+  if (stop_) {
+    ref = stop_->at(clock);
+    status_.move_time_s = clock - stop_->start_s;
+  } else if (brake_) {
+    ref = brake_->at(clock);
+    status_.move_time_s = clock - brake_->start_s;
+  }
+  if (m) status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
+  const double end_s = stop_ ? stop_->end_s + (shutting_down_ ? 0.0 : settings_.stop_hold_s)
+                             : (brake_ ? brake_->end_s() : clock);
+  const bool still = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
+  if (!(clock >= end_s && still && (stop_ || brake_) && !(mode_ == Mode::kEmergencyStop && brake_reached_rest_))) {
+    return;
+  }
+  if (!stopping_job_.empty()) end_move(MoveEnd::kStopped, m->x_m, out);
+  stopping_job_.clear();
+  if (mode_ == Mode::kEmergencyStop) {
+    brake_reached_rest_ = true;
+    brake_->x0_m = m->x_m;  // hold where it came to rest
+    brake_->v0_mps = 0.0;
+    out.log.push_back({Severity::kWarn, "emergency stop: trolley at rest at " + num(m->x_m) + " m; latched until reset"});
+    status_.job_id.clear();
+    status_.trolley_at_rest = true;
+    report(Reported::kEmergencyStop, out);
+  } else {
+    reset_hold(m->x_m, ref.cable_m);
+    stop_.reset();
+    brake_.reset();
+    status_.trolley_at_rest = true;
+    report(Reported::kStopped, out);
+    set_mode(Mode::kIdle, out);
+    ref.x_m = hold_x_m_;
+  }
+}
+
+std::optional<Command> ControllerCore::command(const plan::TrajectorySample& ref, const Measurement* m) {
   status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps &&
                             ((mode_ == Mode::kIdle && hold_settled(*m)) ||
                              (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
   if (mode_ == Mode::kFault) {
     // No (fresh) telemetry: nothing to feed back. Zero trolley force (the holding brake while an
     // emergency stop is latched), hoist held.
-    out.command = Command{0.0, fault_cable_m_, 0.0, 0.0, false};
-  } else if (mode_ == Mode::kEmergencyStop && (!m || brake_reached_rest_)) {
-    out.command = Command{0.0, brake_ ? brake_->cable_m : fault_cable_m_, 0.0, 0.0, true};
-  } else if (m) {
-    status_.tracking_error_m = ref.x_m - m->x_m;
-    if (mode_ != Mode::kIdle) {
-      status_.max_tracking_error_m = std::max(status_.max_tracking_error_m, std::abs(status_.tracking_error_m));
-    }
-    out.command = Command{pd_.update(ref, m->x_m, m->xd_mps), ref.cable_m, ref.cabled_mps, ref.cabledd_mps2, false};
+    return Command{0.0, fault_cable_m_, 0.0, 0.0, false};
   }
-  return out;
+  if (mode_ == Mode::kEmergencyStop && (!m || brake_reached_rest_)) {
+    return Command{0.0, brake_ ? brake_->cable_m : fault_cable_m_, 0.0, 0.0, true};
+  }
+  if (!m) return std::nullopt;
+  status_.tracking_error_m = ref.x_m - m->x_m;
+  if (mode_ != Mode::kIdle) {
+    status_.max_tracking_error_m = std::max(status_.max_tracking_error_m, std::abs(status_.tracking_error_m));
+  }
+  return Command{pd_.update(ref, m->x_m, m->xd_mps), ref.cable_m, ref.cabled_mps, ref.cabledd_mps2, false};
 }
 
 double ControllerCore::update_clock(double now, const Measurement& m) {
@@ -310,7 +325,7 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
     if (pending_order_) {
       // The job ends here, without a move: said in the status, so that its dispatcher can end it
       // (it handed the plan over and waits for this job's end).
-      out.log.push_back("job '" + pending_order_->job_id + "': emergency stop, the plan is not started");
+      out.log.push_back({Severity::kWarn, "job '" + pending_order_->job_id + "': emergency stop, the plan is not started"});
       remember(pending_order_->job_id);
       status_.last_job_id = pending_order_->job_id;
       status_.last_job_end = MoveEnd::kStopped;
@@ -320,18 +335,18 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
       pending_order_.reset();
     }
     pending_cancel_.reset();
-    if (mode_ != Mode::kEmergencyStop) begin_brake(m, true, pending_estop_why_, out);
+    if (mode_ != Mode::kEmergencyStop) begin_brake(m, true, pending_estop_why_, Severity::kWarn, out);
   }
   if (pending_reset_) {
     pending_reset_ = false;
     if (mode_ != Mode::kEmergencyStop) {
-      out.log.push_back("reset: no emergency stop latched, nothing to do");
+      out.log.push_back({Severity::kWarn, "reset: no emergency stop latched, nothing to do"});
     } else if (!m) {
       refuse("", "reset_refused", "no fresh telemetry: cannot tell that the trolley is at rest", out);
     } else if (!brake_reached_rest_ || std::abs(m->xd_mps) >= settings_.rest_speed_mps) {
       refuse("", "reset_refused", "the trolley still moves (" + num(m->xd_mps) + " m/s)", out);
     } else {
-      out.log.push_back("reset: emergency stop released, holding the trolley at " + num(m->x_m) + " m");
+      out.log.push_back({Severity::kWarn, "reset: emergency stop released, holding the trolley at " + num(m->x_m) + " m"});
       latched_ = false;
       released_s_ = last_step_s_;
       unlisted_since_release_ = false;
@@ -343,18 +358,18 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
   if (pending_shutdown_) {
     pending_shutdown_ = false;
     shutting_down_ = true;
-    if (mode_ == Mode::kTracking || mode_ == Mode::kSettling) begin_stop("shutdown", out);
+    if (mode_ == Mode::kTracking || mode_ == Mode::kSettling) begin_stop("shutdown", Severity::kInfo, out);
   }
   if (pending_cancel_) {
     const std::string job = *pending_cancel_;
     pending_cancel_.reset();
     if (pending_order_ && (job.empty() || job == pending_order_->job_id)) {
-      out.log.push_back("job '" + pending_order_->job_id + "': cancelled before it started");
+      out.log.push_back({Severity::kInfo, "job '" + pending_order_->job_id + "': cancelled before it started"});
       remember(pending_order_->job_id);
       pending_order_.reset();
     }
     if ((mode_ == Mode::kTracking || mode_ == Mode::kSettling) && (job.empty() || job == move_->job_id)) {
-      begin_stop("cancel", out);
+      begin_stop("cancel", Severity::kInfo, out);
     }
   }
   if (pending_order_) {
@@ -363,7 +378,8 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
       // first step that has seen the crane, or is refused after order_wait_s.
       if (pending_order_since_s_ < 0.0) {
         pending_order_since_s_ = last_step_s_;
-        out.log.push_back("job '" + pending_order_->job_id + "': no telemetry from the crane yet, starting it then");
+        out.log.push_back(
+            {Severity::kInfo, "job '" + pending_order_->job_id + "': no telemetry from the crane yet, starting it then"});
       } else if (last_step_s_ - pending_order_since_s_ > settings_.order_wait_s) {
         const std::string id = pending_order_->job_id;
         pending_order_.reset();
@@ -394,8 +410,9 @@ void ControllerCore::begin_move(MoveOrder order, const Measurement& m, StepOutpu
   status_.move_duration_s = order.trajectory.duration_s();
   status_.tracking_error_m = status_.max_tracking_error_m = 0.0;
   status_.max_swing_rad = status_.residual_swing_rad = 0.0;
-  out.log.push_back("job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) + " s move " +
-                    num(order.trajectory.task().start_m) + " -> " + num(order.trajectory.task().target_m) + " m");
+  out.log.push_back({Severity::kInfo, "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) +
+                                          " s move " + num(order.trajectory.task().start_m) + " -> " +
+                                          num(order.trajectory.task().target_m) + " m"});
   move_ = Move{order.job_id, std::move(order.trajectory), crane_now_s_};
   set_mode(Mode::kTracking, out);
 }
@@ -447,14 +464,15 @@ void ControllerCore::refuse(const std::string& job_id, const std::string& code, 
   status_.refused_job_id = job_id;
   status_.refusal_code = code;
   status_.refusal_text = text;
-  out.log.push_back((job_id.empty() ? std::string("reset") : "job '" + job_id + "'") + " refused: " + code + ": " + text);
+  out.log.push_back(
+      {Severity::kWarn, (job_id.empty() ? std::string("reset") : "job '" + job_id + "'") + " refused: " + code + ": " + text});
   if (!job_id.empty()) remember(job_id);
   report(status_.state, out);
 }
 
 // --------------------------------------------------------------------------------- stops
 
-void ControllerCore::begin_stop(const char* why, StepOutput& out) {
+void ControllerCore::begin_stop(const char* why, Severity severity, StepOutput& out) {
   const plan::Trajectory& trajectory = move_->trajectory;
   const double t = crane_now_s_ - move_->start_s;
   Stop stop;
@@ -483,9 +501,10 @@ void ControllerCore::begin_stop(const char* why, StepOutput& out) {
     stop.plan_tail = move_;  // already decelerating (or no shorter stop): the plan itself stops
     stop.end_s = move_->start_s + trajectory.duration_s();
   }
-  out.log.push_back("job '" + move_->job_id + "': " + why + ": swing-free stop, at rest in " +
-                    num(std::max(0.0, stop.end_s - crane_now_s_)) + " s" +
-                    (stop.ramp ? " at " + num(stop.ramp->stop_position_m()) + " m" : " (the plan's own deceleration)"));
+  out.log.push_back({severity, "job '" + move_->job_id + "': " + why + ": swing-free stop, at rest in " +
+                                   num(std::max(0.0, stop.end_s - crane_now_s_)) + " s" +
+                                   (stop.ramp ? " at " + num(stop.ramp->stop_position_m()) + " m"
+                                              : " (the plan's own deceleration)")});
   stopping_job_ = move_->job_id;
   remember(move_->job_id);
   status_.move_duration_s = stop.end_s - stop.start_s;
@@ -495,7 +514,8 @@ void ControllerCore::begin_stop(const char* why, StepOutput& out) {
   set_mode(Mode::kStopping, out);
 }
 
-void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::string& why, StepOutput& out) {
+void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::string& why, Severity severity,
+                                 StepOutput& out) {
   std::string job = stopping_job_;
   if (move_) job = move_->job_id;
   if (!job.empty()) remember(job);
@@ -511,9 +531,9 @@ void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::st
     brake.x0_m = hold_x_m_;
     brake.cable_m = fault_cable_m_;
   }
-  out.log.push_back(why + (job.empty() ? std::string() : " (job '" + job + "')") + ": braking at " +
-                    num(brake.decel_mps2) + " m/s² from " + num(brake.v0_mps) + " m/s, hoist held" +
-                    (latch ? "; latched until reset" : ""));
+  out.log.push_back({severity, why + (job.empty() ? std::string() : " (job '" + job + "')") + ": braking at " +
+                                   num(brake.decel_mps2) + " m/s² from " + num(brake.v0_mps) + " m/s, hoist held" +
+                                   (latch ? "; latched until reset" : "")});
   move_.reset();
   stop_.reset();
   brake_ = m ? std::optional<Brake>(brake) : std::nullopt;
@@ -560,7 +580,7 @@ void ControllerCore::enter_fault(StepOutput& out) {
     stopping_job_ = job;
     end_move(MoveEnd::kAbandoned, last_x_m_, out);
   }
-  out.log.push_back(line);
+  out.log.push_back({Severity::kWarn, line});
   move_.reset();
   stop_.reset();
   brake_.reset();
@@ -570,9 +590,11 @@ void ControllerCore::enter_fault(StepOutput& out) {
 
 void ControllerCore::end_move(MoveEnd end, double x_m, StepOutput& out) {
   const std::string job = move_ ? move_->job_id : (stopping_job_.empty() ? status_.job_id : stopping_job_);
-  const char* how = end == MoveEnd::kCompleted ? "completed" : end == MoveEnd::kStopped ? "stopped" : "abandoned";
-  out.log.push_back("job '" + job + "': move " + how + " at " + num(x_m) + " m (max swing " + num(status_.max_swing_rad) +
-                    " rad, residual " + num(status_.residual_swing_rad) + " rad)");
+  // An abandoned move (telemetry lost mid-move) is trouble; a completed or stopped one is not.
+  const Severity severity = end == MoveEnd::kAbandoned ? Severity::kWarn : Severity::kInfo;
+  out.log.push_back({severity, "job '" + job + "': move " + to_string(end) + " at " + num(x_m) + " m (max swing " +
+                                   num(status_.max_swing_rad) + " rad, residual " + num(status_.residual_swing_rad) +
+                                   " rad)"});
   status_.last_job_id = job;
   status_.last_job_end = end;
   status_.last_job_end_position_m = x_m;

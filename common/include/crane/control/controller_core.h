@@ -8,8 +8,12 @@
 //      dispatcher's emergency-stop latch of this crane, a second path to the brake. They take
 //      effect at the next step, so within one control period of their arrival.
 // Out: step() returns the actuator command for this tick (trolley force, hoist set-point, brake)
-//      and the statuses to publish now (one per state change, in order); status() is the current
-//      report at any time.
+//      and the statuses to publish now (one per state change, in order), and the lines for the
+//      service log, each with its severity (warn: a fault, a loss, a refusal, an emergency stop);
+//      status() is the current report at any time.
+// Each step, in order: the newest measurement (fresh or not), fault detection, the commands
+// received since the last step, supervision, the soft limits on the measured trolley, the
+// reference for the mode, the command.
 //
 // Modes (what the crane does):
 //   Idle           holds the trolley where the last move ended and damps any swing (below)
@@ -61,9 +65,11 @@
 #include <vector>
 
 #include "crane/control/pd_controller.h"
+#include "crane/model/crane_states.h"
 #include "crane/plan/stop_ramp.h"
 #include "crane/plan/task.h"
 #include "crane/plan/trajectory.h"
+#include "crane/util/severity.h"
 
 namespace crane::control {
 
@@ -88,11 +94,11 @@ struct MoveOrder {
 };
 
 enum class Mode { kIdle, kTracking, kSettling, kStopping, kEmergencyStop, kFault };
-/// What a status reports: the modes, plus the one-sample transitions Done and Stopped.
-enum class Reported { kIdle, kTracking, kSettling, kDone, kStopping, kStopped, kFault, kEmergencyStop };
-enum class MoveEnd { kNone, kCompleted, kStopped, kAbandoned };
-
-const char* to_string(Reported state);
+/// What a status reports: the modes, plus the one-sample transitions Done and Stopped
+/// (crane/model/crane_states.h; crane::to_string names them).
+using Reported = ControllerState;
+using crane::MoveEnd;
+using crane::to_string;  // control::to_string(Reported) as before (cranectl's JSON)
 
 struct ControllerCoreSettings {
   ControllerSettings pd;                ///< gains, feedforward, the model it assumes
@@ -135,10 +141,16 @@ struct Status {
   std::string refused_job_id, refusal_code, refusal_text;
 };
 
+/// A line for the service log, with how serious it is (chosen where the line is written).
+struct LogEntry {
+  Severity severity = Severity::kInfo;
+  std::string text;
+};
+
 struct StepOutput {
   std::optional<Command> command;  ///< nothing before the first measurement
   std::vector<Status> reports;     ///< statuses to publish now, in order (state changes)
-  std::vector<std::string> log;    ///< lines for the service log
+  std::vector<LogEntry> log;       ///< lines for the service log, in order
 };
 
 class ControllerCore {
@@ -170,8 +182,6 @@ class ControllerCore {
   bool busy() const { return mode_ == Mode::kTracking || mode_ == Mode::kSettling || mode_ == Mode::kStopping; }
   /// Shutdown may complete: nothing moves under this controller's command.
   bool quiescent() const;
-  /// The crane's clock as this core sees it (newest telemetry time carried forward) [s].
-  double crane_clock_s() const { return crane_now_s_; }
 
  private:
   struct Move {
@@ -194,12 +204,36 @@ class ControllerCore {
     double end_s() const;
   };
 
+  // The steps of step(), in order.
+  /// The newest measurement when it is finite and fresh, else nullptr; advances the crane clock.
+  const Measurement* fresh_measurement(double now, const std::optional<Measurement>& latest);
+  /// Telemetry stale: fault (the move abandoned); telemetry back: idle again.
+  void detect_fault(const Measurement* m, bool on_time, StepOutput& out);
   void process_commands(const Measurement* m, StepOutput& out);
+  /// The supervisor heard or lost (on loss under policy "stop", a swing-free stop).
+  void supervise(double now, bool on_time, StepOutput& out);
+  /// A measured trolley beyond the rail or too fast during a move: a protective stop.
+  void check_soft_limits(const Measurement* m, StepOutput& out);
+  /// The reference of this tick for the mode, with swing feedback, within the soft limits.
+  plan::TrajectorySample reference(const Measurement* m, double clock, StepOutput& out);
+  /// The actuator command of this tick (nothing before the first fresh measurement).
+  std::optional<Command> command(const plan::TrajectorySample& ref, const Measurement* m);
+
+  /// Tracking and settling: the plan's reference (after its end the target at rest); ends the
+  /// move (Done, then Idle) when the settle window is over.
+  plan::TrajectorySample move_reference(const Measurement* m, double clock, StepOutput& out);
+  /// Stopping and emergency stop: the stop ramp's or the brake's reference (`ref` kept when there
+  /// is neither); at rest, Stopped then Idle, or the emergency stop held.
+  void stop_reference(plan::TrajectorySample& ref, const Measurement* m, double clock, StepOutput& out);
+  /// Tracking, settling or on a stop ramp: the soft limits and the swing feedback apply.
+  bool moving_under_plan() const;
+  double soft_speed_mps() const;  ///< Vmax·(1 + speed_margin)
   void begin_move(MoveOrder order, const Measurement& m, StepOutput& out);
   std::optional<std::string> check_order(const MoveOrder& order, const Measurement& m) const;
   void refuse(const std::string& job_id, const std::string& code, const std::string& text, StepOutput& out);
-  void begin_stop(const char* why, StepOutput& out);
-  void begin_brake(const Measurement* m, bool latch, const std::string& why, StepOutput& out);
+  void begin_stop(const char* why, Severity severity, StepOutput& out);
+  void begin_brake(const Measurement* m, bool latch, const std::string& why, Severity severity,
+                   StepOutput& out);
   void enter_fault(StepOutput& out);
   void end_move(MoveEnd end, double x_m, StepOutput& out);
   void set_mode(Mode mode, StepOutput& out);
