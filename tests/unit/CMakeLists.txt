@@ -7,6 +7,8 @@ add_executable(crane_unit_tests
   planner_test.cpp
   baselines_test.cpp
   dynamics_test.cpp
+  closed_loop_test.cpp
+  crane_drive_test.cpp
   config_test.cpp
   controller_core_test.cpp
   dispatcher_core_test.cpp
@@ -66,6 +68,8 @@ if(TARGET crane_dds_common)
   target_sources(crane_dds_unit_tests PRIVATE dds_metrics_test.cpp
     ${PROJECT_SOURCE_DIR}/services/dispatcher/dispatcher_metrics.cpp)
   target_include_directories(crane_dds_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/services/dispatcher)
+  # The controller's states and move ends, core <-> IDL.
+  target_sources(crane_dds_unit_tests PRIVATE dds_crane_states_test.cpp)
 endif()
 
 # The reason codes: the list in crane/dispatch/reason_codes.h against the table in idl/README.md
