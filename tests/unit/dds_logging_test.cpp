@@ -170,22 +170,6 @@ TEST(LogLevelOfSeverity, EachSeverityHasItsLevel) {
   EXPECT_EQ(level_of(Severity::kError), Level::kError);
 }
 
-TEST(LogLevelOfMessage, TroubleWordsOutsideQuotedIdsWarn) {
-  EXPECT_EQ(level_of_message("job 'a': plan with a non-finite figure ignored"), Level::kWarn);
-  EXPECT_EQ(level_of_message("crane 'c': simulator lost (liveliness)"), Level::kWarn);
-  EXPECT_EQ(level_of_message("job 'a': link_lost: no telemetry"), Level::kWarn);
-  EXPECT_EQ(level_of_message("job 'a' failed: controller_timeout: silent"), Level::kWarn);
-  EXPECT_EQ(level_of_message("WARNING: no job store"), Level::kWarn);
-  EXPECT_EQ(level_of_message("job 'lost-and-refused' queued (target 0.6 m)"), Level::kInfo);
-  EXPECT_EQ(level_of_message("job 'a' succeeded (final error 0.2 mm)"), Level::kInfo);
-  EXPECT_EQ(level_of_message("crane 'c': controller up"), Level::kInfo);
-  EXPECT_EQ(level_of_message("the crane's link is lost"), Level::kWarn);  // an apostrophe opens no quote
-  EXPECT_EQ(level_of_message("journal: 3 records, 2 jobs (2 final, 0 failed dispatcher_restarted)"),
-            Level::kInfo);
-  EXPECT_EQ(level_of_message("journal: 3 records, 2 jobs (1 final, 10 failed dispatcher_restarted)"),
-            Level::kWarn);
-}
-
 TEST_F(LogText, LinesFromManyThreadsStayWhole) {
   configure_logging({"simulator"});
   constexpr int kThreads = 4;

@@ -1024,6 +1024,44 @@ TEST(DispatcherCore, HostileRequestStoredAndReplayedDoesNotCrash) {
   EXPECT_EQ(restarted.status("evil").reason_code, "bad_field");
 }
 
+// ---------------------------------------------------------------------------- log severities
+
+/// The severity of the first log line that contains `words` (nullopt: none does).
+std::optional<Severity> severity_of(const Effects& effects, const std::string& words) {
+  for (const auto& log : all_of<Log>(effects)) {
+    if (log.line.find(words) != std::string::npos) return log.severity;
+  }
+  return std::nullopt;
+}
+
+TEST(DispatcherCore, LogLinesSayHowSeriousTheyAre) {
+  Harness h(true);
+  run_to_success(h, "fine");
+  h.submit(request("far", 5.0));  // beyond the rail
+  h.run(h.core().on_component_lost("b", Component::kSimulator, h.now()));
+  h.stop(StopKind::kEmergency, "a");
+  h.stop(StopKind::kReset, "a");
+  const Effects& e = h.effects();
+  EXPECT_EQ(severity_of(e, "'fine' queued"), Severity::kInfo);
+  EXPECT_EQ(severity_of(e, "'fine' SUCCEEDED"), Severity::kInfo);
+  EXPECT_EQ(severity_of(e, "'far' REJECTED"), Severity::kWarn);
+  EXPECT_EQ(severity_of(e, "simulator lost (liveliness)"), Severity::kWarn);
+  EXPECT_EQ(severity_of(e, "emergency stop latched"), Severity::kWarn);
+  EXPECT_EQ(severity_of(e, "safety: reset of crane 'a'"), Severity::kWarn);
+  EXPECT_EQ(severity_of(e, "emergency stop released"), Severity::kWarn);
+  EXPECT_EQ(severity_of(e, "controller up"), Severity::kInfo);
+  // A restore that fails jobs, and the store's own errors.
+  Harness restarted(true);
+  h.submit(request("started", 0.2, "a"));
+  restarted.run(restarted.core().restore(h.stored(), restarted.now()));
+  EXPECT_EQ(severity_of(restarted.effects(), "job store:"), Severity::kInfo);
+  Harness busy(true);
+  busy.hold_lookups();
+  busy.submit(request("x", 0.3));
+  busy.run(busy.core().on_lookup_failed("x", Error{"job_store", "disk I/O error"}, busy.now()));
+  EXPECT_EQ(severity_of(busy.effects(), "job_store_error"), Severity::kError);
+}
+
 // ---------------------------------------------------------------------------- bounded memory
 
 /// Pushes `n` jobs that are rejected at once (beyond the rail) through the core.

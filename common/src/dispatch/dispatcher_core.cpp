@@ -28,20 +28,6 @@ const char* to_string(JobState s) {
   return "?";
 }
 
-const char* to_string(ControllerState s) {
-  switch (s) {
-    case ControllerState::kIdle: return "IDLE";
-    case ControllerState::kTracking: return "TRACKING";
-    case ControllerState::kSettling: return "SETTLING";
-    case ControllerState::kDone: return "DONE";
-    case ControllerState::kStopping: return "STOPPING";
-    case ControllerState::kStopped: return "STOPPED";
-    case ControllerState::kFault: return "FAULT";
-    case ControllerState::kEmergencyStop: return "EMERGENCY_STOP";
-  }
-  return "?";
-}
-
 // ------------------------------------------------------------------------------ set-up
 
 DispatcherCore::DispatcherCore(const config::PlantConfig& config, bool store) : config_(config), store_(store) {

@@ -113,7 +113,7 @@ void DispatcherCore::reconcile_contact(Lane& lane, Job& job, Now now, Effects& o
       "contact with crane '" + lane.id() + "' was lost for " + num(t - job.out_of_contact_s) + " s";
   job.last_controller_s = t;
   if (r.job_id == id && controller_busy(r.state)) {
-    log(lane.id(), Severity::kInfo, "job '" + id + "': " + lost_for + "; the move goes on", out);
+    log(lane.id(), Severity::kWarn, "job '" + id + "': " + lost_for + "; the move goes on", out);
     set_phase(job, job.stop ? Phase::kStopping : Phase::kExecuting, t, out);
     job.status.reason_code = job.stop ? "stopping" : "";
     job.status.reason_text = job.stop ? text::fit("stopping: " + job.stop->text, kTextBytes) : "";

@@ -60,7 +60,7 @@ Effects DispatcherCore::restore(const StoredState& stored, Now now) {
     publish_queue_positions(lane, out);
     if (lane.latch) latched += (latched.empty() ? "" : ", ") + id;
   }
-  log("", aborted ? Severity::kWarn : Severity::kInfo,
+  log("", aborted || cancelled ? Severity::kWarn : Severity::kInfo,
       "job store: " + std::to_string(jobs) + " jobs (" + std::to_string(finals) + " final, " +
           std::to_string(requeued) + " queued again, " + std::to_string(aborted) + " failed dispatcher_restarted" +
           (cancelled ? ", " + std::to_string(cancelled) + " cancelled emergency_stop" : "") + ")" +

@@ -21,7 +21,7 @@ void DispatcherCore::pump(Lane& lane, Now now, Effects& out) {
       waiting = "controller to be idle";
     }
     if (waiting != lane.waiting_for) {
-      log(lane.id(), Severity::kInfo,
+      log(lane.id(), lane.latch ? Severity::kWarn : Severity::kInfo,
           waiting.empty() ? "crane '" + lane.id() + "': components up"
                           : "crane '" + lane.id() + "': " + std::to_string(lane.queue_size()) +
                                 " queued job(s) wait for the " + waiting,

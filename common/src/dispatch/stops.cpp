@@ -43,7 +43,7 @@ Effects DispatcherCore::on_stop(const StopCommand& s, Now now) {
     }
     case StopKind::kReset: {
       Lane* lane = lane_of(s.crane_id);
-      log(lane ? lane->id() : "", Severity::kInfo,
+      log(lane ? lane->id() : "", Severity::kWarn,  // a safety event: who asked, always worth a look
           "safety: reset of crane '" + safe(s.crane_id, kIdBytes) + "' asked by " +
               (s.submitter.empty() ? std::string("nobody named") : safe(s.submitter, 160)),
           out);
@@ -177,7 +177,7 @@ void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effe
     return;
   }
   if (moving) {
-    log(id, Severity::kInfo,
+    log(id, Severity::kWarn,
         "reset of crane '" + id + "': its controller released its emergency stop at rest; the trolley now moves at " +
             num(speed) + " m/s under the controller's idle hold",
         out);
@@ -185,7 +185,7 @@ void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effe
   lane.latch.reset();
   lane.reset_s = now.mono_s;
   if (store_) record(id, encode_reset(id, now.wall_ns), out);
-  log(id, Severity::kInfo,
+  log(id, Severity::kWarn,
       "crane '" + id + "': emergency stop released" + (s.submitter.empty() ? "" : " by " + safe(s.submitter, kIdBytes)),
       out);
 }

@@ -246,40 +246,4 @@ Level level_of(Severity severity) {
   return Level::kError;  // not an enumerator: shown rather than dropped
 }
 
-Level level_of_message(std::string_view message) {
-  // Not "error": a succeeded job's line says "final error 0.2 mm".
-  // "safety" marks a safety event (a reset of an emergency stop, who asked): always worth a look.
-  static constexpr std::array<std::string_view, 14> kTrouble = {
-      "abandoned", "cannot",   "dropped", "emergency", "failed",     "fault",   "ignored",
-      "lost",      "refused",  "rejected", "safety",   "stale",      "unreadable", "warning"};
-  const auto is_letter = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
-  const auto lower = [](char c) { return c >= 'A' && c <= 'Z' ? static_cast<char>(c - 'A' + 'a') : c; };
-  const auto is_trouble = [&](std::string_view word) {
-    for (const auto trouble : kTrouble) {
-      if (trouble.size() != word.size()) continue;
-      bool same = true;
-      for (std::size_t k = 0; k < word.size() && same; ++k) same = lower(word[k]) == trouble[k];
-      if (same) return true;
-    }
-    return false;
-  };
-  bool quoted = false;  // inside 'an id'; an apostrophe within a word ("isn't") opens nothing
-  std::size_t word_start = 0;
-  for (std::size_t i = 0; i <= message.size(); ++i) {
-    const char c = i < message.size() ? message[i] : ' ';
-    if (is_letter(c)) continue;
-    // A count of none is no trouble: "0 failed", "0 dropped".
-    const bool none = word_start >= 2 && message.substr(word_start - 2, 2) == "0 " &&
-                      (word_start == 2 || message[word_start - 3] == ' ' || message[word_start - 3] == '(');
-    if (!quoted && !none && is_trouble(message.substr(word_start, i - word_start))) return Level::kWarn;
-    if (c == '\'') {
-      const bool after_word =
-          i > 0 && (is_letter(message[i - 1]) || (message[i - 1] >= '0' && message[i - 1] <= '9'));
-      if (quoted || !after_word) quoted = !quoted;
-    }
-    word_start = i + 1;
-  }
-  return Level::kInfo;
-}
-
 }  // namespace crane::dds

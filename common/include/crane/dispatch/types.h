@@ -117,8 +117,6 @@ struct Plan {
 
 /// What a controller reports, and how its last move ended: the one set (crane/model/crane_states.h).
 using ControllerState = crane::ControllerState;
-/// Upper case ("EMERGENCY_STOP"), for the dispatcher's texts (crane::to_string is lower case).
-const char* to_string(ControllerState state);
 using MoveEnd = crane::MoveEnd;
 
 /// What the dispatcher reads from a ControllerStatus.

@@ -4,8 +4,6 @@
 // and the interface (idl/crane.idl's ControllerState and MoveEnd, mapped by exhaustive switches in
 // crane_dds/convert.h). The meaning of each value is the IDL's.
 
-#include <type_traits>
-
 namespace crane {
 
 /// What a controller status reports: the controller's modes, plus the one-sample transitions
@@ -15,9 +13,9 @@ enum class ControllerState { kIdle, kTracking, kSettling, kDone, kStopping, kSto
 /// How the last move of a crane ended (crane_dds::MoveEnd).
 enum class MoveEnd { kNone, kCompleted, kStopped, kAbandoned };
 
-namespace detail {
-
-constexpr const char* name_of(ControllerState state) {
+/// The name of a state or a move's end, as cranectl, crane_dds::to_string and the services' texts
+/// spell it ("idle", "emergency_stop", "completed"); "unknown" for a value outside the enum.
+constexpr const char* to_string(ControllerState state) {
   switch (state) {
     case ControllerState::kIdle: return "idle";
     case ControllerState::kTracking: return "tracking";
@@ -31,7 +29,7 @@ constexpr const char* name_of(ControllerState state) {
   return "unknown";
 }
 
-constexpr const char* name_of(MoveEnd end) {
+constexpr const char* to_string(MoveEnd end) {
   switch (end) {
     case MoveEnd::kNone: return "none";
     case MoveEnd::kCompleted: return "completed";
@@ -39,21 +37,6 @@ constexpr const char* name_of(MoveEnd end) {
     case MoveEnd::kAbandoned: return "abandoned";
   }
   return "unknown";
-}
-
-}  // namespace detail
-
-/// The name of a state or a move's end, as cranectl and crane_dds::to_string spell it ("idle",
-/// "emergency_stop", "completed"); "unknown" for a value outside the enum.
-///
-/// A template only so that it never collides with an older non-template overload of the same
-/// name for these enums: the dispatcher core still defines its own upper-case
-/// dispatch::to_string(ControllerState) for its texts, which then wins where both are visible
-/// (overload resolution prefers a non-template); once that one goes, this one is found there.
-template <typename State>
-  requires std::is_same_v<State, ControllerState> || std::is_same_v<State, MoveEnd>
-constexpr const char* to_string(State state) {
-  return detail::name_of(state);
 }
 
 }  // namespace crane

@@ -71,11 +71,4 @@ void write_log(Level level, std::string_view crane, std::string_view job, std::s
 /// The level a core's line of this severity is logged at (debug, info, warn, error).
 Level level_of(Severity severity);
 
-/// The level of a free-text line from a core (dispatch::Log, control::StepOutput::log), which
-/// carries none: warn when a word of the line outside '...' quotes (ids are quoted there) says
-/// that something went wrong — abandoned, cannot, dropped, emergency, failed, fault, ignored,
-/// lost, refused, rejected, stale, unreadable, warning — info otherwise. A count of none ("0
-/// failed") is no trouble.
-Level level_of_message(std::string_view message);
-
 }  // namespace crane::dds
