@@ -192,6 +192,9 @@ crane::Expected<crane::control::ClosedLoopSettings> loop_for(const PreparedJob& 
   loop.control_rate_hz = plant.controller.rate_hz;
   loop.sim_step_s = sim_step_s.value_or(plant.simulator.step_s);
   loop.settle_s = settle_s.value_or(plant.controller.settle_s);
+  // The crane obeys as the deployed simulator makes it (sim::CraneDrive, the plant's values).
+  loop.command_timeout_s = plant.simulator.command_timeout_s;
+  loop.end_stop_overtravel_m = plant.crane.end_stop_overtravel_m;
   loop.initial_swing_rad = flags.initial_swing_deg * std::numbers::pi / 180.0;
   loop.sensor_noise_rad = flags.sensor_noise_rad;
   loop.noise_seed = static_cast<std::uint64_t>(flags.noise_seed);

@@ -21,11 +21,38 @@ dispatch::JobRequest from_idl(const crane_dds::JobRequest& r) {
   return out;
 }
 
+namespace {
+
+/// The IDL's stop kinds (a reset is a ResetCommand of its own since interface version 5).
+std::optional<dispatch::StopKind> stop_kind_of(crane_dds::StopKind kind) {
+  switch (kind) {
+    case crane_dds::STOP_CANCEL_JOB: return dispatch::StopKind::kCancelJob;
+    case crane_dds::STOP_EMERGENCY: return dispatch::StopKind::kEmergency;
+  }
+  return std::nullopt;  // a value outside the enum
+}
+
+crane_dds::JobState job_state_of(dispatch::JobState state) {
+  switch (state) {
+    case dispatch::JobState::kQueued: return crane_dds::JOB_QUEUED;
+    case dispatch::JobState::kPlanning: return crane_dds::JOB_PLANNING;
+    case dispatch::JobState::kExecuting: return crane_dds::JOB_EXECUTING;
+    case dispatch::JobState::kSucceeded: return crane_dds::JOB_SUCCEEDED;
+    case dispatch::JobState::kFailed: return crane_dds::JOB_FAILED;
+    case dispatch::JobState::kRejected: return crane_dds::JOB_REJECTED;
+    case dispatch::JobState::kCancelled: return crane_dds::JOB_CANCELLED;
+  }
+  return crane_dds::JOB_FAILED;  // not an enumerator: never claim more than failed
+}
+
+}  // namespace
+
 std::optional<dispatch::StopCommand> from_idl(const crane_dds::StopCommand& s) {
-  if (s.kind() > crane_dds::STOP_EMERGENCY) return std::nullopt;
+  const auto kind = stop_kind_of(s.kind());
+  if (!kind) return std::nullopt;
   dispatch::StopCommand out;
   out.crane_id = s.crane_id().to_string();
-  out.kind = static_cast<dispatch::StopKind>(s.kind());
+  out.kind = *kind;
   out.job_id = s.job_id().to_string();
   out.submitter = s.submitter().to_string();
   out.issued_ns = s.issued_ns();
@@ -87,7 +114,7 @@ crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
   crane_dds::JobStatus out;
   out.job_id(s.job_id);
   out.crane_id(s.crane_id);
-  out.state(static_cast<crane_dds::JobState>(s.state));
+  out.state(job_state_of(s.state));
   out.reason_code(s.reason_code);
   out.reason_text(s.reason_text);
   out.progress(s.progress);
@@ -136,7 +163,8 @@ crane_dds::PlanRequest to_idl(const dispatch::PlanRequest& r) {
 crane_dds::StopCommand to_idl(const dispatch::StopCommand& s) {
   crane_dds::StopCommand out;
   out.crane_id(s.crane_id);
-  out.kind(static_cast<crane_dds::StopKind>(s.kind));
+  // The core sends cancels and emergency stops only; a reset is never a StopCommand.
+  out.kind(s.kind == dispatch::StopKind::kEmergency ? crane_dds::STOP_EMERGENCY : crane_dds::STOP_CANCEL_JOB);
   out.job_id(s.job_id);
   out.submitter(s.submitter);
   out.issued_ns(s.issued_ns);
