@@ -2,7 +2,7 @@
 # cranectl, which links the DDS client when it is there.
 if(TARGET crane_idl)
   add_subdirectory(dds_common)
-  add_subdirectory(cranectl_dds)
+  add_subdirectory(crane_client)
   add_subdirectory(planner)
   add_subdirectory(controller)
   add_subdirectory(simulator)

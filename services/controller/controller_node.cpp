@@ -1,5 +1,5 @@
 #include "controller_node.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 #include <algorithm>
 #include <asio/post.hpp>
@@ -8,7 +8,7 @@
 #include "crane/plan/planner.h"
 #include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::services {
 namespace {

@@ -38,9 +38,9 @@
 #include "crane/config/plant_config.h"
 #include "crane/control/controller_core.h"
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/metrics.h"
-#include "crane_dds/participant.h"
-#include "crane_dds/service.h"
+#include "crane/dds/metrics.h"
+#include "crane/dds/participant.h"
+#include "crane/dds/service.h"
 
 namespace crane::services {
 

@@ -1,6 +1,6 @@
 #include "dispatcher_convert.h"
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 #include <memory>
 

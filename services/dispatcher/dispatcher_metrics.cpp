@@ -2,7 +2,7 @@
 
 #include <cctype>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::services {
 namespace {

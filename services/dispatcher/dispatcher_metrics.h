@@ -30,7 +30,7 @@
 
 #include "crane/config/plant_config.h"
 #include "crane/dispatch/effects.h"
-#include "crane_dds/metrics.h"
+#include "crane/dds/metrics.h"
 
 namespace crane::services {
 

@@ -1,10 +1,10 @@
 #include "dispatcher_node.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 #include <asio/post.hpp>
 #include <stdexcept>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "dispatcher_convert.h"
 #include "dispatcher_metrics.h"
 

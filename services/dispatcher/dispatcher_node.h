@@ -30,8 +30,8 @@
 #include "crane/dispatch/effect_queue.h"
 #include "crane/store/store_writer.h"
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/participant.h"
-#include "crane_dds/service.h"
+#include "crane/dds/participant.h"
+#include "crane/dds/service.h"
 
 namespace crane::services {
 

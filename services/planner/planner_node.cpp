@@ -1,5 +1,5 @@
 #include "planner_node.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 #include <unistd.h>
 
@@ -9,8 +9,8 @@
 
 #include "crane/plan/planner.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/validate.h"
 
 namespace crane::services {
 namespace {

@@ -34,9 +34,9 @@
 
 #include "crane/config/plant_config.h"
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/metrics.h"
-#include "crane_dds/participant.h"
-#include "crane_dds/service.h"
+#include "crane/dds/metrics.h"
+#include "crane/dds/participant.h"
+#include "crane/dds/service.h"
 
 namespace crane::services {
 

@@ -1,12 +1,12 @@
 #include "simulator_node.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::services {
 

@@ -30,7 +30,7 @@
 #include <thread>
 #include <vector>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "crane/util/text.h"
 #include "system_fixture.h"
 

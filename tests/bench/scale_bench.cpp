@@ -40,7 +40,7 @@
 #include <string>
 #include <vector>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "crane/util/text.h"
 #include "system_fixture.h"
 

@@ -28,9 +28,9 @@
 #include "crane/plan/planner.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
-#include "crane_dds/safe_type.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/safe_type.h"
+#include "crane/dds/validate.h"
 #include "topic_samples.h"
 #ifdef CRANE_FUZZ_PLANNER_NODE
 #include "planner_node.h"

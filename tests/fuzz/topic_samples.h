@@ -7,7 +7,7 @@
 
 #include "crane/config/plant_config.h"
 #include "crane/plan/planner.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "crane_dds/crane.h"
 
 namespace crane::fuzz {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/validate.h"
 #include "topic_samples.h"
 
 namespace {

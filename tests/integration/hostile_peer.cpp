@@ -22,7 +22,7 @@
 // 5 DDS could not be set up (or the profile left the built-in transports on); 6 refused by DDS
 // Security (with --security-dir: the participant was not admitted, or its access control refused
 // a writer the case needs).
-// With --security-dir the peer joins a secured bus as ROLE (crane_dds/security.h: the files are
+// With --security-dir the peer joins a secured bus as ROLE (crane/dds/security.h: the files are
 // checked first), to show what a holder of that identity can and cannot do.
 //
 // Why it does not link crane_idl: the generated types are bounded (fastddsgen 2.3 maps string<N>
@@ -69,7 +69,7 @@
 #include <thread>
 #include <vector>
 
-#include "crane_dds/security.h"
+#include "crane/dds/security.h"
 
 #ifndef CRANE_HOSTILE_DEFAULT_PROFILE
 #define CRANE_HOSTILE_DEFAULT_PROFILE ""
@@ -204,7 +204,7 @@ class RawType : public fd::TopicDataType {
 
 // ------------------------------------------------------------------------- the topics
 
-/// A topic as the system defines it (services/dds_common/include/crane_dds/topics.h and
+/// A topic as the system defines it (services/dds_common/include/crane/dds/topics.h and
 /// idl/crane.idl), with the timing QoS the services' readers request (a writer must offer at
 /// least as much or it does not match) and the number of readers of it the system has.
 struct TopicInfo {

@@ -33,8 +33,8 @@
 
 #include "crane/plan/trajectory.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
-#include "crane_dds/participant.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/participant.h"
 #include "system_fixture.h"
 
 namespace crane::it {

@@ -17,8 +17,8 @@
 #include <thread>
 
 #include "crane/store/job_store.h"
-#include "crane_dds/convert.h"
-#include "crane_dds/participant.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/participant.h"
 #include "system_fixture.h"
 
 namespace crane::it {

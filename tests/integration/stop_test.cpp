@@ -10,7 +10,7 @@
 #include <numbers>
 #include <vector>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "system_fixture.h"
 
 namespace crane::it {

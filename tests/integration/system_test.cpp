@@ -12,7 +12,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 #include "system_fixture.h"
 
 namespace crane::it {

@@ -23,7 +23,7 @@
 // State: none kept between runs. Every wait has a timeout; the waits for discovery wait on the
 //      matched statuses of the writer and readers, never on sleeps.
 //
-// QoS, as services/dds_common/include/crane_dds/topics.h sets it on the Fast DDS side:
+// QoS, as services/dds_common/include/crane/dds/topics.h sets it on the Fast DDS side:
 //   crane/job_request  writer  RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1
 //   crane/job_status   reader  RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 8
 //   crane/telemetry    reader  BEST_EFFORT, VOLATILE, KEEP_LAST 64

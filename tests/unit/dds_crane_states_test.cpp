@@ -1,5 +1,5 @@
 // The controller's states and a move's end: crane::to_string, and the one mapping core <-> IDL
-// (crane_dds/convert.h), round-tripped for every enumerator.
+// (crane/dds/convert.h), round-tripped for every enumerator.
 
 #include <gtest/gtest.h>
 
@@ -8,7 +8,7 @@
 #include <string>
 
 #include "crane/model/crane_states.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane {
 namespace {

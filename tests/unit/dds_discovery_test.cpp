@@ -12,8 +12,8 @@
 
 #include "crane/config/plant_config.h"
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/participant.h"
-#include "crane_dds/topics.h"
+#include "crane/dds/participant.h"
+#include "crane/dds/topics.h"
 
 namespace crane::dds {
 namespace {

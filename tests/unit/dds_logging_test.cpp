@@ -1,4 +1,4 @@
-// The service log (crane_dds/logging.h, crane_dds/log_line.h): the text and JSON formats, the
+// The service log (crane/dds/logging.h, crane/dds/log_line.h): the text and JSON formats, the
 // level filter, whole lines from many threads, and --log-level / --log-json of dds::service_main
 // (in-process, and a bad value given to each real service executable).
 #include <gtest/gtest.h>
@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "crane/util/text.h"
-#include "crane_dds/log_line.h"
-#include "crane_dds/logging.h"
-#include "crane_dds/service.h"
+#include "crane/dds/log_line.h"
+#include "crane/dds/logging.h"
+#include "crane/dds/service.h"
 
 namespace crane::dds {
 namespace {

@@ -1,4 +1,4 @@
-// The metrics module (crane_dds/metrics.h) on a real loopback port: what --metrics accepts, the
+// The metrics module (crane/dds/metrics.h) on a real loopback port: what --metrics accepts, the
 // exposer's /metrics text fetched over a plain socket, handles that are no-ops while metrics are
 // off, a service refusing a bad --metrics with exit 2, and the dispatcher's job counts
 // (services/dispatcher/dispatcher_metrics.h) from a sequence of status effects.
@@ -13,7 +13,7 @@
 #include <string>
 
 #include "crane/config/plant_config.h"
-#include "crane_dds/metrics.h"
+#include "crane/dds/metrics.h"
 #include "dispatcher_metrics.h"
 
 namespace crane::dds {

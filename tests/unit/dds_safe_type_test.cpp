@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "crane_dds/convert.h"
-#include "crane_dds/safe_type.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/safe_type.h"
+#include "crane/dds/validate.h"
 
 namespace crane::dds {
 namespace {

@@ -6,7 +6,7 @@
 #include <filesystem>
 
 #include "crane/config/plant_config.h"
-#include "crane_dds/security.h"
+#include "crane/dds/security.h"
 
 namespace crane::dds {
 namespace {

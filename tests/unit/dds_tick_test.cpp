@@ -4,7 +4,7 @@
 
 #include <chrono>
 
-#include "crane_dds/service.h"
+#include "crane/dds/service.h"
 
 namespace crane::dds {
 namespace {

@@ -13,8 +13,8 @@
 
 #include "crane/plan/planner.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/convert.h"
+#include "crane/dds/validate.h"
 #include "paper_tasks.h"
 
 namespace crane::dds {

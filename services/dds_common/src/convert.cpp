@@ -1,4 +1,4 @@
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 #include "crane/util/interface_bounds.h"
 #include "crane/util/text.h"

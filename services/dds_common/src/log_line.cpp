@@ -1,4 +1,4 @@
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 #include <unistd.h>
 

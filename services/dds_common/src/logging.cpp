@@ -1,4 +1,4 @@
-#include "crane_dds/logging.h"
+#include "crane/dds/logging.h"
 
 #include <spdlog/logger.h>
 #include <spdlog/pattern_formatter.h>
@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "crane/util/text.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/log_line.h"
 
 namespace crane::dds {
 namespace {

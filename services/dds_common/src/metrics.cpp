@@ -1,4 +1,4 @@
-#include "crane_dds/metrics.h"
+#include "crane/dds/metrics.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>

@@ -1,5 +1,5 @@
-#include "crane_dds/participant.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/participant.h"
+#include "crane/dds/log_line.h"
 
 #include <fastdds/rtps/transport/SocketTransportDescriptor.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
@@ -16,7 +16,7 @@
 #include <mutex>
 
 #include "crane/util/text.h"
-#include "crane_dds/security.h"
+#include "crane/dds/security.h"
 
 namespace crane::dds {
 namespace {

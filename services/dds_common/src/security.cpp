@@ -1,4 +1,4 @@
-#include "crane_dds/security.h"
+#include "crane/dds/security.h"
 
 #include <openssl/bio.h>
 #include <openssl/err.h>

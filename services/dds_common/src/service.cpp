@@ -1,5 +1,5 @@
-#include "crane_dds/service.h"
-#include "crane_dds/log_line.h"
+#include "crane/dds/service.h"
+#include "crane/dds/log_line.h"
 
 #include <CLI/CLI.hpp>
 #include <asio/signal_set.hpp>
@@ -11,8 +11,8 @@
 #include <memory>
 #include <optional>
 
-#include "crane_dds/metrics.h"
-#include "crane_dds/participant.h"
+#include "crane/dds/metrics.h"
+#include "crane/dds/participant.h"
 
 namespace crane::dds {
 
@@ -114,7 +114,7 @@ int service_main(int argc, char** argv, const std::string& service_name, const N
     node = std::move(made).value();
   } catch (const std::runtime_error& e) {
     // A DDS entity that could not be created (dds::Writer / dds::Reader / Participant::topic
-    // throw at this process boundary), or a journal that cannot be opened.
+    // throw at this process boundary), or a job store that cannot be opened.
     dds::LogLine(Level::kError) << "start-up failed: " << e.what();
     return 1;
   }

@@ -1,4 +1,4 @@
-#include "crane_dds/topics.h"
+#include "crane/dds/topics.h"
 
 #include <algorithm>
 #include <cstdint>

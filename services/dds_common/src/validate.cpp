@@ -1,4 +1,4 @@
-#include "crane_dds/validate.h"
+#include "crane/dds/validate.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "crane/plan/planner.h"
 #include "crane/util/text.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::dds {
 namespace {

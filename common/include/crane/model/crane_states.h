@@ -2,7 +2,7 @@
 // The states a crane's controller reports and how a move ended: one set for the controller core
 // (crane::control, which reports them), the dispatcher core (crane::dispatch, which reads them)
 // and the interface (idl/crane.idl's ControllerState and MoveEnd, mapped by exhaustive switches in
-// crane_dds/convert.h). The meaning of each value is the IDL's.
+// crane/dds/convert.h). The meaning of each value is the IDL's.
 
 namespace crane {
 

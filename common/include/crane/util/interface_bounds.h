@@ -1,6 +1,6 @@
 #pragma once
 // The size bounds of the DDS interface (idl/crane.idl), in one place for every part that
-// checks, stores or cuts to them: the transport's validation (crane_dds/validate.h), the
+// checks, stores or cuts to them: the transport's validation (crane/dds/validate.h), the
 // dispatcher core, the job store and the services.
 //
 // A bounded IDL string<N> holds at most N-1 bytes (Fast DDS 2.9 refuses to send a string of

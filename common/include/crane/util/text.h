@@ -1,5 +1,5 @@
 #pragma once
-// Text that arrives from outside (the DDS bus, a journal file, a command line) checked and made
+// Text that arrives from outside (the DDS bus, the job store, a plant file, a command line) checked and made
 // safe before it reaches a log line, a JSON document or a reply.
 //
 // is_clean_text(): valid UTF-8 (no overlong forms, no surrogates, nothing above U+10FFFF), at most

@@ -1,8 +1,8 @@
 #pragma once
 // One log line, written to stderr with one write(2), with its level and, where they apply, the
-// crane and the job (the format and the level filter: crane_dds/logging.h).
+// crane and the job (the format and the level filter: crane/dds/logging.h).
 //
-// The services log from several threads (DDS listeners, timers, the journal writer), and Fast
+// The services log from several threads (DDS listeners, timers, the job-store writer), and Fast
 // DDS logs from its own thread. A line streamed piece by piece into std::cerr (unit-buffered:
 // one write per piece) can be cut in two by another thread's line, which makes the log
 // unreadable and defeats anyone who counts its lines. LogLine collects the pieces and writes the
@@ -18,7 +18,7 @@
 #include <string>
 #include <string_view>
 
-#include "crane_dds/logging.h"
+#include "crane/dds/logging.h"
 
 namespace crane::dds {
 

@@ -18,7 +18,7 @@
 
 #include "crane/util/text.h"
 #include "crane_client/client.h"
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::client {
 namespace {

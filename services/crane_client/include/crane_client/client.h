@@ -26,7 +26,7 @@
 #include "crane/util/exit_code.h"
 #include "crane/util/expected.h"
 #include "crane_dds/cranePubSubTypes.h"
-#include "crane_dds/participant.h"
+#include "crane/dds/participant.h"
 
 namespace crane::client {
 
@@ -68,7 +68,7 @@ bool lists_crane(const crane_dds::DispatcherStatus& heartbeat, const std::string
 /// telemetry. Thread-safe; status and telemetry arrive on Fast DDS threads.
 class CraneClient {
  public:
-  /// `identity` is the security role the client takes on a secured bus (crane_dds/security.h).
+  /// `identity` is the security role the client takes on a secured bus (crane/dds/security.h).
   static Expected<std::unique_ptr<CraneClient>> create(const config::PlantConfig& config,
                                                        const std::string& identity = kMesIdentity);
   ~CraneClient();

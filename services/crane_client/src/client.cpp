@@ -4,7 +4,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "crane_dds/convert.h"
+#include "crane/dds/convert.h"
 
 namespace crane::client {
 namespace {

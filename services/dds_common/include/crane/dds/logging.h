@@ -1,7 +1,7 @@
 #pragma once
 // The services' log (spdlog underneath): one line per event on stderr, with a UTC timestamp, a
 // level, the service and, where they apply, the crane and the job. Call sites write lines with
-// dds::LogLine (crane_dds/log_line.h); this header is the set-up (dds::service_main calls
+// dds::LogLine (crane/dds/log_line.h); this header is the set-up (dds::service_main calls
 // configure_logging from --log-level and --log-json) and the format.
 //
 // Text (the default), one line per event:
@@ -31,7 +31,7 @@
 //
 // Levels: a line below the configured level (--log-level, default info) is not built at all;
 // `off` logs nothing. Writes: each line is formatted whole and written with one write(2) (see
-// crane_dds/log_line.h for why); formatting holds a mutex for a few microseconds (spdlog's
+// crane/dds/log_line.h for why); formatting holds a mutex for a few microseconds (spdlog's
 // pattern formatter caches the time of day), the write holds none. Logging never throws: a line
 // that cannot be built (out of memory) is dropped. Fast DDS's own log (eprosima Log, its
 // warnings and errors on stdout / stderr) keeps its own format.

@@ -10,11 +10,11 @@
 // until shutdown_complete() (a controller brings the trolley to rest), at most kShutdownBoundS.
 // With `--health-file PATH` the service rewrites PATH once a second from its event loop once the
 // node is up (and removes it on a clean stop): a health check tests that the file is fresh.
-// The log (stderr; crane_dds/logging.h): `--log-level trace|debug|info|warn|error|off` (default
+// The log (stderr; crane/dds/logging.h): `--log-level trace|debug|info|warn|error|off` (default
 // info) drops the lines below it, `--log-json` writes one JSON object per line. A bad argument is
 // logged as an error line naming the option, exit 2.
 // With `--metrics ADDR:PORT` it serves Prometheus metrics at http://ADDR:PORT/metrics (see
-// crane_dds/metrics.h; the node factory takes its metrics from dds::metrics()); a value that is
+// crane/dds/metrics.h; the node factory takes its metrics from dds::metrics()); a value that is
 // not ADDR:PORT, or an address it cannot listen on, is a configuration error (exit 2).
 
 #include <asio/io_context.hpp>

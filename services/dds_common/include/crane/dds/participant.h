@@ -8,7 +8,7 @@
 //
 // Writer<T> and Reader<T> own one DataWriter / DataReader, keep the matched count, and check
 // every entity they create (construction throws std::runtime_error on failure: a process
-// boundary). A Reader checks every sample it takes with dds::validate() (crane_dds/validate.h)
+// boundary). A Reader checks every sample it takes with dds::validate() (crane/dds/validate.h)
 // and hands only the valid ones to its on_sample hook, on a Fast DDS thread; an invalid one is
 // counted, logged (rate-limited, escaped) and given to on_invalid when that hook is set. All hooks
 // are fixed at construction, before the listener can fire. Writer::write never throws: a sample
@@ -42,9 +42,9 @@
 
 #include "crane/config/plant_config.h"
 #include "crane/util/expected.h"
-#include "crane_dds/safe_type.h"
-#include "crane_dds/topics.h"
-#include "crane_dds/validate.h"
+#include "crane/dds/safe_type.h"
+#include "crane/dds/topics.h"
+#include "crane/dds/validate.h"
 
 namespace crane::dds {
 
@@ -67,7 +67,7 @@ class Participant {
  public:
   /// Creates the participant with the XML profile's default QoS. `name` (e.g.
   /// "crane-dispatcher") is for messages only. `identity` is the security role it takes when the
-  /// plant file secures the bus (crane_dds/security.h: the security files are checked first, and
+  /// plant file secures the bus (crane/dds/security.h: the security files are checked first, and
   /// a bad one is an error naming the file); a profile that reaches beyond loopback without
   /// dds.security_dir is refused unless dds.security is off.
   static Expected<std::unique_ptr<Participant>> create(const config::PlantConfig& config, const std::string& name,
@@ -377,7 +377,7 @@ eprosima::fastdds::dds::Topic* Participant::topic(const std::string& topic_name)
   std::lock_guard lock(mutex_);
   if (auto it = topics_.find(topic_name); it != topics_.end()) return it->second;
   // SafePubSubType: a payload that cannot be deserialised is refused, never thrown out of Fast
-  // DDS's receive thread (crane_dds/safe_type.h).
+  // DDS's receive thread (crane/dds/safe_type.h).
   eprosima::fastdds::dds::TypeSupport type(new SafePubSubType<PubSubType>());
   if (participant_->find_type(type.get_type_name()).empty()) {
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
