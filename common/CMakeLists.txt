@@ -11,6 +11,7 @@ add_library(crane_common
   src/plan/planner.cpp
   src/plan/baselines.cpp
   src/sim/crane_dynamics.cpp
+  src/sim/crane_dynamics_3d.cpp
   src/sim/crane_drive.cpp
   src/control/pd_controller.cpp
   src/control/stability.cpp

@@ -7,6 +7,7 @@ add_executable(crane_unit_tests
   planner_test.cpp
   baselines_test.cpp
   dynamics_test.cpp
+  dynamics_3d_test.cpp
   closed_loop_test.cpp
   crane_drive_test.cpp
   config_test.cpp
