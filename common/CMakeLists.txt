@@ -9,6 +9,7 @@ add_library(crane_common
   src/plan/constraints.cpp
   src/plan/pso.cpp
   src/plan/planner.cpp
+  src/plan/path_plan.cpp
   src/plan/baselines.cpp
   src/sim/crane_dynamics.cpp
   src/sim/crane_dynamics_3d.cpp

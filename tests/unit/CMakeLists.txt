@@ -8,6 +8,7 @@ add_executable(crane_unit_tests
   baselines_test.cpp
   dynamics_test.cpp
   dynamics_3d_test.cpp
+  path_plan_test.cpp
   closed_loop_test.cpp
   crane_drive_test.cpp
   config_test.cpp

@@ -1,0 +1,83 @@
+#pragma once
+// A move in the plane of a crane with a bridge, planned along a straight path (the second part of
+// the bridge-axis work, not yet used by the services). The trolley travels from (x0, y0) to
+// (x1, y1) as s(t) along the line at heading ψ: x = x0 + s·cos ψ, y = y0 + s·sin ψ. With the
+// payload swinging by φ in the path's vertical plane, the exact 3-D model (sim/crane_dynamics_3d.h)
+// reduces to the one-axis one along the path: cos φ·s̈ + L·φ̈ + 2L̇·φ̇ + g·sin φ = 0, the
+// out-of-plane swing stays zero, hoisting included. So the path is planned with the one-axis
+// method (plan_move) on a task of length D = |(x1 − x0, y1 − y0)|, under
+//   - the path's speed limit V = min(Vx / |cos ψ|, Vy / |sin ψ|): each axis keeps its own;
+//   - the swing limit on φ, which is the total swing acos(cos θx·cos θy);
+//   - the cable limits and α as for one axis.
+// The axes then follow as ẍ = s̈·cos ψ, ÿ = s̈·sin ψ, and the swing as tan θx = cos ψ·tan φ,
+// sin θy = sin ψ·sin φ (common/METHOD.md). A move along the trolley's rail alone (ψ = 0 or π) is
+// the one-axis plan exactly.
+
+#include "crane/plan/planner.h"
+#include "crane/plan/trajectory.h"
+
+namespace crane::plan {
+
+/// A lift-and-move job in the plane: trolley position x along the bridge, bridge position y along
+/// the runway, and the three cable lengths of Task.
+struct PlanarTask {
+  double start_x_m = 0.0, start_y_m = 0.0;
+  double target_x_m = 0.0, target_y_m = 0.0;
+  double cable_start_m = 1.0, cable_travel_m = 1.0, cable_end_m = 1.0;
+  double pendulum_offset_m = 0.0;
+};
+
+/// The runway's limits: the bridge's range and speed limit.
+struct RunwayLimits {
+  double runway_min_m = -CraneLimits::kNone;
+  double runway_max_m = CraneLimits::kNone;
+  double bridge_speed_max_mps = 0.2;
+};
+
+/// One point of a planned move in the plane.
+struct PlanarSample {
+  double time_s = 0.0;
+  double x_m = 0.0, xd_mps = 0.0, xdd_mps2 = 0.0;  ///< trolley
+  double y_m = 0.0, yd_mps = 0.0, ydd_mps2 = 0.0;  ///< bridge
+  double theta_x_rad = 0.0, theta_y_rad = 0.0;     ///< the swing, Lee's angles
+  double swing_rad = 0.0;                          ///< φ, the total swing, in the path's plane
+  double cable_m = 0.0, cabled_mps = 0.0, cabledd_mps2 = 0.0;
+};
+
+class PathPlan {
+ public:
+  /// The plan along the path; `trajectory().at(t).x_m` is s(t) from 0 to D.
+  const Plan& plan() const { return plan_; }
+  const Trajectory& trajectory() const { return trajectory_; }
+  double heading_rad() const { return std::atan2(sin_, cos_); }
+  double length_m() const { return length_m_; }
+  /// The path's speed limit V = min(Vx / |cos ψ|, Vy / |sin ψ|) [m/s].
+  double speed_limit_mps() const { return speed_limit_mps_; }
+  PlanarSample at(double time_s) const;  ///< clamped to the move
+
+ private:
+  friend Expected<PathPlan> plan_path(const PlanarTask&, const CraneLimits&, const RunwayLimits&,
+                                      const PlannerSettings&);
+  PathPlan(PlanarTask task, Plan plan, Trajectory trajectory, double cos_psi, double sin_psi, double length_m,
+           double speed_limit_mps)
+      : task_(task),
+        plan_(std::move(plan)),
+        trajectory_(std::move(trajectory)),
+        cos_(cos_psi),
+        sin_(sin_psi),
+        length_m_(length_m),
+        speed_limit_mps_(speed_limit_mps) {}
+
+  PlanarTask task_;
+  Plan plan_;
+  Trajectory trajectory_;
+  double cos_ = 1.0, sin_ = 0.0;
+  double length_m_ = 0.0, speed_limit_mps_ = 0.0;
+};
+
+/// Plans `task` along the straight path. Errors: those of plan_move on the path's task, and
+/// "beyond_runway" for a start or target y outside the runway (the trolley's rail: "beyond_rail").
+Expected<PathPlan> plan_path(const PlanarTask& task, const CraneLimits& trolley, const RunwayLimits& runway,
+                             const PlannerSettings& settings);
+
+}  // namespace crane::plan
