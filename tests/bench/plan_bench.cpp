@@ -8,6 +8,7 @@
 #include "crane/control/closed_loop.h"
 #include "crane/control/controller_core.h"
 #include "crane/plan/stop_ramp.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
 #include "paper_tasks.h"
 
@@ -44,6 +45,36 @@ void run_plan(benchmark::State& state, const Job& job) {
 void BM_PlanExperiment(benchmark::State& state) { run_plan(state, experiment()); }
 void BM_PlanSimulation(benchmark::State& state) { run_plan(state, simulation()); }
 void BM_PlanAsymmetric(benchmark::State& state) { run_plan(state, asymmetric()); }
+
+/// The lab crane on a bridge (runway 0-1.5 m, 0.2 m/s): a diagonal move along the straight path.
+void BM_PlanDiagonal(benchmark::State& state) {
+  const Job lab = experiment();
+  plan::PlanarTask task;
+  task.start_x_m = 0.05;
+  task.start_y_m = 0.1;
+  task.target_x_m = 0.6;
+  task.target_y_m = 1.0;
+  task.cable_start_m = lab.task.cable_start_m;
+  task.cable_travel_m = lab.task.cable_travel_m;
+  task.cable_end_m = lab.task.cable_end_m;
+  plan::CraneLimits trolley = lab.limits;
+  trolley.rail_min_m = 0.0;
+  trolley.rail_max_m = 1.0;
+  const plan::RunwayLimits runway{0.0, 1.5, 0.2};
+  double objective = 0.0, evaluations = 0.0;
+  for (auto _ : state) {
+    auto plan = plan::plan_path(task, trolley, runway, lab.settings);
+    if (!plan) {
+      state.SkipWithError(plan.error().message.c_str());
+      return;
+    }
+    objective = plan->plan().objective;
+    evaluations = plan->plan().evaluations;
+    benchmark::DoNotOptimize(plan);
+  }
+  state.counters["objective"] = objective;
+  state.counters["evaluations"] = evaluations;
+}
 
 void BM_RampSummary(benchmark::State& state) {
   const plan::RampShape shape{1.0, 4.2237, 1.0, 0.4, 0.4, 9.81};
@@ -105,6 +136,7 @@ BENCHMARK(BM_StopRampMidStageOne)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ControllerCoreStep)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlanSimulation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlanAsymmetric)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanDiagonal)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampSummary)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SignMargin)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedLoopExperiment)->Unit(benchmark::kMillisecond);
