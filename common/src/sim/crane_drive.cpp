@@ -49,10 +49,8 @@ DriveStep CraneDrive::advance(const std::optional<ReceivedCommand>& command, dou
     // stops it at either end, see CraneSimulator::set_hoist_range).
     const DriveCommand& c = command->command;
     const double tau = since_s - command->received_s;
-    HoistSetpoint hoist;
-    hoist.cable_m = c.hoist.cable_m + c.hoist.cabled_mps * tau + 0.5 * c.hoist.cabledd_mps2 * tau * tau;
-    hoist.cabled_mps = c.hoist.cabled_mps + c.hoist.cabledd_mps2 * tau;
-    hoist.cabledd_mps2 = c.hoist.cabledd_mps2;
+    const model::Cable carried = c.hoist.at(tau);
+    const HoistSetpoint hoist{carried.length_m, carried.speed_mps, carried.accel_mps2};
     step.applied_force_n = c.force_n;
     sim_.advance(step.applied_force_n, hoist, dt_s, settings_.step_s);
   }

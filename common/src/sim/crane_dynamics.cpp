@@ -18,11 +18,10 @@ struct Hoist {
   double min_m = -std::numeric_limits<double>::infinity();  // the hoist's range: it stops at either end
   double max_m = std::numeric_limits<double>::infinity();
   model::Cable at(double t) const {
-    const double dt = t - since_s;
-    const double length = setpoint.cable_m + setpoint.cabled_mps * dt + 0.5 * setpoint.cabledd_mps2 * dt * dt;
-    if (length < min_m) return {min_m, 0.0, 0.0};
-    if (length > max_m) return {max_m, 0.0, 0.0};
-    return {length, setpoint.cabled_mps + setpoint.cabledd_mps2 * dt, setpoint.cabledd_mps2};
+    const model::Cable cable = setpoint.at(t - since_s);
+    if (cable.length_m < min_m) return {min_m, 0.0, 0.0};
+    if (cable.length_m > max_m) return {max_m, 0.0, 0.0};
+    return cable;
   }
 };
 
@@ -46,8 +45,12 @@ std::pair<double, double> accelerations(const CraneParams& p, double force, cons
 
 }  // namespace
 
+double travel_friction(double static_n, double epsilon_mps, double kr_ns2pm2, double v) {
+  return static_n * std::tanh(v / epsilon_mps) - kr_ns2pm2 * std::abs(v) * v;
+}
+
 double rail_friction(const CraneParams& p, double v) {
-  return p.friction_static_n * std::tanh(v / p.friction_epsilon_mps) - p.friction_kr_ns2pm2 * std::abs(v) * v;
+  return travel_friction(p.friction_static_n, p.friction_epsilon_mps, p.friction_kr_ns2pm2, v);
 }
 
 DriveLimits drive_limits(const CraneParams& params, double cable_min_m, double cable_max_m,

@@ -44,15 +44,10 @@ Vector8 derivative(const CraneParams& p, const BridgeParams& b, double fx, doubl
   return d;
 }
 
-model::Cable hoist_at(const HoistSetpoint& h, double dt) {
-  return {h.cable_m + h.cabled_mps * dt + 0.5 * h.cabledd_mps2 * dt * dt, h.cabled_mps + h.cabledd_mps2 * dt,
-          h.cabledd_mps2};
-}
-
 }  // namespace
 
 double runway_friction(const BridgeParams& b, double v) {
-  return b.friction_static_n * std::tanh(v / b.friction_epsilon_mps) - b.friction_kr_ns2pm2 * std::abs(v) * v;
+  return travel_friction(b.friction_static_n, b.friction_epsilon_mps, b.friction_kr_ns2pm2, v);
 }
 
 double total_swing(double theta_x_rad, double theta_y_rad) {
@@ -97,7 +92,7 @@ void CraneSimulator3D::advance(double fx, double fy, const HoistSetpoint& hoist,
       state_.theta_y_rad, state_.theta_yd_radps;
   for (int i = 0; i < steps; ++i) {
     const double t = i * h;
-    const model::Cable c0 = hoist_at(hoist, t), c1 = hoist_at(hoist, t + 0.5 * h), c2 = hoist_at(hoist, t + h);
+    const model::Cable c0 = hoist.at(t), c1 = hoist.at(t + 0.5 * h), c2 = hoist.at(t + h);
     const Vector8 k1 = derivative(crane_, bridge_, fx, fy, q, c0);
     const Vector8 k2 = derivative(crane_, bridge_, fx, fy, q + 0.5 * h * k1, c1);
     const Vector8 k3 = derivative(crane_, bridge_, fx, fy, q + 0.5 * h * k2, c1);
@@ -105,7 +100,7 @@ void CraneSimulator3D::advance(double fx, double fy, const HoistSetpoint& hoist,
     q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   }
   time_s_ += duration_s;
-  const model::Cable end = hoist_at(hoist, duration_s);
+  const model::Cable end = hoist.at(duration_s);
   const Accelerations a = accelerations(crane_, bridge_, fx, fy, q, end);
   state_ = {q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], end.length_m, end.speed_mps, a.xdd, a.ydd};
 }

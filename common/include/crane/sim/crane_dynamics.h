@@ -48,7 +48,10 @@ inline model::Cable pendulum(const CraneParams& params, const model::Cable& cabl
           params.pendulum_scale * cable.speed_mps, params.pendulum_scale * cable.accel_mps2};
 }
 
-/// f_r(ẋ) [N], opposing motion.
+/// The friction law of a travel axis (rail or runway): f(v) = f0·tanh(v/ε) − k_r·|v|·v [N],
+/// opposing motion.
+double travel_friction(double static_n, double epsilon_mps, double kr_ns2pm2, double speed_mps);
+/// f_r(ẋ) [N] of the trolley's rail.
 double rail_friction(const CraneParams& params, double trolley_speed_mps);
 
 /// The mechanical state the simulator integrates. Cable values are set by the hoist.
@@ -67,6 +70,11 @@ struct HoistSetpoint {
   double cable_m = 1.0;
   double cabled_mps = 0.0;
   double cabledd_mps2 = 0.0;
+  /// The cable `dt_s` after the set-point was given (the hoist's range not applied).
+  model::Cable at(double dt_s) const {
+    return {cable_m + cabled_mps * dt_s + 0.5 * cabledd_mps2 * dt_s * dt_s, cabled_mps + cabledd_mps2 * dt_s,
+            cabledd_mps2};
+  }
 };
 
 /// The range a drive command must lie in to be applied to one crane (a command outside it is a
