@@ -54,23 +54,35 @@ Expected<PathPlan> plan_path(const PlanarTask& task, const CraneLimits& trolley,
   return PathPlan(task, std::move(planned).value(), std::move(trajectory), c, s, length, path.trolley_speed_max_mps);
 }
 
-PlanarSample PathPlan::at(double time_s) const {
-  const TrajectorySample p = trajectory_.at(time_s);
+PathFrame PathFrame::between(double x0_m, double y0_m, double x1_m, double y1_m) {
+  const double dx = x1_m - x0_m, dy = y1_m - y0_m, length = std::hypot(dx, dy);
+  return length > 0.0 ? PathFrame{x0_m, y0_m, dx / length, dy / length} : PathFrame{x0_m, y0_m, 1.0, 0.0};
+}
+
+PlanarSample PathFrame::map(const TrajectorySample& p) const {
   PlanarSample out;
   out.time_s = p.time_s;
-  out.x_m = task_.start_x_m + p.x_m * cos_;
-  out.xd_mps = p.xd_mps * cos_;
-  out.xdd_mps2 = p.xdd_mps2 * cos_;
-  out.y_m = task_.start_y_m + p.x_m * sin_;
-  out.yd_mps = p.xd_mps * sin_;
-  out.ydd_mps2 = p.xdd_mps2 * sin_;
+  out.x_m = x0_m + p.x_m * cos_psi;
+  out.xd_mps = p.xd_mps * cos_psi;
+  out.xdd_mps2 = p.xdd_mps2 * cos_psi;
+  out.y_m = y0_m + p.x_m * sin_psi;
+  out.yd_mps = p.xd_mps * sin_psi;
+  out.ydd_mps2 = p.xdd_mps2 * sin_psi;
   out.swing_rad = p.theta_rad;
-  out.theta_x_rad = std::atan(cos_ * std::tan(p.theta_rad));
-  out.theta_y_rad = std::asin(std::clamp(sin_ * std::sin(p.theta_rad), -1.0, 1.0));
+  out.swing_rate_radps = p.thetad_radps;
+  const double tan_phi = std::tan(p.theta_rad), sin_phi = std::sin(p.theta_rad), cos_phi = std::cos(p.theta_rad);
+  out.theta_x_rad = std::atan(cos_psi * tan_phi);
+  out.theta_y_rad = std::asin(std::clamp(sin_psi * sin_phi, -1.0, 1.0));
+  // d/dt atan(c·tan φ) = c·φ̇ / (cos²φ + c²·sin²φ); d/dt asin(s·sin φ) = s·cos φ·φ̇ / √(1 − s²·sin²φ).
+  out.theta_xd_radps = cos_psi * p.thetad_radps / (cos_phi * cos_phi + cos_psi * cos_psi * sin_phi * sin_phi);
+  out.theta_yd_radps =
+      sin_psi * cos_phi * p.thetad_radps / std::sqrt(std::max(1e-300, 1.0 - sin_psi * sin_psi * sin_phi * sin_phi));
   out.cable_m = p.cable_m;
   out.cabled_mps = p.cabled_mps;
   out.cabledd_mps2 = p.cabledd_mps2;
   return out;
 }
+
+PlanarSample PathPlan::at(double time_s) const { return frame().map(trajectory_.at(time_s)); }
 
 }  // namespace crane::plan

@@ -13,12 +13,29 @@
 #include "crane/control/closed_loop.h"
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
 #include "crane/plan/task.h"
 #include "crane/sim/crane_dynamics.h"
+#include "crane/sim/crane_dynamics_3d.h"
 #include "crane/util/expected.h"
 
 namespace crane::config {
+
+/// The bridge of a crane that has one (YAML `crane.bridge:`): it travels along the runway (y)
+/// and carries the trolley (x) and the hoist.
+struct BridgeConfig {
+  /// runway_min_m, runway_max_m: the bridge's travel range; speed_max_mps: its speed limit.
+  plan::RunwayLimits runway;
+  double park_position_m = 0.0;        ///< where the simulated bridge starts
+  double emergency_decel_mps2 = 1.0;   ///< bridge deceleration of an emergency stop [m/s²]
+  double end_stop_overtravel_m = 0.02; ///< runway limit switches this far beyond each end [m]
+  /// What moves along y (bridge plus trolley, the payload apart) and the runway's friction law:
+  /// the crane's truth (`bridge:` values, overridden by `simulator.bridge_*`) and what the
+  /// controller and planner believe (those, overridden by `model.bridge_*`).
+  sim::BridgeParams simulator;
+  sim::BridgeParams model;
+};
 
 struct CraneConfig {
   std::string id = "crane-1";
@@ -34,6 +51,8 @@ struct CraneConfig {
   /// The crane's rated load [kg] (crane.payload_max_kg; default: no limit beyond the bus's 1e6):
   /// a job naming a heavier payload is rejected "overload".
   double payload_max_kg = 1e6;
+  /// The bridge (crane.bridge); none: a one-axis crane (a trolley on one rail), as before.
+  std::optional<BridgeConfig> bridge;
 };
 
 struct SimulatorConfig {

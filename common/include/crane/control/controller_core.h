@@ -66,9 +66,11 @@
 
 #include "crane/control/pd_controller.h"
 #include "crane/model/crane_states.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/stop_ramp.h"
 #include "crane/plan/task.h"
 #include "crane/plan/trajectory.h"
+#include "crane/sim/crane_dynamics_3d.h"
 #include "crane/util/severity.h"
 
 namespace crane::control {
@@ -82,15 +84,34 @@ struct Measurement {
   bool braked = false;
   int end_stop = 0;           ///< +1 / −1: at a rail limit switch
   double received_s = 0.0;    ///< local monotonic time the sample arrived
+  // A crane with a bridge (zero on a one-axis crane): the bridge along the runway, the swing out
+  // of the trolley's plane (Lee's θy; theta_rad is then θx), the runway's limit switches.
+  double y_m = 0.0, yd_mps = 0.0;
+  double theta_y_rad = 0.0, theta_yd_radps = 0.0;
+  int end_stop_y = 0;
 };
 
 /// A plan handed over for execution: the trajectory rebuilt from the plan's parameters.
 struct MoveOrder {
+  MoveOrder(std::string job_id, plan::Trajectory trajectory, double payload_mass_kg = 0.0,
+            std::optional<plan::PathFrame> path = std::nullopt)
+      : job_id(std::move(job_id)), trajectory(std::move(trajectory)), payload_mass_kg(payload_mass_kg), path(path) {}
   std::string job_id;
   plan::Trajectory trajectory;
   /// The load [kg] the feedforward assumes for this move and after it (the load is still on the
   /// hook); 0 = the model's payload.
   double payload_mass_kg = 0.0;
+  /// A crane with a bridge: the move's straight path in the plane; `trajectory` is then the plan
+  /// along it (its x is the path coordinate s, from 0 to the path's length; its θ the swing φ in
+  /// the path's vertical plane). None: a move of the trolley alone (a one-axis crane).
+  std::optional<plan::PathFrame> path;
+};
+
+/// The bridge axis of a crane that has one (ControllerCoreSettings::bridge).
+struct BridgeAxisSettings {
+  plan::RunwayLimits runway;           ///< range and speed limit of the bridge
+  sim::BridgeParams model;             ///< what the feedforward believes moves along y
+  double emergency_decel_mps2 = 1.0;   ///< bridge deceleration of an emergency stop
 };
 
 enum class Mode { kIdle, kTracking, kSettling, kStopping, kEmergencyStop, kFault };
@@ -117,13 +138,16 @@ struct ControllerCoreSettings {
   double order_wait_s = 5.0;            ///< a plan waits this long for the first telemetry
   double payload_max_kg = 1e6;          ///< the crane's rated load: a heavier order is refused
   std::size_t remembered_jobs = 1024;   ///< job ids kept to refuse a repeat
+  /// The bridge (none: a one-axis crane, every figure as before).
+  std::optional<BridgeAxisSettings> bridge;
 };
 
 /// The actuator command of one tick.
 struct Command {
-  double force_n = 0.0;
+  double force_n = 0.0;                                        ///< trolley force
   double cable_m = 1.0, cabled_mps = 0.0, cabledd_mps2 = 0.0;  ///< hoist set-point
-  bool brake = false;                                          ///< holding brake on
+  bool brake = false;                                          ///< holding brake on (both axes)
+  double bridge_force_n = 0.0;                                 ///< bridge force (0 without one)
 };
 
 struct Status {

@@ -40,8 +40,26 @@ struct PlanarSample {
   double x_m = 0.0, xd_mps = 0.0, xdd_mps2 = 0.0;  ///< trolley
   double y_m = 0.0, yd_mps = 0.0, ydd_mps2 = 0.0;  ///< bridge
   double theta_x_rad = 0.0, theta_y_rad = 0.0;     ///< the swing, Lee's angles
+  double theta_xd_radps = 0.0, theta_yd_radps = 0.0;  ///< their rates
   double swing_rad = 0.0;                          ///< φ, the total swing, in the path's plane
+  double swing_rate_radps = 0.0;                   ///< φ̇
   double cable_m = 0.0, cabled_mps = 0.0, cabledd_mps2 = 0.0;
+};
+
+/// The straight path of a move in the plane: s ↦ (x0 + s·cos ψ, y0 + s·sin ψ). A plan along it
+/// is a one-axis Trajectory in s (from 0 to the path's length, towards +s).
+struct PathFrame {
+  double x0_m = 0.0, y0_m = 0.0;     ///< where s = 0
+  double cos_psi = 1.0, sin_psi = 0.0;  ///< the heading ψ
+  /// The path from (x0, y0) to (x1, y1); a path without length keeps the rail's heading (ψ = 0).
+  static PathFrame between(double x0_m, double y0_m, double x1_m, double y1_m);
+  /// The point of the plane (and the swing, tan θx = cos ψ·tan φ, sin θy = sin ψ·sin φ) of the
+  /// sample `along` of the path's trajectory (its x is s, its θ is φ).
+  PlanarSample map(const TrajectorySample& along) const;
+  /// s of the point (x, y) projected on the path [m], and its distance across it (positive to
+  /// the left of the heading) [m].
+  double along_m(double x_m, double y_m) const { return (x_m - x0_m) * cos_psi + (y_m - y0_m) * sin_psi; }
+  double across_m(double x_m, double y_m) const { return -(x_m - x0_m) * sin_psi + (y_m - y0_m) * cos_psi; }
 };
 
 class PathPlan {
@@ -54,6 +72,7 @@ class PathPlan {
   /// The path's speed limit V = min(Vx / |cos ψ|, Vy / |sin ψ|) [m/s].
   double speed_limit_mps() const { return speed_limit_mps_; }
   PlanarSample at(double time_s) const;  ///< clamped to the move
+  PathFrame frame() const { return PathFrame{task_.start_x_m, task_.start_y_m, cos_, sin_}; }
 
  private:
   friend Expected<PathPlan> plan_path(const PlanarTask&, const CraneLimits&, const RunwayLimits&,

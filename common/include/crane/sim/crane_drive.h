@@ -44,6 +44,7 @@ struct DriveCommand {
   double force_n = 0.0;   ///< trolley force [N]
   HoistSetpoint hoist;    ///< hoist set-point at the command's arrival [m, m/s, m/s²]
   bool brake = false;     ///< holding brake on (force and set-point ignored)
+  double bridge_force_n = 0.0;  ///< bridge force [N] (a crane with a bridge; ignored without)
 };
 
 /// The newest command a crane accepted, and when it arrived.
