@@ -18,6 +18,7 @@ dispatch::JobRequest from_idl(const crane_dds::JobRequest& r) {
   out.priority = r.priority();
   out.submitter = r.submitter().to_string();
   out.payload_mass_kg = r.payload_mass_kg();
+  out.target_bridge_position_m = r.target_bridge_position_m();
   return out;
 }
 
@@ -95,6 +96,7 @@ std::optional<dispatch::ControllerReport> from_idl(const crane_dds::ControllerSt
   out.last_job_id = s.last_job_id().to_string();
   out.last_job_end = *last_job_end;
   out.last_job_end_position_m = s.last_job_end_position_m();
+  out.last_job_end_bridge_position_m = s.last_job_end_bridge_position_m();
   out.trolley_at_rest = s.trolley_at_rest();
   out.supervised = s.supervised();
   out.refusals = s.refusals();
@@ -106,7 +108,8 @@ std::optional<dispatch::ControllerReport> from_idl(const crane_dds::ControllerSt
 
 dispatch::TelemetrySummary from_idl(const crane_dds::Telemetry& t) {
   return {t.crane_id().to_string(), t.trolley_position_m(), t.trolley_speed_mps(), t.cable_length_m(),
-          t.cable_speed_mps(),      t.swing_rad(),          t.swing_rate_radps()};
+          t.cable_speed_mps(),      t.swing_rad(),          t.swing_rate_radps(), t.bridge_position_m(),
+          t.bridge_speed_mps(),     t.swing_y_rad(),        t.swing_y_rate_radps()};
 }
 
 crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
@@ -124,6 +127,8 @@ crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
   out.finished_ns(s.finished_ns);
   out.start_position_m(s.start_position_m);
   out.target_position_m(s.target_position_m);
+  out.start_bridge_position_m(s.start_bridge_position_m);
+  out.target_bridge_position_m(s.target_bridge_position_m);
   auto& p = out.plan();
   p.valid(s.plan.valid);
   p.duration_s(s.plan.duration_s);
@@ -141,6 +146,8 @@ crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
   o.max_speed_mps(s.outcome.max_speed_mps);
   o.telemetry_samples(s.outcome.telemetry_samples);
   o.telemetry_gap_max_s(s.outcome.telemetry_gap_max_s);
+  o.final_bridge_position_m(s.outcome.final_bridge_position_m);
+  o.max_bridge_speed_mps(s.outcome.max_bridge_speed_mps);
   return out;
 }
 
@@ -157,6 +164,9 @@ crane_dds::PlanRequest to_idl(const dispatch::PlanRequest& r) {
   out.alpha_s_per_rad(r.alpha_s_per_rad);
   out.attempt(r.attempt);
   out.payload_mass_kg(r.payload_mass_kg);
+  out.start_bridge_position_m(r.start_bridge_position_m);
+  out.target_bridge_position_m(r.target_bridge_position_m);
+  out.bridge_speed_max_mps(r.bridge_speed_max_mps);
   return out;
 }
 

@@ -136,6 +136,31 @@ void refuse(crane_dds::Plan& out, const Error& error) {
       text::fit(text::printable(error.message, dds::bounds::kTextBytes), dds::bounds::kTextBytes));
 }
 
+/// The answer for a crane with a bridge: the move in the plane along its straight path.
+void plan_in_plane(crane_dds::Plan& out, const crane_dds::PlanRequest& request, const config::CraneConfig& crane,
+                   const plan::CraneLimits& limits, const plan::PlannerSettings& settings,
+                   const config::PlantConfig& config) {
+  plan::RunwayLimits runway = crane.bridge->runway;
+  if (request.bridge_speed_max_mps() > runway.bridge_speed_max_mps) {
+    refuse(out, Error{"bad_speed_limit", "bridge speed limit " + text::number(request.bridge_speed_max_mps()) +
+                                             " m/s is above the plant's " +
+                                             text::number(runway.bridge_speed_max_mps) + " m/s"});
+    return;
+  }
+  runway.bridge_speed_max_mps = request.bridge_speed_max_mps();
+  plan::PlanarTask task = dds::planar_task_of(request);
+  task.pendulum_offset_m = config.model.pendulum_offset_m;
+  out.start_bridge_position_m(task.start_y_m);
+  out.target_bridge_position_m(task.target_y_m);
+  out.bridge_speed_max_mps(runway.bridge_speed_max_mps);
+  out.along_path(true);
+  if (const auto result = plan::plan_path(task, limits, runway, settings)) {
+    dds::fill_path_plan(out, *result, task, runway.bridge_speed_max_mps, PlannerNode::kSamplePeriodS);
+  } else {
+    refuse(out, result.error());
+  }
+}
+
 }  // namespace
 
 crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
@@ -172,8 +197,16 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
     plan::JobOverrides overrides;
     overrides.vmax_mps = request.max_speed_mps();
     overrides.alpha = request.alpha_s_per_rad();
+    const bool bridge_move = request.bridge_speed_max_mps() > 0.0;
     if (auto error = plan::apply_overrides(overrides, limits, settings, true)) {
       refuse(out, *error);
+    } else if (bridge_move != crane->bridge.has_value()) {
+      refuse(out, Error{"no_bridge", bridge_move ? "a move of the bridge for crane '" + crane->id +
+                                                       "', which has no bridge in the planner's plant"
+                                                 : "no bridge speed limit for crane '" + crane->id +
+                                                       "', which has a bridge in the planner's plant"});
+    } else if (bridge_move) {
+      plan_in_plane(out, request, *crane, limits, settings, config);
     } else if (const auto result = plan::plan_move(task, limits, settings)) {
       dds::fill_plan(out, task, *result, kSamplePeriodS);
     } else {

@@ -96,9 +96,16 @@ TEST(SafeType, ABadBooleanIsRefusedNotThrown) {
   c.hoist_cable_m(0.4);
   c.brake(true);
   auto payload = serialized<crane_dds::ActuatorCommandPubSubType>(c);
-  // brake is the last byte of the payload.
-  ASSERT_EQ(payload.data[payload.length - 1], 1);
-  payload.data[payload.length - 1] = 2;
+  // The brake's byte: the one that differs from the same command without the brake.
+  crane_dds::ActuatorCommand released = c;
+  released.brake(false);
+  const auto other = serialized<crane_dds::ActuatorCommandPubSubType>(released);
+  ASSERT_EQ(other.length, payload.length);
+  std::uint32_t at = 0;
+  while (at < payload.length && payload.data[at] == other.data[at]) ++at;
+  ASSERT_LT(at, payload.length);
+  ASSERT_EQ(payload.data[at], 1);
+  payload.data[at] = 2;
   crane_dds::ActuatorCommand back;
   {
     crane_dds::ActuatorCommandPubSubType generated;

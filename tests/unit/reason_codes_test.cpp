@@ -133,8 +133,6 @@ const std::map<std::string, std::string> kNotReasonCodes = {
     {"bad_record", "a job-store record that does not decode (the dispatcher reports job_store_error)"},
     {"job_store", "a job-store failure (the dispatcher reports job_store_error or stops)"},
     {"bad_baseline", "cranectl compare's baseline settings: offline only"},
-    {"beyond_runway", "plan_path's bridge range check (crane/plan/path_plan.h): the bridge axis is not on the "
-                      "bus yet; once a job can name y, it becomes a reason code in the list and the table"},
     {"bad_stop_start", "the stop ramp's guard on its start: the controller brakes instead"},
     {"usage", "cranectl's command line"},
     {"reset_not_permitted", "cranectl reset as a role that may not reset"},

@@ -28,11 +28,14 @@ inline double echo(double v) { return std::isfinite(v) ? v : 0.0; }
 
 /// At rest: trolley and hoist still, and the swing amplitude (from angle and rate, with the
 /// pendulum frequency sqrt(g / L)) small, so that a payload swinging through zero is not.
+/// On a crane with a bridge the bridge is still too and the amplitude is that of both planes.
 inline bool at_rest(const TelemetrySummary& t, double gravity_mps2, const config::DispatcherConfig& d) {
   const double omega = std::sqrt(gravity_mps2 / std::max(t.cable_length_m, 1e-3));
-  const double amplitude = std::hypot(t.swing_rad, t.swing_rate_radps / omega);
-  return std::abs(t.trolley_speed_mps) < d.rest_speed_mps && std::abs(t.cable_speed_mps) < d.rest_speed_mps &&
-         amplitude < d.rest_swing_rad;
+  const double amplitude_x = std::hypot(t.swing_rad, t.swing_rate_radps / omega);
+  const double amplitude_y = std::hypot(t.swing_y_rad, t.swing_y_rate_radps / omega);
+  const double amplitude = amplitude_y == 0.0 ? amplitude_x : std::hypot(amplitude_x, amplitude_y);
+  return std::abs(t.trolley_speed_mps) < d.rest_speed_mps && std::abs(t.bridge_speed_mps) < d.rest_speed_mps &&
+         std::abs(t.cable_speed_mps) < d.rest_speed_mps && amplitude < d.rest_swing_rad;
 }
 
 /// The controller takes a new plan in this state.
@@ -48,12 +51,14 @@ inline bool controller_busy(ControllerState s) {
 inline bool finite(const TelemetrySummary& t) {
   return std::isfinite(t.trolley_position_m) && std::isfinite(t.trolley_speed_mps) &&
          std::isfinite(t.cable_length_m) && std::isfinite(t.cable_speed_mps) && std::isfinite(t.swing_rad) &&
-         std::isfinite(t.swing_rate_radps);
+         std::isfinite(t.swing_rate_radps) && std::isfinite(t.bridge_position_m) && std::isfinite(t.bridge_speed_mps) &&
+         std::isfinite(t.swing_y_rad) && std::isfinite(t.swing_y_rate_radps);
 }
 
 inline bool finite(const ControllerReport& r) {
   return std::isfinite(r.move_time_s) && std::isfinite(r.move_duration_s) && std::isfinite(r.max_swing_rad) &&
-         std::isfinite(r.residual_swing_rad) && std::isfinite(r.last_job_end_position_m);
+         std::isfinite(r.residual_swing_rad) && std::isfinite(r.last_job_end_position_m) &&
+         std::isfinite(r.last_job_end_bridge_position_m);
 }
 
 inline bool finite(const PlanSummary& p) {

@@ -66,8 +66,12 @@ void DispatcherCore::fill_outcome(const Lane& lane, Job& job) const {
   const auto& latest = lane.latest();
   o.valid = latest.has_value();  // the measured position, or no outcome
   const double x = latest ? latest->trolley_position_m : 0.0;
+  const double y = latest ? latest->bridge_position_m : 0.0;
   o.final_position_m = x;
-  o.final_position_error_m = latest ? std::abs(x - job.request.target_position_m) : 0.0;
+  o.final_bridge_position_m = y;
+  // The distance in the plane; a crane without a bridge reports y = 0 and names no target y.
+  o.final_position_error_m =
+      latest ? std::hypot(x - job.request.target_position_m, y - job.request.target_bridge_position_m) : 0.0;
   // The controller saw every sample the crane sent it (also while the dispatcher was out of
   // contact): its figures for this move count too.
   double max_swing = m.max_swing, residual_swing = m.residual_swing;
@@ -79,6 +83,7 @@ void DispatcherCore::fill_outcome(const Lane& lane, Job& job) const {
   o.max_swing_rad = max_swing;
   o.residual_swing_rad = residual_swing;
   o.max_speed_mps = m.max_speed;
+  o.max_bridge_speed_mps = m.max_bridge_speed;
   o.telemetry_samples = m.samples;
   o.telemetry_gap_max_s = m.max_gap_s;
 }

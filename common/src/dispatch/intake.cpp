@@ -50,6 +50,7 @@ DispatcherCore::Job& DispatcherCore::new_job(const JobRequest& request, std::int
   job.status.job_id = request.job_id;
   job.status.crane_id = request.crane_id;
   job.status.target_position_m = echo(request.target_position_m);
+  job.status.target_bridge_position_m = echo(request.target_bridge_position_m);
   job.status.submitted_ns = submitted_ns;
   job.status.state = public_state(job.phase);
   return jobs_.insert_or_assign(request.job_id, std::move(job)).first->second;
@@ -104,6 +105,7 @@ DispatcherCore::Job& DispatcherCore::take_final(const StoredJob& stored) {
   job.status.job_id = echoed.job_id;
   job.status.crane_id = echoed.crane_id;
   job.status.target_position_m = echoed.target_position_m;
+  job.status.target_bridge_position_m = echoed.target_bridge_position_m;
   job.phase = phase_of(job.status.state);  // where a stored job enters the phase graph
   job.status.state = public_state(job.phase);
   return job;

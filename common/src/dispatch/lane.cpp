@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "crane/sim/crane_dynamics_3d.h"
+
 namespace crane::dispatch {
 
 Lane::Lane(config::CraneConfig crane, double silent_after_s)
@@ -94,9 +96,12 @@ void Lane::measure(const TelemetrySummary& t, double now_s) {
   if (m.samples > 0) m.max_gap_s = std::max(m.max_gap_s, now_s - m.last_sample_s);
   m.last_sample_s = now_s;
   ++m.samples;
-  m.max_swing = std::max(m.max_swing, std::abs(t.swing_rad));
+  // The total swing; on a crane without a bridge (θy = 0) |θ| itself.
+  const double swing = t.swing_y_rad == 0.0 ? std::abs(t.swing_rad) : sim::total_swing(t.swing_rad, t.swing_y_rad);
+  m.max_swing = std::max(m.max_swing, swing);
   m.max_speed = std::max(m.max_speed, std::abs(t.trolley_speed_mps));
-  if (m.settling) m.residual_swing = std::max(m.residual_swing, std::abs(t.swing_rad));
+  m.max_bridge_speed = std::max(m.max_bridge_speed, std::abs(t.bridge_speed_mps));
+  if (m.settling) m.residual_swing = std::max(m.residual_swing, swing);
 }
 
 }  // namespace crane::dispatch

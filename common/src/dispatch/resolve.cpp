@@ -25,7 +25,8 @@ Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& cr
                                                     {"cable_drop_m", r.cable_drop_m},
                                                     {"max_speed_mps", r.max_speed_mps},
                                                     {"alpha_s_per_rad", r.alpha_s_per_rad},
-                                                    {"payload_mass_kg", r.payload_mass_kg}};
+                                                    {"payload_mass_kg", r.payload_mass_kg},
+                                                    {"target_bridge_position_m", r.target_bridge_position_m}};
   for (const auto& [name, value] : numbers) {
     if (!std::isfinite(value)) {
       return Error{"not_finite", std::string(name) + " must be a finite number, got " + text::number(value)};
@@ -49,6 +50,19 @@ Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& cr
                                  text::number(r.payload_mass_kg)};
   }
   job.payload_mass_kg = r.payload_mass_kg > 0.0 ? r.payload_mass_kg : plant.model.payload_mass_kg;
+  if (!crane.bridge) {
+    if (r.target_bridge_position_m != 0.0) {
+      return Error{"no_bridge", "crane '" + crane.id + "' has no bridge: target_bridge_position_m must be 0, got " +
+                                    text::number(r.target_bridge_position_m)};
+    }
+    return job;
+  }
+  job.runway = crane.bridge->runway;
+  if (r.target_bridge_position_m < job.runway->runway_min_m || r.target_bridge_position_m > job.runway->runway_max_m) {
+    return Error{"beyond_runway", "target_bridge_position_m " + text::number(r.target_bridge_position_m) +
+                                      " m is outside the runway [" + text::number(job.runway->runway_min_m) + ", " +
+                                      text::number(job.runway->runway_max_m) + "] m of crane '" + crane.id + "'"};
+  }
   return job;
 }
 
@@ -61,6 +75,10 @@ plan::Task task_from(const JobRequest& r, double trolley_m, double cable_m, cons
   task.cable_travel_m = r.cable_travel_m;
   task.cable_end_m = r.cable_drop_m;
   return task;
+}
+
+double bridge_start_from(double bridge_m, const plan::RunwayLimits& runway, double slack_m) {
+  return onto_range(bridge_m, runway.runway_min_m, runway.runway_max_m, slack_m);
 }
 
 }  // namespace crane::dispatch

@@ -100,6 +100,7 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
     if (waited > kRestWaitS) {
       finish(&lane, job, Phase::kRejected, "crane_not_at_rest",
              "crane not at rest within " + num(kRestWaitS) + " s (speed " + num(t.trolley_speed_mps) +
+                 (lane.crane().bridge ? " m/s, bridge speed " + num(t.bridge_speed_mps) : std::string()) +
                  " m/s, swing " + num(t.swing_rad) + " rad, swing rate " + num(t.swing_rate_radps) + " rad/s" +
                  (controller_at_rest ? ")" : "; its controller's hold still moves the trolley)"),
              now, out);
@@ -121,6 +122,18 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
     finish(&lane, job, Phase::kRejected, error->code, error->message, now, out);
     return;
   }
+  double start_y = 0.0;
+  if (job.resolved.runway) {
+    const plan::RunwayLimits& runway = *job.resolved.runway;
+    start_y = bridge_start_from(t.bridge_position_m, runway, config_.dispatcher.limit_slack_m);
+    if (start_y < runway.runway_min_m || start_y > runway.runway_max_m) {
+      finish(&lane, job, Phase::kRejected, "beyond_runway",
+             "the bridge stands at " + num(start_y) + " m, outside the runway [" + num(runway.runway_min_m) + ", " +
+                 num(runway.runway_max_m) + "] m",
+             now, out);
+      return;
+    }
+  }
   PlanRequest request;
   request.job_id = job.request.job_id;
   request.crane_id = lane.id();
@@ -132,8 +145,14 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
   request.max_speed_mps = job.resolved.max_speed_mps;
   request.alpha_s_per_rad = job.resolved.alpha_s_per_rad;
   request.payload_mass_kg = job.resolved.payload_mass_kg;
+  if (job.resolved.runway) {
+    request.start_bridge_position_m = start_y;
+    request.target_bridge_position_m = job.request.target_bridge_position_m;
+    request.bridge_speed_max_mps = job.resolved.runway->bridge_speed_max_mps;
+  }
   request.attempt = ++job.plan_attempts;
   job.status.start_position_m = request.start_position_m;
+  job.status.start_bridge_position_m = request.start_bridge_position_m;
   set_phase(job, Phase::kPlanning, now.mono_s, out);
   out.push_back({lane.id(), SendPlanRequest{std::move(request)}});
 }

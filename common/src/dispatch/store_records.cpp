@@ -62,7 +62,7 @@ Expected<std::string> dump(const json& j) {
 }
 
 json request_json(const JobRequest& r) {
-  return {{"job_id", r.job_id},
+  json j = {{"job_id", r.job_id},
           {"crane_id", r.crane_id},
           {"target_m", number(r.target_position_m)},
           {"cable_travel_m", number(r.cable_travel_m)},
@@ -72,6 +72,9 @@ json request_json(const JobRequest& r) {
           {"priority", r.priority},
           {"submitter", r.submitter},
           {"payload_kg", number(r.payload_mass_kg)}};
+  // A crane with a bridge (interface version 6); a one-axis job's record is as before.
+  if (r.target_bridge_position_m != 0.0) j["target_y_m"] = number(r.target_bridge_position_m);
+  return j;
 }
 
 /// An id read back: clean text within its bound (a hand-edited or hostile store must not put
@@ -103,6 +106,7 @@ JobRequest request_of(const json& j) {
   r.submitter = text_of(j.at("submitter"), kIdBytes);
   // Records written before interface version 4 carry no payload: the plant model's.
   if (j.contains("payload_kg")) r.payload_mass_kg = number_of(j.at("payload_kg"));
+  if (j.contains("target_y_m")) r.target_bridge_position_m = number_of(j.at("target_y_m"));
   return r;
 }
 
@@ -143,6 +147,7 @@ StoreRecord decode(const json& j) {
   st.finished_ns = integer_of<std::int64_t>(j.at("finished_ns"));
   st.start_position_m = number_of(j.at("start_m"));
   st.progress = number_of(j.at("progress"));
+  if (j.contains("start_y_m")) st.start_bridge_position_m = number_of(j.at("start_y_m"));
   if (j.contains("plan")) {
     const json& a = j.at("plan");
     st.plan = {true,
@@ -163,6 +168,10 @@ StoreRecord decode(const json& j) {
                   number_of(a.at(4)),
                   integer_of<std::uint32_t>(a.at(5)),
                   number_of(a.at(6))};
+    if (j.contains("outcome_y")) {
+      st.outcome.final_bridge_position_m = number_of(j.at("outcome_y").at(0));
+      st.outcome.max_bridge_speed_mps = number_of(j.at("outcome_y").at(1));
+    }
   }
   return out;
 }
@@ -188,6 +197,7 @@ Expected<std::string> encode_final(const JobRequest& request, const JobStatus& s
             {"finished_ns", st.finished_ns},
             {"start_m", number(st.start_position_m)},
             {"progress", number(st.progress)}};
+  if (st.start_bridge_position_m != 0.0) j["start_y_m"] = number(st.start_bridge_position_m);
   if (st.plan.valid) {
     const auto& p = st.plan;
     j["plan"] = json::array({number(p.duration_s), number(p.peak_swing_rad), number(p.cruise_speed_mps),
@@ -198,6 +208,9 @@ Expected<std::string> encode_final(const JobRequest& request, const JobStatus& s
     j["outcome"] = json::array({number(o.final_position_m),   number(o.final_position_error_m), number(o.max_swing_rad),
                     number(o.residual_swing_rad), number(o.max_speed_mps),          o.telemetry_samples,
                     number(o.telemetry_gap_max_s)});
+    if (o.final_bridge_position_m != 0.0 || o.max_bridge_speed_mps != 0.0) {
+      j["outcome_y"] = json::array({number(o.final_bridge_position_m), number(o.max_bridge_speed_mps)});
+    }
   }
   return dump(j);
 }

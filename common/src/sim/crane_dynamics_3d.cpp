@@ -51,7 +51,10 @@ double runway_friction(const BridgeParams& b, double v) {
 }
 
 double total_swing(double theta_x_rad, double theta_y_rad) {
-  return std::acos(std::clamp(std::cos(theta_x_rad) * std::cos(theta_y_rad), -1.0, 1.0));
+  // acos(cos θx·cos θy), computed from the payload's horizontal and vertical offsets so that a
+  // swing of microradians keeps its digits (acos near 1 would lose half of them).
+  const double sx = std::sin(theta_x_rad) * std::cos(theta_y_rad), sy = std::sin(theta_y_rad);
+  return std::atan2(std::hypot(sx, sy), std::cos(theta_x_rad) * std::cos(theta_y_rad));
 }
 
 std::pair<double, double> swing_accelerations(double theta_x, double theta_xd, double theta_y, double theta_yd,

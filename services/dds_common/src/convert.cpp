@@ -70,6 +70,25 @@ crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& s) {
   return p;
 }
 
+crane_dds::TrajectoryPoint to_idl(const plan::PlanarSample& s) {
+  crane_dds::TrajectoryPoint p;
+  p.time_s(s.time_s);
+  p.x_m(s.x_m);
+  p.xd_mps(s.xd_mps);
+  p.xdd_mps2(s.xdd_mps2);
+  p.theta_rad(s.theta_x_rad);
+  p.thetad_radps(s.theta_xd_radps);
+  p.cable_m(s.cable_m);
+  p.cabled_mps(s.cabled_mps);
+  p.cabledd_mps2(s.cabledd_mps2);
+  p.y_m(s.y_m);
+  p.yd_mps(s.yd_mps);
+  p.ydd_mps2(s.ydd_mps2);
+  p.theta_y_rad(s.theta_y_rad);
+  p.theta_y_rate_radps(s.theta_yd_radps);
+  return p;
+}
+
 crane_dds::ControllerState to_idl(ControllerState state) {
   switch (state) {
     case ControllerState::kIdle:
@@ -144,11 +163,35 @@ std::optional<MoveEnd> from_idl(crane_dds::MoveEnd end) {
 
 plan::Task task_of(const crane_dds::Plan& p) {
   plan::Task t;
-  t.start_m = p.start_position_m();
-  t.target_m = p.target_position_m();
+  if (p.along_path()) {
+    t.start_m = 0.0;
+    t.target_m = std::hypot(p.target_position_m() - p.start_position_m(),
+                            p.target_bridge_position_m() - p.start_bridge_position_m());
+  } else {
+    t.start_m = p.start_position_m();
+    t.target_m = p.target_position_m();
+  }
   t.cable_start_m = p.cable_start_m();
   t.cable_travel_m = p.cable_travel_m();
   t.cable_end_m = p.cable_end_m();
+  return t;
+}
+
+std::optional<plan::PathFrame> path_of(const crane_dds::Plan& p) {
+  if (!p.along_path()) return std::nullopt;
+  return plan::PathFrame::between(p.start_position_m(), p.start_bridge_position_m(), p.target_position_m(),
+                                  p.target_bridge_position_m());
+}
+
+plan::PlanarTask planar_task_of(const crane_dds::PlanRequest& r) {
+  plan::PlanarTask t;
+  t.start_x_m = r.start_position_m();
+  t.start_y_m = r.start_bridge_position_m();
+  t.target_x_m = r.target_position_m();
+  t.target_y_m = r.target_bridge_position_m();
+  t.cable_start_m = r.cable_start_m();
+  t.cable_travel_m = r.cable_travel_m();
+  t.cable_end_m = r.cable_end_m();
   return t;
 }
 
@@ -162,11 +205,13 @@ plan::Task task_of(const crane_dds::PlanRequest& r) {
   return t;
 }
 
-void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan, double period_s,
-               int max_samples) {
+namespace {
+
+/// The parameters of `plan` (planned on `task`) into `out`, and the sampling period that keeps
+/// the samples within `max_samples`.
+double fill_parameters(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan,
+                       const plan::Trajectory& trajectory, double period_s, int max_samples) {
   out.feasible(true);
-  out.start_position_m(task.start_m);
-  out.target_position_m(task.target_m);
   out.cable_start_m(task.cable_start_m);
   out.cable_travel_m(task.cable_travel_m);
   out.cable_end_m(task.cable_end_m);
@@ -177,20 +222,48 @@ void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& p
   out.peak_swing_rad(plan.peak_swing_rad);
   out.cruise_speed_mps(plan.cruise_speed_mps);
   out.evaluations(plan.evaluations);
-  const plan::Trajectory trajectory = plan::make_trajectory(task, plan);
   out.tf1_s(trajectory.tf1_s());
   out.tf2_s(trajectory.tf2_s());
   const double duration = trajectory.duration_s();
   double period = period_s;
   if (duration / period + 1 > max_samples) period = duration / (max_samples - 1);
-  const int n = static_cast<int>(std::floor(duration / period + 1e-9)) + 1;
   out.sample_period_s(period);
+  return period;
+}
+
+/// The samples of `point(t)` every `period` from 0 to `duration` inclusive into `out`.
+template <typename PointAt>
+void fill_samples(crane_dds::Plan& out, double duration, double period, const PointAt& point) {
+  const int n = static_cast<int>(std::floor(duration / period + 1e-9)) + 1;
   auto& samples = out.samples();
   samples.clear();
   samples.reserve(n + 1);
-  for (int i = 0; i < n; ++i) samples.push_back(to_idl(trajectory.at(i * period)));
-  if (samples.empty() || samples.back().time_s() < duration)
-    samples.push_back(to_idl(trajectory.at(duration)));
+  for (int i = 0; i < n; ++i) samples.push_back(point(i * period));
+  if (samples.empty() || samples.back().time_s() < duration) samples.push_back(point(duration));
+}
+
+}  // namespace
+
+void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan, double period_s,
+               int max_samples) {
+  const plan::Trajectory trajectory = plan::make_trajectory(task, plan);
+  const double period = fill_parameters(out, task, plan, trajectory, period_s, max_samples);
+  out.start_position_m(task.start_m);
+  out.target_position_m(task.target_m);
+  fill_samples(out, trajectory.duration_s(), period, [&](double t) { return to_idl(trajectory.at(t)); });
+}
+
+void fill_path_plan(crane_dds::Plan& out, const plan::PathPlan& path, const plan::PlanarTask& task,
+                    double bridge_speed_max_mps, double period_s, int max_samples) {
+  const plan::Task along = path.trajectory().task();
+  const double period = fill_parameters(out, along, path.plan(), path.trajectory(), period_s, max_samples);
+  out.along_path(true);
+  out.start_position_m(task.start_x_m);
+  out.target_position_m(task.target_x_m);
+  out.start_bridge_position_m(task.start_y_m);
+  out.target_bridge_position_m(task.target_y_m);
+  out.bridge_speed_max_mps(bridge_speed_max_mps);
+  fill_samples(out, path.trajectory().duration_s(), period, [&](double t) { return to_idl(path.at(t)); });
 }
 
 plan::Plan core_plan(const crane_dds::Plan& p) {

@@ -211,6 +211,11 @@ void check_point(Checker& c, const crane_dds::TrajectoryPoint& q) {
   c.positive("cable_m", q.cable_m(), kCableM);
   c.magnitude("cabled_mps", q.cabled_mps(), kSpeedMps);
   c.magnitude("cabledd_mps2", q.cabledd_mps2(), kAccelMps2);
+  c.magnitude("y_m", q.y_m(), kPositionM);
+  c.magnitude("yd_mps", q.yd_mps(), kSpeedMps);
+  c.magnitude("ydd_mps2", q.ydd_mps2(), kAccelMps2);
+  c.magnitude_below("theta_y_rad", q.theta_y_rad(), kPlannedSwingRad);
+  c.magnitude("theta_y_rate_radps", q.theta_y_rate_radps(), kSwingRateRadps);
 }
 
 }  // namespace
@@ -227,6 +232,7 @@ std::optional<Error> validate(const crane_dds::JobRequest& s) {
   c.integer("priority", s.priority(), -kPriority, kPriority);
   c.text("submitter", s.submitter(), true);
   c.number("payload_mass_kg", s.payload_mass_kg(), 0.0, kPayloadKg);  // 0 = plant model's
+  c.magnitude("target_bridge_position_m", s.target_bridge_position_m(), kPositionM);
   return c.result();
 }
 
@@ -244,6 +250,8 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
   c.stamp("finished_ns", s.finished_ns());
   c.magnitude("start_position_m", s.start_position_m(), kPositionM);
   c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+  c.magnitude("start_bridge_position_m", s.start_bridge_position_m(), kPositionM);
+  c.magnitude("target_bridge_position_m", s.target_bridge_position_m(), kPositionM);
   const auto& plan = s.plan();
   if (plan.valid()) {
     c.number("plan.duration_s", plan.duration_s(), 0.0, kDurationS);
@@ -268,13 +276,17 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
     c.number("outcome.residual_swing_rad", outcome.residual_swing_rad(), 0.0, kMeasuredSwingRad);
     c.number("outcome.max_speed_mps", outcome.max_speed_mps(), 0.0, kSpeedMps);
     c.number("outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s(), 0.0, kDurationS);
+    c.magnitude("outcome.final_bridge_position_m", outcome.final_bridge_position_m(), kPositionM);
+    c.number("outcome.max_bridge_speed_mps", outcome.max_bridge_speed_mps(), 0.0, kSpeedMps);
   } else {
     c.finite_all({{"outcome.final_position_m", outcome.final_position_m()},
                   {"outcome.final_position_error_m", outcome.final_position_error_m()},
                   {"outcome.max_swing_rad", outcome.max_swing_rad()},
                   {"outcome.residual_swing_rad", outcome.residual_swing_rad()},
                   {"outcome.max_speed_mps", outcome.max_speed_mps()},
-                  {"outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s()}});
+                  {"outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s()},
+                  {"outcome.final_bridge_position_m", outcome.final_bridge_position_m()},
+                  {"outcome.max_bridge_speed_mps", outcome.max_bridge_speed_mps()}});
   }
   return c.result();
 }
@@ -312,6 +324,12 @@ std::optional<Error> validate(const crane_dds::PlanRequest& s) {
   c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);  // resolved: never 0
   c.integer("attempt", s.attempt(), 1, kMaxAttempt);
   c.positive("payload_mass_kg", s.payload_mass_kg(), kPayloadKg);  // resolved: never 0
+  c.magnitude("start_bridge_position_m", s.start_bridge_position_m(), kPositionM);
+  c.magnitude("target_bridge_position_m", s.target_bridge_position_m(), kPositionM);
+  c.number("bridge_speed_max_mps", s.bridge_speed_max_mps(), 0.0, kSpeedMps);  // 0 = no bridge
+  c.require(s.bridge_speed_max_mps() > 0.0 ||
+                (s.start_bridge_position_m() == 0.0 && s.target_bridge_position_m() == 0.0),
+            "target_bridge_position_m", "a move of the bridge for a crane without one (bridge_speed_max_mps 0)");
   return c.result();
 }
 
@@ -330,6 +348,14 @@ std::optional<Error> validate(const crane_dds::Plan& s) {
   c.positive("max_speed_mps", s.max_speed_mps(), kSpeedMps);
   c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);
   c.positive("payload_mass_kg", s.payload_mass_kg(), kPayloadKg);
+  c.magnitude("start_bridge_position_m", s.start_bridge_position_m(), kPositionM);
+  c.magnitude("target_bridge_position_m", s.target_bridge_position_m(), kPositionM);
+  c.number("bridge_speed_max_mps", s.bridge_speed_max_mps(), 0.0, kSpeedMps);  // 0 = no bridge
+  c.require(s.along_path() == (s.bridge_speed_max_mps() > 0.0), "along_path",
+            std::string(s.along_path() ? "true" : "false") + " with bridge_speed_max_mps " +
+                text::number(s.bridge_speed_max_mps(), 9) + ": a plan is along a path exactly when its crane has a bridge");
+  c.require(s.along_path() || (s.start_bridge_position_m() == 0.0 && s.target_bridge_position_m() == 0.0),
+            "target_bridge_position_m", "a move of the bridge in a plan that is not along a path");
   c.integer("evaluations", s.evaluations(), 0, std::numeric_limits<std::int32_t>::max());
   c.number("planning_time_s", s.planning_time_s(), 0.0, kDurationS);
   c.integer("samples.size", static_cast<long long>(s.samples().size()), 0,
@@ -355,8 +381,11 @@ std::optional<Error> validate(const crane_dds::Plan& s) {
     c.number("tf1_s", s.tf1_s(), 0.0, kDurationS);
     c.number("tf2_s", s.tf2_s(), 0.0, kDurationS);
     c.positive("sample_period_s", s.sample_period_s(), kDurationS);
-    const bool moving = s.start_position_m() != s.target_position_m();
-    const double travel = s.target_position_m() < s.start_position_m() ? -1.0 : 1.0;
+    // Along a path the ramps travel towards +s, the path's length from its start.
+    const bool moving = s.along_path() ? (s.start_position_m() != s.target_position_m() ||
+                                          s.start_bridge_position_m() != s.target_bridge_position_m())
+                                       : s.start_position_m() != s.target_position_m();
+    const double travel = !s.along_path() && s.target_position_m() < s.start_position_m() ? -1.0 : 1.0;
     c.require(!moving || s.accel().direction() == travel, "accel.direction",
               "does not point towards the target");
     c.require(!moving || s.decel().direction() == travel, "decel.direction",
@@ -393,6 +422,12 @@ std::optional<Error> validate(const crane_dds::Telemetry& s) {
   c.magnitude("swing_rate_radps", s.swing_rate_radps(), kSwingRateRadps);
   c.magnitude("applied_force_n", s.applied_force_n(), kForceN);
   c.integer("end_stop", s.end_stop(), -1, 1);
+  c.magnitude("bridge_position_m", s.bridge_position_m(), kPositionM);
+  c.magnitude("bridge_speed_mps", s.bridge_speed_mps(), kSpeedMps);
+  c.magnitude("swing_y_rad", s.swing_y_rad(), kMeasuredSwingRad);
+  c.magnitude("swing_y_rate_radps", s.swing_y_rate_radps(), kSwingRateRadps);
+  c.magnitude("bridge_force_n", s.bridge_force_n(), kForceN);
+  c.integer("bridge_end_stop", s.bridge_end_stop(), -1, 1);
   return c.result();
 }
 
@@ -405,12 +440,14 @@ std::optional<Error> validate(const crane_dds::ActuatorCommand& s) {
     // A brake command holds trolley and hoist: its force and set-point are ignored (a controller
     // without feedback may not know the cable length), so they need only be numbers.
     c.finite_all({{"trolley_force_n", s.trolley_force_n()},
+                  {"bridge_force_n", s.bridge_force_n()},
                   {"hoist_cable_m", s.hoist_cable_m()},
                   {"hoist_cable_speed_mps", s.hoist_cable_speed_mps()},
                   {"hoist_cable_accel_mps2", s.hoist_cable_accel_mps2()}});
     return c.result();
   }
   c.magnitude("trolley_force_n", s.trolley_force_n(), kForceN);
+  c.magnitude("bridge_force_n", s.bridge_force_n(), kForceN);
   c.positive("hoist_cable_m", s.hoist_cable_m(), kCableM);
   c.magnitude("hoist_cable_speed_mps", s.hoist_cable_speed_mps(), kSpeedMps);
   c.magnitude("hoist_cable_accel_mps2", s.hoist_cable_accel_mps2(), kAccelMps2);
@@ -436,6 +473,7 @@ std::optional<Error> validate(const crane_dds::ControllerStatus& s) {
   c.text("last_job_id", s.last_job_id(), true);
   c.enumeration("last_job_end", s.last_job_end(), crane_dds::MOVE_END_ABANDONED);
   c.magnitude("last_job_end_position_m", s.last_job_end_position_m(), kPositionM);
+  c.magnitude("last_job_end_bridge_position_m", s.last_job_end_bridge_position_m(), kPositionM);
   c.text("refused_job_id", s.refused_job_id(), true);
   c.text("refusal_code", s.refusal_code(), true);
   c.text("refusal_text", s.refusal_text(), true);

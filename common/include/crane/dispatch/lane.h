@@ -29,7 +29,8 @@ struct Latch {
 struct MoveMetrics {
   std::uint32_t samples = 0;
   double last_sample_s = 0.0, max_gap_s = 0.0;
-  double max_swing = 0.0, residual_swing = 0.0, max_speed = 0.0;
+  double max_swing = 0.0, residual_swing = 0.0, max_speed = 0.0;  ///< total swing; trolley speed
+  double max_bridge_speed = 0.0;
   bool settling = false;  ///< the controller reported the settling phase
 };
 

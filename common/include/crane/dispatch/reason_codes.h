@@ -82,6 +82,12 @@ inline constexpr std::array kReasonCodes{
     // ---- the task, checked when the job's turn comes (dispatcher) and by the planner
     ReasonCode{"beyond_rail", kDispatcher | kPlanner, "REJECTED",
                "the start or the target lies outside the crane's rail [rail_min_m, rail_max_m]"},
+    ReasonCode{"beyond_runway", kDispatcher | kPlanner, "REJECTED",
+               "the bridge's start or target lies outside the crane's runway [runway_min_m, runway_max_m] "
+               "(interface version 6)"},
+    ReasonCode{"no_bridge", kDispatcher | kPlanner, "REJECTED",
+               "a job names a bridge target (target_bridge_position_m not 0) for a crane without a bridge, or a "
+               "planner's plant disagrees with the request about the crane's bridge (interface version 6)"},
     ReasonCode{"cable_out_of_range", kDispatcher | kPlanner, "REJECTED",
                "a cable length (pick, travel, drop) lies outside [cable_min_m, cable_max_m]"},
     ReasonCode{"crane_not_at_rest", kDispatcher, "REJECTED",

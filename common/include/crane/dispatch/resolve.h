@@ -8,12 +8,15 @@
 //   max_speed_mps     the crane's speed limit      (0, crane limit]       "bad_speed_limit"
 //   alpha_s_per_rad   planner.alpha                (0, planner.alpha_max] "bad_alpha"
 //   payload_mass_kg   the plant model's payload    (0, crane.payload_max_kg] "overload"
+//   target_bridge_position_m  (no bridge) nothing  0                      "no_bridge"
+//                     (a bridge) runway position 0 on the runway          "beyond_runway"
 //   every number      -                            finite                 "not_finite"
 // The speed-limit and α rules are the planner's own (plan::apply_overrides), so the dispatcher
 // refuses exactly what a planner would.
 
 #include "crane/config/plant_config.h"
 #include "crane/dispatch/types.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/task.h"
 #include "crane/util/expected.h"
 
@@ -24,6 +27,8 @@ struct ResolvedJob {
   double alpha_s_per_rad = 0.0;  ///< the job's α, or planner.alpha
   double payload_mass_kg = 0.0;  ///< the job's payload, or the plant model's
   plan::CraneLimits limits;      ///< the crane's limits, with the job's speed limit
+  /// A crane with a bridge: its runway and the bridge's speed limit (none: a one-axis crane).
+  std::optional<plan::RunwayLimits> runway;
 };
 
 /// Resolves `request` for `crane` of `plant`; an Error (code and message) names what it asks
@@ -36,5 +41,7 @@ Expected<ResolvedJob> resolve(const JobRequest& request, const config::CraneConf
 /// starts from the limit itself.
 plan::Task task_from(const JobRequest& request, double trolley_m, double cable_m, const plan::CraneLimits& limits,
                      double slack_m);
+/// The bridge's start on the runway from where it is measured (`bridge_m`), as task_from does.
+double bridge_start_from(double bridge_m, const plan::RunwayLimits& runway, double slack_m);
 
 }  // namespace crane::dispatch

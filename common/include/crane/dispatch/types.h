@@ -37,6 +37,7 @@ struct JobRequest {
   std::int32_t priority = 0;
   std::string submitter;
   double payload_mass_kg = 0.0;  ///< 0 = the plant model's payload
+  double target_bridge_position_m = 0.0;  ///< a crane with a bridge: its target on the runway
 };
 
 struct PlanSummary {
@@ -58,6 +59,8 @@ struct MoveOutcome {
   double max_speed_mps = 0.0;
   std::uint32_t telemetry_samples = 0;
   double telemetry_gap_max_s = 0.0;
+  double final_bridge_position_m = 0.0;  ///< measured where the bridge ended [m]
+  double max_bridge_speed_mps = 0.0;
 };
 
 struct JobStatus {
@@ -73,6 +76,8 @@ struct JobStatus {
   std::int64_t finished_ns = 0;
   double start_position_m = 0.0;
   double target_position_m = 0.0;
+  double start_bridge_position_m = 0.0;
+  double target_bridge_position_m = 0.0;
   PlanSummary plan;
   MoveOutcome outcome;
 };
@@ -100,6 +105,9 @@ struct PlanRequest {
   double alpha_s_per_rad = 0.0;  ///< resolved
   std::int32_t attempt = 1;
   double payload_mass_kg = 0.0;  ///< resolved
+  double start_bridge_position_m = 0.0;
+  double target_bridge_position_m = 0.0;
+  double bridge_speed_max_mps = 0.0;  ///< resolved; 0: the crane has no bridge
 };
 
 /// The planner's answer. `payload` is the transport's own copy of the plan (the node stores a
@@ -131,7 +139,8 @@ struct ControllerReport {
   std::string last_job_id;
   MoveEnd last_job_end = MoveEnd::kNone;
   double last_job_end_position_m = 0.0;
-  bool trolley_at_rest = false;
+  double last_job_end_bridge_position_m = 0.0;
+  bool trolley_at_rest = false;  ///< and the bridge
   bool supervised = false;  ///< it hears a dispatcher's heartbeat (and so accepts plans)
   std::uint32_t refusals = 0;
   std::string refused_job_id;
@@ -148,6 +157,10 @@ struct TelemetrySummary {
   double cable_speed_mps = 0.0;
   double swing_rad = 0.0;
   double swing_rate_radps = 0.0;
+  double bridge_position_m = 0.0;  ///< 0 without a bridge
+  double bridge_speed_mps = 0.0;
+  double swing_y_rad = 0.0;        ///< swing_rad is then θx
+  double swing_y_rate_radps = 0.0;
 };
 
 /// A component of a crane whose loss DDS liveliness reported (the node identified it by its

@@ -52,7 +52,7 @@ struct CraneState3D {
   double xdd_mps2 = 0.0, ydd_mps2 = 0.0;  ///< the axes' accelerations at the state (outputs)
 };
 
-/// The total swing from the vertical, φ = acos(cos θx·cos θy) [rad].
+/// The total swing from the vertical, φ = acos(cos θx·cos θy) [rad] (accurate for small swings too).
 double total_swing(double theta_x_rad, double theta_y_rad);
 
 /// (θ̈x, θ̈y) from (E1)/(E2) for prescribed axis accelerations and pendulum `pendulum`.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "crane/model/crane_states.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
 #include "crane/plan/task.h"
 #include "crane/plan/trajectory.h"
@@ -24,6 +25,9 @@ std::string process_id();
 crane_dds::RampParameters to_idl(const plan::RampShape& shape);
 plan::RampShape from_idl(const crane_dds::RampParameters& ramp);
 crane_dds::TrajectoryPoint to_idl(const plan::TrajectorySample& sample);
+/// A point of a move in the plane (x, theta: the trolley's axis and theta_x; y, theta_y: the
+/// bridge's).
+crane_dds::TrajectoryPoint to_idl(const plan::PlanarSample& sample);
 
 /// A controller's state and a move's end, core <-> IDL: the only mapping of these enums (the
 /// controller writes them, the dispatcher reads them). Exhaustive switches: a new enumerator on
@@ -34,15 +38,24 @@ crane_dds::MoveEnd to_idl(MoveEnd end);
 std::optional<ControllerState> from_idl(crane_dds::ControllerState state);
 std::optional<MoveEnd> from_idl(crane_dds::MoveEnd end);
 
-/// The task a Plan or PlanRequest describes.
+/// The task a Plan or PlanRequest describes: for a plan along a path (a crane with a bridge),
+/// the task along it (from 0 to the path's length, as its ramps are).
 plan::Task task_of(const crane_dds::Plan& plan);
 plan::Task task_of(const crane_dds::PlanRequest& request);
+/// The path of a plan along one (along_path), or nullopt.
+std::optional<plan::PathFrame> path_of(const crane_dds::Plan& plan);
+/// The move in the plane a PlanRequest describes (a crane with a bridge).
+plan::PlanarTask planar_task_of(const crane_dds::PlanRequest& request);
 
 /// Fills the parameters and the sampled reference of `out` from a core plan (feasible = true).
 /// Samples every `period_s` from 0 to the end inclusive; the period grows if the move would
 /// need more than `max_samples` points.
 void fill_plan(crane_dds::Plan& out, const plan::Task& task, const plan::Plan& plan, double period_s,
                int max_samples = 4000);
+/// Same for a move in the plane planned along its path: the ramps along it, the task's points of
+/// the plane, the bridge's speed limit, the samples on both axes.
+void fill_path_plan(crane_dds::Plan& out, const plan::PathPlan& path, const plan::PlanarTask& task,
+                    double bridge_speed_max_mps, double period_s, int max_samples = 4000);
 /// The core plan a feasible IDL Plan carries (enough for make_trajectory).
 plan::Plan core_plan(const crane_dds::Plan& plan);
 
