@@ -24,6 +24,8 @@ std::function<int()> add_dds_commands(CLI::App& app) {
   submit->add_option("--identity", flags->submit.identity, "Security identity on a secured bus (default: mes)");
   submit->add_option("--to", flags->target_m, "Target trolley position [m] (the move starts where the crane is)")
       ->required();
+  submit->add_option("--to-y", flags->submit.target_y_m,
+                     "Target bridge position on the runway [m] (a crane with a bridge; default: where it stands)");
   submit->add_option("--cable-travel", flags->submit.cable_travel_m,
                      "Cable length while travelling [m] (default: the current cable length)");
   submit->add_option("--cable-end", flags->submit.cable_drop_m,

@@ -403,6 +403,8 @@ nlohmann::json to_json(const crane_dds::JobStatus& s) {
   j["finished_ns"] = s.finished_ns();
   j["start_position_m"] = s.start_position_m();
   j["target_position_m"] = s.target_position_m();
+  j["start_bridge_position_m"] = s.start_bridge_position_m();
+  j["target_bridge_position_m"] = s.target_bridge_position_m();
   const auto& p = s.plan();
   if (p.valid()) {
     j["plan"] = {{"duration_s", p.duration_s()},
@@ -426,7 +428,9 @@ nlohmann::json to_json(const crane_dds::JobStatus& s) {
                     {"residual_swing_deg", deg(o.residual_swing_rad())},
                     {"max_speed_mps", o.max_speed_mps()},
                     {"telemetry_samples", o.telemetry_samples()},
-                    {"telemetry_gap_max_s", o.telemetry_gap_max_s()}};
+                    {"telemetry_gap_max_s", o.telemetry_gap_max_s()},
+                    {"final_bridge_position_m", o.final_bridge_position_m()},
+                    {"max_bridge_speed_mps", o.max_bridge_speed_mps()}};
   } else {
     j["outcome"] = nullptr;
   }
@@ -445,7 +449,13 @@ nlohmann::json to_json(const crane_dds::Telemetry& t) {
           {"swing_rad", t.swing_rad()},
           {"swing_rate_radps", t.swing_rate_radps()},
           {"applied_force_n", t.applied_force_n()},
-          {"braked", t.braked()}};
+          {"braked", t.braked()},
+          {"bridge_position_m", t.bridge_position_m()},
+          {"bridge_speed_mps", t.bridge_speed_mps()},
+          {"swing_y_rad", t.swing_y_rad()},
+          {"swing_y_rate_radps", t.swing_y_rate_radps()},
+          {"bridge_force_n", t.bridge_force_n()},
+          {"bridge_end_stop", t.bridge_end_stop()}};
 }
 
 }  // namespace crane::client

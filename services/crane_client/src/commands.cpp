@@ -96,9 +96,13 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
   if (!dds::is_final(s.state()) && !s.reason_code().to_string().empty()) line << " [" << s.reason_code().to_string() << "]";
   if (t) {
     line << "  x " << std::setw(7) << text::number(t->trolley_position_m(), 3, kFixed) << " m  v "
-         << std::setw(6) << text::number(t->trolley_speed_mps(), 3, kFixed) << " m/s  L "
-         << text::number(t->cable_length_m(), 3, kFixed) << " m  swing " << std::setw(5)
+         << std::setw(6) << text::number(t->trolley_speed_mps(), 3, kFixed) << " m/s";
+    // A crane with a bridge (its telemetry moves along y or swings out of the trolley's plane).
+    const bool bridge = s.target_bridge_position_m() != 0.0 || t->bridge_position_m() != 0.0 || t->swing_y_rad() != 0.0;
+    if (bridge) line << "  y " << std::setw(7) << text::number(t->bridge_position_m(), 3, kFixed) << " m";
+    line << "  L " << text::number(t->cable_length_m(), 3, kFixed) << " m  swing " << std::setw(5)
          << text::number(t->swing_rad() * 180.0 / std::numbers::pi, 2, kFixed) << " deg";
+    if (bridge) line << " / " << text::number(t->swing_y_rad() * 180.0 / std::numbers::pi, 2, kFixed) << " deg";
   }
   return line.str();
 }
@@ -150,13 +154,21 @@ int cmd_submit(const SubmitOptions& o) {
   r.job_id(o.job_id.empty() ? generate_job_id() : o.job_id);
   r.crane_id(o.crane_id.empty() ? config.crane.id : o.crane_id);
   r.target_position_m(o.target_m);
-  // Cable lengths default to the crane's current one (L0), as `cranectl plan` does.
-  double current_cable = config.crane.park_cable_m;
-  if (!o.cable_travel_m || !o.cable_drop_m) {
+  // Cable lengths default to the crane's current one (L0), as `cranectl plan` does; a bridge's
+  // target to where the bridge stands (a move of the trolley alone).
+  const config::CraneConfig* crane = config.find_crane(r.crane_id().to_string());
+  const bool bridge = crane != nullptr && crane->bridge.has_value();
+  double current_cable = crane ? crane->park_cable_m : config.crane.park_cable_m;
+  double current_bridge = bridge ? crane->bridge->park_position_m : 0.0;
+  if (!o.cable_travel_m || !o.cable_drop_m || (bridge && !o.target_y_m)) {
     if (client.wait_for_telemetry(2.0)) {
-      if (auto t = client.latest_telemetry(r.crane_id().to_string())) current_cable = t->cable_length_m();
+      if (auto t = client.latest_telemetry(r.crane_id().to_string())) {
+        current_cable = t->cable_length_m();
+        current_bridge = t->bridge_position_m();
+      }
     }
   }
+  r.target_bridge_position_m(o.target_y_m.value_or(bridge ? current_bridge : 0.0));
   r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
   r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
   r.max_speed_mps(o.vmax_mps.value_or(0.0));
@@ -262,8 +274,10 @@ int cmd_watch(const WatchOptions& o) {
       err << "cranectl: cannot write " << o.csv_file << "\n";
       return kUsageError;
     }
+    // swing_rad is the swing in the trolley's direction (θx on a crane with a bridge).
     csv << "stamp_ns,crane_id,sample,time_s,trolley_position_m,trolley_speed_mps,cable_length_m,"
-           "cable_speed_mps,swing_rad,swing_rate_radps,applied_force_n,braked\n";
+           "cable_speed_mps,swing_rad,swing_rate_radps,applied_force_n,braked,bridge_position_m,"
+           "bridge_speed_mps,swing_y_rad,swing_y_rate_radps\n";
   }
   client.on_telemetry([&](const crane_dds::Telemetry& t) {
     if (!o.crane_id.empty() && t.crane_id().to_string() != o.crane_id) return;
@@ -274,7 +288,9 @@ int cmd_watch(const WatchOptions& o) {
         << text::number(t.trolley_speed_mps(), 9) << "," << text::number(t.cable_length_m(), 9) << ","
         << text::number(t.cable_speed_mps(), 9) << "," << text::number(t.swing_rad(), 9) << ","
         << text::number(t.swing_rate_radps(), 9) << "," << text::number(t.applied_force_n(), 9) << ","
-        << (t.braked() ? 1 : 0) << "\n";
+        << (t.braked() ? 1 : 0) << "," << text::number(t.bridge_position_m(), 9) << ","
+        << text::number(t.bridge_speed_mps(), 9) << "," << text::number(t.swing_y_rad(), 9) << ","
+        << text::number(t.swing_y_rate_radps(), 9) << "\n";
   });
   std::mutex out_mutex;
   client.on_status([&](const crane_dds::JobStatus& s) {
@@ -303,12 +319,22 @@ int cmd_watch(const WatchOptions& o) {
           out << id << ": no telemetry\n";
           continue;
         }
+        const config::CraneConfig* crane = client.config().find_crane(id);
+        constexpr double kDeg = 180.0 / std::numbers::pi;
         out << id << " t " << text::number(t->time_s(), 4, kFixed) << " s  x "
             << text::number(t->trolley_position_m(), 4, kFixed) << " m  v "
-            << text::number(t->trolley_speed_mps(), 4, kFixed) << " m/s  L "
-            << text::number(t->cable_length_m(), 4, kFixed) << " m  swing "
-            << text::number(t->swing_rad() * 180.0 / std::numbers::pi, 4, kFixed) << " deg  F "
-            << text::number(t->applied_force_n(), 4, kFixed) << " N" << (t->braked() ? "  braked" : "")
+            << text::number(t->trolley_speed_mps(), 4, kFixed) << " m/s";
+        if (crane != nullptr && crane->bridge) {
+          out << "  y " << text::number(t->bridge_position_m(), 4, kFixed) << " m  vy "
+              << text::number(t->bridge_speed_mps(), 4, kFixed) << " m/s";
+        }
+        out << "  L " << text::number(t->cable_length_m(), 4, kFixed) << " m  swing "
+            << text::number(t->swing_rad() * kDeg, 4, kFixed) << " deg";
+        if (crane != nullptr && crane->bridge) {
+          out << "  swing_y " << text::number(t->swing_y_rad() * kDeg, 4, kFixed) << " deg  Fy "
+              << text::number(t->bridge_force_n(), 4, kFixed) << " N";
+        }
+        out << "  F " << text::number(t->applied_force_n(), 4, kFixed) << " N" << (t->braked() ? "  braked" : "")
             << "\n";
       }
       each_second();

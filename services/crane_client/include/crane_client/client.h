@@ -227,6 +227,9 @@ struct SubmitOptions {
   std::string job_id;                    ///< empty: generated ("job-<host>-<pid>-<ms>")
   std::string crane_id;                  ///< empty: the plant's crane
   double target_m = 0.0;                 ///< trolley target position [m] (required)
+  /// Bridge target position on the runway [m]; default: where the bridge stands (0 on a crane
+  /// without a bridge, which rejects any other value).
+  std::optional<double> target_y_m;
   std::optional<double> cable_travel_m;  ///< default: the crane's current cable length
   std::optional<double> cable_drop_m;    ///< default: the crane's current cable length (L0)
   std::optional<double> vmax_mps;        ///< default: plant limit
