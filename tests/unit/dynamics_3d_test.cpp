@@ -106,5 +106,70 @@ TEST(CraneDynamics3D, TotalSwingIsTheAngleFromTheVertical) {
   EXPECT_NEAR(total_swing(0.1, 0.1), std::acos(std::cos(0.1) * std::cos(0.1)), 1e-15);
 }
 
+TEST(CraneDynamics3D, TheBrakeHoldsBothAxesAndTheHoistWhileThePayloadSwings) {
+  CraneState3D s;
+  s.cable_m = 0.6;
+  s.xd_mps = 0.2;
+  s.yd_mps = -0.1;
+  s.theta_x_rad = 0.05;
+  s.theta_y_rad = 0.03;
+  CraneSimulator3D sim(lab(), BridgeParams{}, s);
+  sim.apply_brake();
+  EXPECT_TRUE(sim.braked());
+  for (int i = 0; i < 500; ++i) sim.advance(30.0, -30.0, HoistSetpoint{0.8, 0.3, 0.0}, 1e-3, 2.5e-4);
+  EXPECT_EQ(sim.state().x_m, 0.0);
+  EXPECT_EQ(sim.state().y_m, 0.0);
+  EXPECT_EQ(sim.state().xd_mps, 0.0);
+  EXPECT_EQ(sim.state().yd_mps, 0.0);
+  EXPECT_EQ(sim.state().xdd_mps2, 0.0);
+  EXPECT_EQ(sim.state().ydd_mps2, 0.0);
+  EXPECT_EQ(sim.state().cable_m, 0.6);  // the hoist held, whatever the set-point
+  EXPECT_EQ(sim.state().cabled_mps, 0.0);
+  EXPECT_NE(sim.state().theta_x_rad, 0.05) << "the payload swings on under the stopped crane";
+  EXPECT_NE(sim.state().theta_y_rad, 0.03);
+  sim.release_brake();
+  sim.advance(30.0, -30.0, HoistSetpoint{0.6, 0.0, 0.0}, 0.01, 2.5e-4);
+  EXPECT_GT(sim.state().x_m, 0.0);
+  EXPECT_LT(sim.state().y_m, 0.0);
+}
+
+TEST(CraneDynamics3D, ARunwayEndStopStopsTheBridgeAndCutsTheDriveTowardsIt) {
+  CraneState3D s;
+  s.cable_m = 0.6;
+  s.y_m = 1.4;
+  CraneSimulator3D sim(lab(), BridgeParams{}, s);
+  sim.set_rail_end_stops(-0.02, 1.02);
+  sim.set_runway_end_stops(-0.02, 1.52);
+  for (int i = 0; i < 3000; ++i) sim.advance(20.0, 40.0, HoistSetpoint{0.6, 0.0, 0.0}, 1e-3, 2.5e-4);
+  EXPECT_EQ(sim.end_stop_y(), 1);
+  EXPECT_EQ(sim.end_stop_trips_y(), 1);
+  EXPECT_NEAR(sim.state().y_m, 1.52, 0.01);
+  EXPECT_EQ(sim.state().yd_mps, 0.0);
+  EXPECT_EQ(sim.state().ydd_mps2, 0.0) << "held: the drive towards the switch cut";
+  EXPECT_EQ(sim.end_stop_x(), 1) << "the trolley, pushed on, reaches its own switch";
+  EXPECT_EQ(sim.end_stop_trips_x(), 1);
+  EXPECT_EQ(sim.state().xd_mps, 0.0);
+  EXPECT_NE(sim.state().theta_y_rad, 0.0) << "the payload swings on";
+  // A force inward drives the bridge back onto the runway; the trolley stays held.
+  for (int i = 0; i < 300; ++i) sim.advance(20.0, -40.0, HoistSetpoint{0.6, 0.0, 0.0}, 1e-3, 2.5e-4);
+  EXPECT_EQ(sim.end_stop_y(), 0);
+  EXPECT_LT(sim.state().y_m, 1.52);
+  EXPECT_LT(sim.state().yd_mps, 0.0);
+  EXPECT_EQ(sim.end_stop_x(), 1);
+  EXPECT_EQ(sim.end_stop_trips_y(), 1);
+}
+
+TEST(CraneDynamics3D, TheHoistStopsAtTheEndsOfItsRange) {
+  CraneState3D s;
+  s.cable_m = 0.6;
+  CraneSimulator3D sim(lab(), BridgeParams{}, s);
+  sim.set_hoist_range(0.2, 0.8);
+  sim.advance(0.0, 0.0, HoistSetpoint{0.6, 0.5, 0.0}, 1.0, 2.5e-4);
+  EXPECT_EQ(sim.state().cable_m, 0.8);
+  EXPECT_EQ(sim.state().cabled_mps, 0.0);
+  sim.advance(0.0, 0.0, HoistSetpoint{0.8, -1.0, 0.0}, 1.0, 2.5e-4);
+  EXPECT_EQ(sim.state().cable_m, 0.2);
+}
+
 }  // namespace
 }  // namespace crane::sim

@@ -17,12 +17,7 @@ struct Hoist {
   double since_s = 0.0;                                     // time of the set-point
   double min_m = -std::numeric_limits<double>::infinity();  // the hoist's range: it stops at either end
   double max_m = std::numeric_limits<double>::infinity();
-  model::Cable at(double t) const {
-    const model::Cable cable = setpoint.at(t - since_s);
-    if (cable.length_m < min_m) return {min_m, 0.0, 0.0};
-    if (cable.length_m > max_m) return {max_m, 0.0, 0.0};
-    return cable;
-  }
+  model::Cable at(double t) const { return hoist_cable(setpoint, t - since_s, min_m, max_m); }
 };
 
 std::string fmt(double v) { return text::number(v); }
@@ -47,6 +42,13 @@ std::pair<double, double> accelerations(const CraneParams& p, double force, cons
 
 double travel_friction(double static_n, double epsilon_mps, double kr_ns2pm2, double v) {
   return static_n * std::tanh(v / epsilon_mps) - kr_ns2pm2 * std::abs(v) * v;
+}
+
+model::Cable hoist_cable(const HoistSetpoint& setpoint, double dt_s, double min_m, double max_m) {
+  const model::Cable cable = setpoint.at(dt_s);
+  if (cable.length_m < min_m) return {min_m, 0.0, 0.0};
+  if (cable.length_m > max_m) return {max_m, 0.0, 0.0};
+  return cable;
 }
 
 double rail_friction(const CraneParams& p, double v) {

@@ -14,8 +14,16 @@ struct Accelerations {
   double xdd = 0.0, ydd = 0.0, theta_xdd = 0.0, theta_ydd = 0.0;
 };
 
-/// The force-level model solved for the axes' accelerations, then (E1)/(E2) for the swing's.
-Accelerations accelerations(const CraneParams& p, const BridgeParams& b, double fx, double fy, const Vector8& q,
+/// The drive of one step: the axes' forces after the limit switches, and which axes are held
+/// (braked, or at a switch with no force inward).
+struct Drive {
+  double fx = 0.0, fy = 0.0;
+  bool held_x = false, held_y = false;
+};
+
+/// The force-level model solved for the accelerations of the axes not held (a held axis takes
+/// none), then (E1)/(E2) for the swing's.
+Accelerations accelerations(const CraneParams& p, const BridgeParams& b, const Drive& d, const Vector8& q,
                             const model::Cable& hoist_cable) {
   const model::Cable cable = pendulum(p, hoist_cable);
   const double L = cable.length_m, m = p.payload_mass_kg, g = p.gravity_mps2;
@@ -24,23 +32,30 @@ Accelerations accelerations(const CraneParams& p, const BridgeParams& b, double 
   // T = m (t0 − u·a), u the horizontal part of the cable direction, a = (ẍ, ÿ).
   const double t0 = g * cx * cy + L * (cy * cy * wx * wx + wy * wy) - cable.accel_mps2;
   const double ux = sx * cy, uy = sy;
-  // (diag(M_x, M_y) + m u uᵀ) a = F' + m t0 u
+  // (diag(M_x, M_y) + m u uᵀ) a = F' + m t0 u; a held axis's row gives way to its constraint.
   const double a11 = p.trolley_mass_kg + m * ux * ux, a12 = m * ux * uy, a22 = b.mass_kg + m * uy * uy;
-  const double r1 = fx - rail_friction(p, q[1]) + m * t0 * ux;
-  const double r2 = fy - runway_friction(b, q[3]) + m * t0 * uy;
-  const double det = a11 * a22 - a12 * a12;
+  const double r1 = d.fx - rail_friction(p, q[1]) + m * t0 * ux;
+  const double r2 = d.fy - runway_friction(b, q[3]) + m * t0 * uy;
   Accelerations a;
-  a.xdd = (r1 * a22 - a12 * r2) / det;
-  a.ydd = (a11 * r2 - a12 * r1) / det;
+  if (!d.held_x && !d.held_y) {
+    const double det = a11 * a22 - a12 * a12;
+    a.xdd = (r1 * a22 - a12 * r2) / det;
+    a.ydd = (a11 * r2 - a12 * r1) / det;
+  } else if (!d.held_x) {
+    a.xdd = r1 / a11;
+  } else if (!d.held_y) {
+    a.ydd = r2 / a22;
+  }
   std::tie(a.theta_xdd, a.theta_ydd) = swing_accelerations(q[4], wx, q[6], wy, a.xdd, a.ydd, cable, g);
   return a;
 }
 
-Vector8 derivative(const CraneParams& p, const BridgeParams& b, double fx, double fy, const Vector8& q,
+Vector8 derivative(const CraneParams& p, const BridgeParams& b, const Drive& drive, const Vector8& q,
                    const model::Cable& cable) {
-  const Accelerations a = accelerations(p, b, fx, fy, q, cable);
+  const Accelerations a = accelerations(p, b, drive, q, cable);
   Vector8 d;
-  d << q[1], a.xdd, q[3], a.ydd, q[5], a.theta_xdd, q[7], a.theta_ydd;
+  d << (drive.held_x ? 0.0 : q[1]), a.xdd, (drive.held_y ? 0.0 : q[3]), a.ydd, q[5], a.theta_xdd, q[7],
+      a.theta_ydd;
   return d;
 }
 
@@ -84,7 +99,66 @@ double mechanical_energy(const CraneParams& p, const BridgeParams& b, const Cran
 CraneSimulator3D::CraneSimulator3D(const CraneParams& crane, const BridgeParams& bridge, const CraneState3D& initial)
     : crane_(crane), bridge_(bridge), state_(initial) {}
 
-void CraneSimulator3D::advance(double fx, double fy, const HoistSetpoint& hoist, double duration_s, double step_s) {
+int CraneSimulator3D::EndStops::zone(double position_m) const {
+  if (position_m >= max_m) return 1;
+  if (position_m <= min_m) return -1;
+  return 0;
+}
+
+void CraneSimulator3D::set_rail_end_stops(double min_m, double max_m) {
+  rail_.min_m = min_m;
+  rail_.max_m = max_m;
+}
+
+void CraneSimulator3D::set_runway_end_stops(double min_m, double max_m) {
+  runway_.min_m = min_m;
+  runway_.max_m = max_m;
+}
+
+void CraneSimulator3D::set_hoist_range(double min_m, double max_m) {
+  hoist_min_m_ = min_m;
+  hoist_max_m_ = max_m;
+}
+
+void CraneSimulator3D::apply_brake() {
+  braked_ = true;
+  state_.xd_mps = 0.0;
+  state_.yd_mps = 0.0;
+  state_.xdd_mps2 = 0.0;
+  state_.ydd_mps2 = 0.0;
+  state_.cabled_mps = 0.0;
+}
+
+void CraneSimulator3D::advance(double fx, double fy, const HoistSetpoint& setpoint, double duration_s,
+                               double step_s) {
+  if (!(duration_s > 0.0)) return;
+  // Braked, the hoist holds the cable where it is.
+  const HoistSetpoint hoist = braked_ ? HoistSetpoint{state_.cable_m, 0.0, 0.0} : setpoint;
+  const auto cable_at = [&](double t) { return hoist_cable(hoist, t, hoist_min_m_, hoist_max_m_); };
+  // The drive for one step, decided at its start (the switches act between steps, as in
+  // CraneSimulator): an axis at a switch with no force inward has its drive cut and is held
+  // (speed set to 0); the brake holds both.
+  const auto drive = [&](Vector8& q) {
+    Drive d{fx, fy, braked_, braked_};
+    if (braked_) return d;
+    const auto hold = [](const EndStops& stops, double position_m, double& force_n, double& speed_mps) {
+      const int end = stops.zone(position_m);
+      if (end == 0 || end * force_n < 0.0) return false;
+      force_n = 0.0;
+      speed_mps = 0.0;
+      return true;
+    };
+    d.held_x = hold(rail_, q[0], d.fx, q[1]);
+    d.held_y = hold(runway_, q[2], d.fy, q[3]);
+    return d;
+  };
+  // A switch trips when its axis reaches it moving outward: the axis is stopped at once.
+  const auto trip = [](EndStops& stops, int zone_before, double position_m, double& speed_mps) {
+    const int zone_after = stops.zone(position_m);
+    if (zone_after == 0 || !(zone_after * speed_mps > 0.0)) return;
+    if (zone_before != zone_after) ++stops.trips;
+    speed_mps = 0.0;
+  };
   const int steps = std::max(1, static_cast<int>(std::ceil(duration_s / step_s - 1e-9)));
   const double h = duration_s / steps;
   Vector8 q;
@@ -92,16 +166,21 @@ void CraneSimulator3D::advance(double fx, double fy, const HoistSetpoint& hoist,
       state_.theta_y_rad, state_.theta_yd_radps;
   for (int i = 0; i < steps; ++i) {
     const double t = i * h;
-    const model::Cable c0 = hoist.at(t), c1 = hoist.at(t + 0.5 * h), c2 = hoist.at(t + h);
-    const Vector8 k1 = derivative(crane_, bridge_, fx, fy, q, c0);
-    const Vector8 k2 = derivative(crane_, bridge_, fx, fy, q + 0.5 * h * k1, c1);
-    const Vector8 k3 = derivative(crane_, bridge_, fx, fy, q + 0.5 * h * k2, c1);
-    const Vector8 k4 = derivative(crane_, bridge_, fx, fy, q + h * k3, c2);
+    const int x_before = rail_.zone(q[0]), y_before = runway_.zone(q[2]);
+    const Drive d = drive(q);
+    const model::Cable c0 = cable_at(t), c1 = cable_at(t + 0.5 * h), c2 = cable_at(t + h);
+    const Vector8 k1 = derivative(crane_, bridge_, d, q, c0);
+    const Vector8 k2 = derivative(crane_, bridge_, d, q + 0.5 * h * k1, c1);
+    const Vector8 k3 = derivative(crane_, bridge_, d, q + 0.5 * h * k2, c1);
+    const Vector8 k4 = derivative(crane_, bridge_, d, q + h * k3, c2);
     q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    trip(rail_, x_before, q[0], q[1]);
+    trip(runway_, y_before, q[2], q[3]);
   }
   time_s_ += duration_s;
-  const model::Cable end = hoist.at(duration_s);
-  const Accelerations a = accelerations(crane_, bridge_, fx, fy, q, end);
+  const model::Cable end = cable_at(duration_s);
+  const Drive d = drive(q);
+  const Accelerations a = accelerations(crane_, bridge_, d, q, end);
   state_ = {q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], end.length_m, end.speed_mps, a.xdd, a.ydd};
 }
 

@@ -77,6 +77,10 @@ struct HoistSetpoint {
   }
 };
 
+/// The cable `dt_s` after `setpoint` was given, stopped at either end of the hoist's range
+/// [min_m, max_m]: held at that end, its speed and acceleration zero.
+model::Cable hoist_cable(const HoistSetpoint& setpoint, double dt_s, double min_m, double max_m);
+
 /// The range a drive command must lie in to be applied to one crane (a command outside it is a
 /// broken controller or a stranger's, not a command; see drive_command_problem()).
 struct DriveLimits {

@@ -23,8 +23,18 @@
 // for prescribed axis accelerations (checking a plan against the exact model).
 //
 // Integration: fixed-step classical RK4, the forces held over a step, the hoist a stiff servo
-// following its set-point to second order (as in the one-axis simulator). Not yet modelled here:
-// end stops, the brake and the hoist's range (the one-axis CraneSimulator has them).
+// following its set-point to second order (as in the one-axis simulator).
+//
+// Optional, off unless set, as in the one-axis CraneSimulator: limit switches on each travel
+// axis (set_rail_end_stops for the trolley along x, set_runway_end_stops for the bridge along y)
+// and the hoist's range (set_hoist_range). An axis that reaches one of its switches moving
+// outward trips it: that axis is stopped at once and, while it stays at or beyond the switch, any
+// force pushing it further outward is cut and it is held (speed 0; the payload swings on, the
+// other axis moves freely); only a drive force inward releases it. A held axis takes no
+// acceleration: the other axis and the swing then obey the model with that axis fixed. The
+// holding brake (apply_brake) holds both axes and the hoist at its current length.
+
+#include <limits>
 
 #include "crane/model/kinematics.h"
 #include "crane/sim/crane_dynamics.h"
@@ -69,18 +79,55 @@ class CraneSimulator3D {
   /// `crane`: the trolley and payload as in the one-axis model; `bridge`: the runway axis.
   CraneSimulator3D(const CraneParams& crane, const BridgeParams& bridge, const CraneState3D& initial);
 
+  /// The trolley's rail limit switches at `min_m` and `max_m` along x (min_m < max_m; -inf / +inf
+  /// for none). Off by default.
+  void set_rail_end_stops(double min_m, double max_m);
+  /// The bridge's runway limit switches along y, as set_rail_end_stops. Off by default.
+  void set_runway_end_stops(double min_m, double max_m);
+  /// +1 while the trolley is at or beyond the switch at the +x end, -1 at the -x end, else 0.
+  int end_stop_x() const { return rail_.zone(state_.x_m); }
+  /// The same for the bridge along y.
+  int end_stop_y() const { return runway_.zone(state_.y_m); }
+  /// Number of times a rail (x) or runway (y) switch tripped (its axis reached it moving outward).
+  int end_stop_trips_x() const { return rail_.trips; }
+  int end_stop_trips_y() const { return runway_.trips; }
+
+  /// The cable stays within [min_m, max_m] (0 < min_m < max_m, max_m may be +inf) whatever the
+  /// hoist set-point. Off by default.
+  void set_hoist_range(double min_m, double max_m);
+
   /// Advances by `duration_s` in fixed steps of at most `step_s`, the trolley force `fx_n` and the
   /// bridge force `fy_n` held, the hoist following `hoist` from the start of the interval.
   void advance(double fx_n, double fy_n, const HoistSetpoint& hoist, double duration_s, double step_s);
 
+  /// Brake: stops trolley and bridge and holds the hoist; the payload keeps swinging under them.
+  /// Stays on until release_brake().
+  void apply_brake();
+  void release_brake() { braked_ = false; }
+  bool braked() const { return braked_; }
+
   const CraneState3D& state() const { return state_; }
   double time_s() const { return time_s_; }
+  const CraneParams& crane() const { return crane_; }
+  const BridgeParams& bridge() const { return bridge_; }
 
  private:
+  /// The limit switches of one travel axis.
+  struct EndStops {
+    double min_m = -std::numeric_limits<double>::infinity();
+    double max_m = std::numeric_limits<double>::infinity();
+    int trips = 0;
+    int zone(double position_m) const;  // +1 / -1 at or beyond the switch at that end, else 0
+  };
+
   CraneParams crane_;
   BridgeParams bridge_;
   CraneState3D state_;
   double time_s_ = 0.0;
+  bool braked_ = false;
+  EndStops rail_, runway_;
+  double hoist_min_m_ = -std::numeric_limits<double>::infinity();
+  double hoist_max_m_ = std::numeric_limits<double>::infinity();
 };
 
 }  // namespace crane::sim
