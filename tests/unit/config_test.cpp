@@ -210,5 +210,132 @@ TEST(Config, SyntaxErrorsAndMissingFilesAreReported) {
   EXPECT_EQ(missing.error().message, "/nonexistent/plant.yaml:0: cannot open file");
 }
 
+// The bridge (crane.bridge) and its simulator/model overrides.
+
+TEST(Config, ABridgeNeedsItsRunwayAndTakesTheDefaultsOtherwise) {
+  auto c = parse_plant_config("crane:\n  bridge:\n    runway_min_m: -2\n    runway_max_m: 3\n    speed_max_mps: 0.5\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_TRUE(c->crane.bridge);
+  const BridgeConfig& b = *c->crane.bridge;
+  EXPECT_EQ(b.runway.runway_min_m, -2.0);
+  EXPECT_EQ(b.runway.bridge_speed_max_mps, 0.5);
+  EXPECT_EQ(b.park_position_m, 0.0);
+  EXPECT_EQ(b.end_stop_overtravel_m, 0.02);
+  EXPECT_EQ(b.emergency_decel_mps2, 1.0);
+  EXPECT_EQ(b.simulator.mass_kg, sim::BridgeParams{}.mass_kg);
+  EXPECT_EQ(b.model.friction_static_n, sim::BridgeParams{}.friction_static_n);
+  // Left out, the park position is 0 moved onto the runway.
+  c = parse_plant_config("crane:\n  bridge:\n    runway_min_m: 5\n    runway_max_m: 9\n    speed_max_mps: 0.5\n",
+                         "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.bridge->park_position_m, 5.0);
+
+  const std::string missing =
+      ": missing: a bridge has no default runway (give runway_min_m, runway_max_m and speed_max_mps)";
+  EXPECT_EQ(error_of("crane:\n  id: a\n  bridge:\n    runway_max_m: 3\n    speed_max_mps: 0.5\n"),
+            "plant.yaml:3: crane.bridge.runway_min_m" + missing);
+  EXPECT_EQ(error_of("crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n"),
+            "plant.yaml:2: crane.bridge.speed_max_mps" + missing);
+  EXPECT_EQ(error_of("cranes:\n  - id: a\n  - id: b\n    bridge: {runway_min_m: 0, speed_max_mps: 1}\n"),
+            "plant.yaml:4: cranes[1].bridge.runway_max_m" + missing);
+}
+
+TEST(Config, BadBridgeKeysAreNamedWithTheirLine) {
+  const std::string runway = "crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n    speed_max_mps: 0.5\n";
+  EXPECT_EQ(error_of(runway + "    mass: 20\n"), "plant.yaml:6: crane.bridge.mass: unknown key");
+  EXPECT_EQ(error_of(runway + "    mass_kg: -1\n"), "plant.yaml:6: crane.bridge.mass_kg: must be > 0, got -1");
+  EXPECT_EQ(error_of(runway + "    friction_epsilon_mps: 0\n"),
+            "plant.yaml:6: crane.bridge.friction_epsilon_mps: must be > 0, got 0");
+  EXPECT_EQ(error_of(runway + "    friction_static_n: lots\n"),
+            "plant.yaml:6: crane.bridge.friction_static_n: expected a number, got 'lots'");
+  EXPECT_EQ(error_of(runway + "    park_position_m: 4\n"),
+            "plant.yaml:6: crane.bridge.park_position_m: must lie on the runway [0, 3], got 4");
+  EXPECT_EQ(error_of(runway + "    emergency_decel_mps2: 0\n"),
+            "plant.yaml:6: crane.bridge.emergency_decel_mps2: must be > 0, got 0");
+  EXPECT_EQ(error_of(runway + "    end_stop_overtravel_m: 0\n"),
+            "plant.yaml:6: crane.bridge.end_stop_overtravel_m: must be > 0, got 0");
+  EXPECT_EQ(error_of("crane:\n  bridge:\n    runway_min_m: 3\n    runway_max_m: 1\n    speed_max_mps: 0.5\n"),
+            "plant.yaml:4: crane.bridge.runway_max_m: must be greater than runway_min_m (3), got 1");
+  EXPECT_EQ(error_of("crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 20000\n    speed_max_mps: 0.5\n"),
+            "plant.yaml:4: crane.bridge.runway_max_m: must be ≤ 10000, got 20000");
+  EXPECT_EQ(error_of("crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n    speed_max_mps: .nan\n"),
+            "plant.yaml:5: crane.bridge.speed_max_mps: must be a finite number, got nan");
+  EXPECT_EQ(error_of("crane:\n  bridge: 5\n"), "plant.yaml:2: crane.bridge: must be a mapping of keys to values");
+  EXPECT_EQ(error_of("crane:\n  bridge:\n"), "plant.yaml:2: crane.bridge: has no value");
+}
+
+TEST(Config, SimulatorAndModelOverrideTheBridge) {
+  const std::string plant =
+      "crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n    speed_max_mps: 0.5\n"
+      "    mass_kg: 30\n    friction_static_n: 5\n";
+  // Neither overrides: the truth and the belief are the bridge's own values.
+  auto c = parse_plant_config(plant, "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.bridge->simulator.mass_kg, 30.0);
+  EXPECT_EQ(c->crane.bridge->model.mass_kg, 30.0);
+  EXPECT_EQ(c->crane.bridge->model.friction_static_n, 5.0);
+  // simulator: is the truth, and the model believes it unless model: says otherwise.
+  c = parse_plant_config(plant + "simulator:\n  bridge_mass_kg: 33\n  bridge_friction_kr_ns2pm2: -0.7\n"
+                                 "model:\n  bridge_friction_static_n: 6\n  bridge_friction_epsilon_mps: 0.02\n",
+                         "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const BridgeConfig& b = *c->crane.bridge;
+  EXPECT_EQ(b.simulator.mass_kg, 33.0);
+  EXPECT_EQ(b.simulator.friction_static_n, 5.0);
+  EXPECT_EQ(b.simulator.friction_epsilon_mps, 0.01);
+  EXPECT_EQ(b.simulator.friction_kr_ns2pm2, -0.7);
+  EXPECT_EQ(b.model.mass_kg, 33.0);
+  EXPECT_EQ(b.model.friction_static_n, 6.0);
+  EXPECT_EQ(b.model.friction_epsilon_mps, 0.02);
+  EXPECT_EQ(b.model.friction_kr_ns2pm2, -0.7);
+  EXPECT_EQ(controller_core_settings(*c).bridge->model.friction_static_n, 6.0) << "the controller's belief";
+  EXPECT_EQ(controller_core_settings(*c).bridge->runway.runway_max_m, 3.0);
+  EXPECT_FALSE(controller_core_settings(default_config()).bridge) << "a one-axis crane: none";
+  c = parse_plant_config(plant + "model:\n  bridge_mass_kg: 25\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.bridge->simulator.mass_kg, 30.0);
+  EXPECT_EQ(c->crane.bridge->model.mass_kg, 25.0);
+  // Every bridge of a plant, in a cranes: list too; a crane without one keeps none.
+  c = parse_plant_config(
+      "cranes:\n  - id: a\n  - id: b\n    bridge: {runway_min_m: 0, runway_max_m: 3, speed_max_mps: 0.5}\n"
+      "simulator:\n  bridge_mass_kg: 40\n",
+      "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_FALSE(c->find_crane("a")->bridge);
+  EXPECT_EQ(c->find_crane("b")->bridge->simulator.mass_kg, 40.0);
+  EXPECT_EQ(select_crane(*c, "b")->crane.bridge->model.mass_kg, 40.0);
+
+  EXPECT_EQ(error_of(plant + "model:\n  bridge_mass_kg: 0\n"), "plant.yaml:9: model.bridge_mass_kg: must be > 0, got 0");
+  EXPECT_EQ(error_of(plant + "simulator:\n  bridge_mas_kg: 3\n"), "plant.yaml:9: simulator.bridge_mas_kg: unknown key");
+  // A plant with no bridge has no bridge to override.
+  EXPECT_EQ(error_of("crane:\n  id: a\nsimulator:\n  step_s: 0.001\n  bridge_mass_kg: 30\n"),
+            "plant.yaml:5: simulator.bridge_mass_kg: no crane of this plant has a bridge (crane.bridge)");
+  EXPECT_EQ(error_of("model:\n  bridge_friction_kr_ns2pm2: 1\n"),
+            "plant.yaml:2: model.bridge_friction_kr_ns2pm2: no crane of this plant has a bridge (crane.bridge)");
+}
+
+TEST(Config, TheTrueBridgeUnderAModelError) {
+  auto c = parse_plant_config(
+      "crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n    speed_max_mps: 0.5\n    mass_kg: 30\n"
+      "simulator:\n  bridge_friction_static_n: 5\n  bridge_friction_kr_ns2pm2: -1\n"
+      "model:\n  bridge_friction_static_n: 4\n  bridge_friction_kr_ns2pm2: -0.8\n  bridge_friction_epsilon_mps: 0.02\n",
+      "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  auto same = true_bridge(c->crane, ModelError{});
+  ASSERT_TRUE(same);
+  EXPECT_EQ(same->friction_static_n, 5.0) << "no scale: the simulator's bridge";
+  EXPECT_EQ(same->friction_kr_ns2pm2, -1.0);
+  ModelError error;
+  error.friction_scale = 1.5;
+  error.payload_scale = 2.0;
+  auto rough = true_bridge(c->crane, error);
+  ASSERT_TRUE(rough);
+  EXPECT_DOUBLE_EQ(rough->friction_static_n, 6.0) << "the model's × 1.5";
+  EXPECT_DOUBLE_EQ(rough->friction_kr_ns2pm2, -1.2);
+  EXPECT_EQ(rough->friction_epsilon_mps, 0.02);
+  EXPECT_EQ(rough->mass_kg, 30.0);
+}
+
 }  // namespace
 }  // namespace crane::config

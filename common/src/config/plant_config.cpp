@@ -67,6 +67,18 @@ class Section {
     positive(key, v);
     out = v;
   }
+  /// A number within [lo, hi] as number(), when the key is given.
+  void optional_number(const char* key, std::optional<double>& out, double lo, double hi,
+                       bool open_lo = false) {
+    if (!has(key)) return;
+    double v = 0.0;
+    number(key, v, lo, hi, open_lo);
+    out = v;
+  }
+  /// Fails unless `key` is given; the message stands at the section's own key.
+  void need(const char* key, const std::string& reason) const {
+    if (!has(key)) fail(own_key_ ? own_key_ : node_, name(key), reason);
+  }
   void integer(const char* key, long long& out, long long lo, long long hi) {
     const YAML::Node value = take(key);
     if (!value) return;
@@ -121,7 +133,11 @@ class Section {
     }
     fail(value, name(key), "must be one of " + list + ", got '" + v + "'");
   }
-  Section child(const char* key) { return Section(take(key), name(key), source_); }
+  Section child(const char* key) {
+    Section c(take(key), name(key), source_);
+    if (node_) c.own_key_ = key_node(key);
+    return c;
+  }
   /// The entries of a sequence under `key` (empty when absent); fails if it is not a list.
   std::vector<Section> list(const char* key) {
     const YAML::Node value = take(key);
@@ -174,10 +190,65 @@ class Section {
   }
 
   YAML::Node node_;
+  YAML::Node own_key_;  // the key this section stands under (child()), for need()
   std::string path_;
   const std::string& source_;
   std::set<std::string> taken_;
 };
+
+/// crane.bridge: the runway, what moves along it and its friction law (BridgeConfig).
+void read_bridge(Section s, BridgeConfig& b) {
+  auto& r = b.runway;
+  const std::string needed =
+      "missing: a bridge has no default runway (give runway_min_m, runway_max_m and speed_max_mps)";
+  for (const char* key : {"runway_min_m", "runway_max_m", "speed_max_mps"}) s.need(key, needed);
+  s.number("runway_min_m", r.runway_min_m, -kMaxPositionM, kMaxPositionM);
+  s.number("runway_max_m", r.runway_max_m, -kMaxPositionM, kMaxPositionM);
+  s.positive("speed_max_mps", r.bridge_speed_max_mps, kMaxSpeedMps);
+  sim::BridgeParams& p = b.simulator;
+  s.positive("mass_kg", p.mass_kg);
+  s.number("friction_static_n", p.friction_static_n, 0.0, 1e9);
+  s.positive("friction_epsilon_mps", p.friction_epsilon_mps);
+  s.number("friction_kr_ns2pm2", p.friction_kr_ns2pm2, -1e9, 1e9);
+  s.require(r.runway_min_m < r.runway_max_m, "runway_max_m",
+            "must be greater than runway_min_m (" + text::number(r.runway_min_m, 9) + "), got " +
+                text::number(r.runway_max_m, 9));
+  // Left out: 0, or the runway's end nearest to it.
+  b.park_position_m = std::clamp(0.0, r.runway_min_m, r.runway_max_m);
+  s.number("park_position_m", b.park_position_m, -kMaxPositionM, kMaxPositionM);
+  s.require(b.park_position_m >= r.runway_min_m && b.park_position_m <= r.runway_max_m, "park_position_m",
+            "must lie on the runway [" + text::number(r.runway_min_m, 9) + ", " +
+                text::number(r.runway_max_m, 9) + "], got " + text::number(b.park_position_m, 9));
+  s.positive("emergency_decel_mps2", b.emergency_decel_mps2, 100.0);
+  s.number("end_stop_overtravel_m", b.end_stop_overtravel_m, 0.0, 10.0, true);
+  s.finish();
+  b.model = b.simulator;
+}
+
+/// The bridge_* keys of simulator: (the truth) or model: (the controller's belief): each
+/// overrides that value of every bridge of the plant.
+struct BridgeOverrides {
+  std::optional<double> mass_kg, friction_static_n, friction_epsilon_mps, friction_kr_ns2pm2;
+  void apply(sim::BridgeParams& b) const {
+    if (mass_kg) b.mass_kg = *mass_kg;
+    if (friction_static_n) b.friction_static_n = *friction_static_n;
+    if (friction_epsilon_mps) b.friction_epsilon_mps = *friction_epsilon_mps;
+    if (friction_kr_ns2pm2) b.friction_kr_ns2pm2 = *friction_kr_ns2pm2;
+  }
+};
+
+void read_bridge_overrides(Section& s, BridgeOverrides& o, bool plant_has_bridge) {
+  if (!plant_has_bridge) {
+    for (const char* key : {"bridge_mass_kg", "bridge_friction_static_n", "bridge_friction_epsilon_mps",
+                            "bridge_friction_kr_ns2pm2"}) {
+      if (s.has(key)) s.fail_at(key, "no crane of this plant has a bridge (crane.bridge)");
+    }
+  }
+  s.optional_positive("bridge_mass_kg", o.mass_kg);
+  s.optional_number("bridge_friction_static_n", o.friction_static_n, 0.0, 1e9);
+  s.optional_positive("bridge_friction_epsilon_mps", o.friction_epsilon_mps);
+  s.optional_number("bridge_friction_kr_ns2pm2", o.friction_kr_ns2pm2, -1e9, 1e9);
+}
 
 void read_crane(Section s, CraneConfig& c) {
   auto& l = c.limits;
@@ -213,10 +284,15 @@ void read_crane(Section s, CraneConfig& c) {
   s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
             "must lie in the cable range [" + text::number(l.cable_min_m, 9) + ", " +
                 text::number(l.cable_max_m, 9) + "], got " + text::number(c.park_cable_m, 9));
+  if (s.has("bridge")) {
+    BridgeConfig bridge;
+    read_bridge(s.child("bridge"), bridge);
+    c.bridge = bridge;
+  }
   s.finish();
 }
 
-void read_simulator(Section s, SimulatorConfig& c) {
+void read_simulator(Section s, SimulatorConfig& c, BridgeOverrides& bridge, bool plant_has_bridge) {
   s.positive("trolley_mass_kg", c.crane.trolley_mass_kg);
   s.positive("payload_mass_kg", c.crane.payload_mass_kg);
   s.number("friction_static_n", c.crane.friction_static_n, 0.0, 1e9);
@@ -231,16 +307,18 @@ void read_simulator(Section s, SimulatorConfig& c) {
   s.require(c.monitor_rate_hz <= c.telemetry_rate_hz, "monitor_rate_hz",
             "must not exceed telemetry_rate_hz (" + text::number(c.telemetry_rate_hz, 9) + "), got " +
                 text::number(c.monitor_rate_hz, 9));
+  read_bridge_overrides(s, bridge, plant_has_bridge);
   s.finish();
 }
 
-void read_model(Section s, sim::CraneParams& m) {
+void read_model(Section s, sim::CraneParams& m, BridgeOverrides& bridge, bool plant_has_bridge) {
   s.positive("trolley_mass_kg", m.trolley_mass_kg);
   s.positive("payload_mass_kg", m.payload_mass_kg);
   s.number("friction_static_n", m.friction_static_n, 0.0, 1e9);
   s.positive("friction_epsilon_mps", m.friction_epsilon_mps);
   s.number("friction_kr_ns2pm2", m.friction_kr_ns2pm2, -1e9, 1e9);
   s.number("pendulum_offset_m", m.pendulum_offset_m, 0.0, kMaxCableM);
+  read_bridge_overrides(s, bridge, plant_has_bridge);
   s.finish();
 }
 
@@ -361,10 +439,20 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
       read_crane(top.child("crane"), config.crane);
       config.cranes = {config.crane};
     }
-    config.crane = config.cranes.front();
-    read_simulator(top.child("simulator"), config.simulator);
+    const bool plant_has_bridge = std::any_of(config.cranes.begin(), config.cranes.end(),
+                                              [](const CraneConfig& c) { return c.bridge.has_value(); });
+    BridgeOverrides true_bridge, believed_bridge;
+    read_simulator(top.child("simulator"), config.simulator, true_bridge, plant_has_bridge);
     config.model = config.simulator.crane;
-    read_model(top.child("model"), config.model);
+    read_model(top.child("model"), config.model, believed_bridge, plant_has_bridge);
+    // Each bridge: its own values, the simulator's overrides (the truth), then the model's.
+    for (auto& c : config.cranes) {
+      if (!c.bridge) continue;
+      true_bridge.apply(c.bridge->simulator);
+      c.bridge->model = c.bridge->simulator;
+      believed_bridge.apply(c.bridge->model);
+    }
+    config.crane = config.cranes.front();
     read_controller(top.child("controller"), config.controller);
     read_planner(top.child("planner"), config.planner);
     read_dispatcher(top.child("dispatcher"), config.dispatcher);
@@ -454,6 +542,9 @@ control::ControllerCoreSettings controller_core_settings(const PlantConfig& conf
   s.finish_on_supervision_loss = config.controller.on_supervision_loss == SupervisionLossPolicy::kFinishMove;
   s.emergency_decel_mps2 = config.crane.emergency_decel_mps2;
   s.payload_max_kg = config.crane.payload_max_kg;
+  if (const auto& bridge = config.crane.bridge) {
+    s.bridge = control::BridgeAxisSettings{bridge->runway, bridge->model, bridge->emergency_decel_mps2};
+  }
   return s;
 }
 
@@ -471,6 +562,18 @@ sim::CraneParams true_crane(const PlantConfig& config, const ModelError& error) 
     crane.friction_epsilon_mps = model.friction_epsilon_mps;
   }
   return crane;
+}
+
+std::optional<sim::BridgeParams> true_bridge(const CraneConfig& crane, const ModelError& error) {
+  if (!crane.bridge) return std::nullopt;
+  sim::BridgeParams bridge = crane.bridge->simulator;
+  const sim::BridgeParams& model = crane.bridge->model;
+  if (error.friction_scale) {
+    bridge.friction_static_n = model.friction_static_n * *error.friction_scale;
+    bridge.friction_kr_ns2pm2 = model.friction_kr_ns2pm2 * *error.friction_scale;
+    bridge.friction_epsilon_mps = model.friction_epsilon_mps;
+  }
+  return bridge;
 }
 
 Expected<PlantConfig> load_plant_config(const std::string& path) {

@@ -22,17 +22,24 @@
 
 namespace crane::config {
 
-/// The bridge of a crane that has one (YAML `crane.bridge:`): it travels along the runway (y)
-/// and carries the trolley (x) and the hoist.
+/// The bridge of a crane that has one (YAML `crane.bridge:`, also within a `cranes:` entry): it
+/// travels along the runway (y) and carries the trolley (x) and the hoist. Keys: runway_min_m,
+/// runway_max_m, speed_max_mps (required), mass_kg, friction_static_n, friction_epsilon_mps,
+/// friction_kr_ns2pm2, park_position_m, emergency_decel_mps2, end_stop_overtravel_m;
+/// configs/lab-crane-3d.yaml has each with its unit and default.
 struct BridgeConfig {
   /// runway_min_m, runway_max_m: the bridge's travel range; speed_max_mps: its speed limit.
   plan::RunwayLimits runway;
-  double park_position_m = 0.0;        ///< where the simulated bridge starts
+  /// Where the simulated bridge starts (on the runway; left out: 0, or the runway end nearest 0).
+  double park_position_m = 0.0;
   double emergency_decel_mps2 = 1.0;   ///< bridge deceleration of an emergency stop [m/s²]
   double end_stop_overtravel_m = 0.02; ///< runway limit switches this far beyond each end [m]
   /// What moves along y (bridge plus trolley, the payload apart) and the runway's friction law:
   /// the crane's truth (`bridge:` values, overridden by `simulator.bridge_*`) and what the
-  /// controller and planner believe (those, overridden by `model.bridge_*`).
+  /// controller and planner believe (those, overridden by `model.bridge_*`). The keys
+  /// bridge_mass_kg, bridge_friction_static_n, bridge_friction_epsilon_mps and
+  /// bridge_friction_kr_ns2pm2 of `simulator:` and `model:` apply to every bridge of the plant;
+  /// on a plant without one they are an error.
   sim::BridgeParams simulator;
   sim::BridgeParams model;
 };
@@ -159,12 +166,14 @@ PlantConfig default_config();
 /// The controller core of the plant's selected crane (`config.crane`), as the controller service
 /// and `cranectl simulate` run it: gains and mode, feedforward and swing feedback on the plant's
 /// `model:`, the crane's limits,
-/// the controller's timings and supervision policy, the crane's emergency deceleration.
+/// the controller's timings and supervision policy, the crane's emergency deceleration; for a
+/// crane with a bridge its axis (runway, the model's bridge, the bridge's emergency deceleration).
 control::ControllerCoreSettings controller_core_settings(const PlantConfig& config);
 
 /// A simulated crane that differs from the controller's model: each scale given makes the crane's
 /// value the model's × F (payload mass; pendulum length over the whole hoist profile; rail
-/// friction). A scale left out keeps the plant file's `simulator:` value.
+/// friction, and the runway's of a crane with a bridge). A scale left out keeps the plant file's
+/// `simulator:` value.
 struct ModelError {
   std::optional<double> payload_scale, cable_scale, friction_scale;
   bool any() const { return payload_scale || cable_scale || friction_scale; }
@@ -172,6 +181,10 @@ struct ModelError {
 
 /// The crane `cranectl simulate` and the robustness bench simulate for `error`.
 sim::CraneParams true_crane(const PlantConfig& config, const ModelError& error);
+/// The bridge `cranectl simulate` and the robustness bench simulate for `error` (the payload and
+/// the pendulum are true_crane()'s; friction_scale makes the runway's friction the model's × F);
+/// none for a crane without a bridge.
+std::optional<sim::BridgeParams> true_bridge(const CraneConfig& crane, const ModelError& error);
 
 /// Loads and validates a plant file.
 Expected<PlantConfig> load_plant_config(const std::string& path);
