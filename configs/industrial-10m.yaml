@@ -1,7 +1,9 @@
 # Industrial gantry for the paper's simulation task (0 → 10 m, lifting 3 m → 1.5 m, 1.5 m/s).
 # Masses are those of a light workshop crane; the PD gains are scaled from the lab crane's
 # (same natural frequency order, critically damped): kp = (M+m)·ω², kd = 2·√(kp·(M+m)),
-# ω = 6 rad/s.
+# ω = 6 rad/s. The gantry travels along a 40 m runway (crane.bridge): 7.5 t moves along it, the
+# 6 t bridge (four times the trolley) and the trolley; the runway's friction is the trolley's law
+# scaled to the weight on its wheels.
 
 crane:
   id: gantry-10m
@@ -15,6 +17,16 @@ crane:
   park_position_m: 0.0
   park_cable_m: 3.0
   payload_max_kg: 5000
+  bridge:                        # the bridge along the runway (y); configs/lab-crane-3d.yaml has every key
+    runway_min_m: 0.0
+    runway_max_m: 40.0
+    speed_max_mps: 1.0
+    mass_kg: 7500                # bridge 6000 kg plus trolley 1500 kg, the payload apart
+    friction_static_n: 1400      # ≈ the trolley's 600 N × (7500 + 3000) / (1500 + 3000)
+    friction_epsilon_mps: 0.01
+    friction_kr_ns2pm2: -120     # the trolley's -50, scaled alike
+    park_position_m: 0.0
+    emergency_decel_mps2: 1.0    # as the trolley's (crane.emergency_decel_mps2, default 1.0)
 
 simulator:
   trolley_mass_kg: 1500

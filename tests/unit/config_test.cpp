@@ -14,7 +14,7 @@ std::string error_of(const std::string& yaml) {
 }
 
 TEST(Config, ShippedPlantFilesLoad) {
-  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml"}) {
+  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml", "lab-crane-3d.yaml"}) {
     auto c = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/" + name);
     ASSERT_TRUE(c.ok()) << c.error().message;
   }
@@ -211,6 +211,73 @@ TEST(Config, SyntaxErrorsAndMissingFilesAreReported) {
 }
 
 // The bridge (crane.bridge) and its simulator/model overrides.
+
+TEST(Config, TheLabCraneWithABridgeLoadsWithItsValues) {
+  auto c = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane-3d.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.id, "lab-crane-3d");
+  EXPECT_EQ(c->dispatcher.job_store, std::string(CRANE_CONFIG_DIR) + "/lab-crane-3d.jobs.sqlite");
+  EXPECT_EQ(c->dds.domain_id, 42);
+  // The lab crane's trolley and hoist.
+  EXPECT_EQ(c->crane.limits.rail_min_m, 0.0);
+  EXPECT_EQ(c->crane.limits.rail_max_m, 1.0);
+  EXPECT_EQ(c->crane.limits.trolley_speed_max_mps, 0.3);
+  EXPECT_EQ(c->crane.limits.cable_min_m, 0.2);
+  EXPECT_EQ(c->crane.limits.cable_max_m, 0.8);
+  EXPECT_EQ(c->crane.limits.swing_limit_rad, 0.2);
+  // Today's lab crane in all else.
+  auto lab = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane.yaml");
+  ASSERT_TRUE(lab.ok()) << lab.error().message;
+  EXPECT_EQ(c->crane.limits.hoist_speed_max_mps, lab->crane.limits.hoist_speed_max_mps);
+  EXPECT_EQ(c->crane.payload_max_kg, lab->crane.payload_max_kg);
+  EXPECT_EQ(c->simulator.crane.trolley_mass_kg, lab->simulator.crane.trolley_mass_kg);
+  EXPECT_EQ(c->simulator.crane.payload_mass_kg, lab->simulator.crane.payload_mass_kg);
+  EXPECT_EQ(c->simulator.step_s, lab->simulator.step_s);
+  EXPECT_EQ(c->model.friction_static_n, lab->model.friction_static_n);
+  EXPECT_EQ(c->controller.gains.kp_npm, lab->controller.gains.kp_npm);
+  EXPECT_EQ(c->controller.mode, lab->controller.mode);
+  EXPECT_EQ(c->planner.alpha, lab->planner.alpha);
+  EXPECT_EQ(c->dds.profile_file, lab->dds.profile_file);
+  ASSERT_TRUE(c->crane.bridge);
+  const BridgeConfig& b = *c->crane.bridge;
+  EXPECT_EQ(b.runway.runway_min_m, 0.0);
+  EXPECT_EQ(b.runway.runway_max_m, 1.5);
+  EXPECT_EQ(b.runway.bridge_speed_max_mps, 0.2);
+  EXPECT_EQ(b.park_position_m, 0.0);
+  EXPECT_EQ(b.emergency_decel_mps2, 1.0);
+  EXPECT_EQ(b.end_stop_overtravel_m, 0.02);
+  for (const sim::BridgeParams& p : {b.simulator, b.model}) {
+    EXPECT_EQ(p.mass_kg, 20.0);
+    EXPECT_EQ(p.friction_static_n, c->simulator.crane.friction_static_n);  // the trolley's law
+    EXPECT_EQ(p.friction_epsilon_mps, c->simulator.crane.friction_epsilon_mps);
+    EXPECT_EQ(p.friction_kr_ns2pm2, c->simulator.crane.friction_kr_ns2pm2);
+  }
+  // The controller core carries the bridge axis.
+  const control::ControllerCoreSettings core = controller_core_settings(*c);
+  ASSERT_TRUE(core.bridge);
+  EXPECT_EQ(core.bridge->runway.runway_max_m, 1.5);
+  EXPECT_EQ(core.bridge->runway.bridge_speed_max_mps, 0.2);
+  EXPECT_EQ(core.bridge->model.mass_kg, 20.0);
+  EXPECT_EQ(core.bridge->emergency_decel_mps2, 1.0);
+}
+
+TEST(Config, TheIndustrialCraneHasABridgeAndTheLabCraneNone) {
+  auto lab = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane.yaml");
+  ASSERT_TRUE(lab.ok()) << lab.error().message;
+  EXPECT_FALSE(lab->crane.bridge);
+  EXPECT_FALSE(controller_core_settings(*lab).bridge);
+  EXPECT_FALSE(true_bridge(lab->crane, ModelError{}));
+  EXPECT_FALSE(default_config().crane.bridge);
+  auto industrial = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/industrial-10m.yaml");
+  ASSERT_TRUE(industrial.ok()) << industrial.error().message;
+  ASSERT_TRUE(industrial->crane.bridge);
+  const BridgeConfig& b = *industrial->crane.bridge;
+  EXPECT_EQ(b.runway.runway_min_m, 0.0);
+  EXPECT_EQ(b.runway.runway_max_m, 40.0);
+  EXPECT_EQ(b.runway.bridge_speed_max_mps, 1.0);
+  EXPECT_GT(b.simulator.mass_kg, 3.0 * industrial->simulator.crane.trolley_mass_kg);
+  EXPECT_EQ(b.emergency_decel_mps2, industrial->crane.emergency_decel_mps2);
+}
 
 TEST(Config, ABridgeNeedsItsRunwayAndTakesTheDefaultsOtherwise) {
   auto c = parse_plant_config("crane:\n  bridge:\n    runway_min_m: -2\n    runway_max_m: 3\n    speed_max_mps: 0.5\n",
