@@ -375,6 +375,19 @@ TEST(Config, SimulatorAndModelOverrideTheBridge) {
 
   EXPECT_EQ(error_of(plant + "model:\n  bridge_mass_kg: 0\n"), "plant.yaml:9: model.bridge_mass_kg: must be > 0, got 0");
   EXPECT_EQ(error_of(plant + "simulator:\n  bridge_mas_kg: 3\n"), "plant.yaml:9: simulator.bridge_mas_kg: unknown key");
+  // What moves along the runway carries the trolley (7 kg here): the error stands where the mass was set.
+  const std::string light = "crane:\n  bridge:\n    runway_min_m: 0\n    runway_max_m: 3\n    speed_max_mps: 0.5\n"
+                            "    mass_kg: 5\n";
+  const std::string why = "): what moves along the runway is the bridge and the trolley, got ";
+  EXPECT_EQ(error_of(light), "plant.yaml:6: crane.bridge.mass_kg: must be at least simulator.trolley_mass_kg (7" +
+                                 why + "5");
+  EXPECT_EQ(error_of(plant + "simulator:\n  bridge_mass_kg: 6\n"),
+            "plant.yaml:9: simulator.bridge_mass_kg: must be at least simulator.trolley_mass_kg (7" + why + "6");
+  EXPECT_EQ(error_of(plant + "model:\n  bridge_mass_kg: 6\n"),
+            "plant.yaml:9: model.bridge_mass_kg: must be at least model.trolley_mass_kg (7" + why + "6");
+  EXPECT_EQ(error_of(plant + "model:\n  trolley_mass_kg: 35\n"),
+            "plant.yaml:6: crane.bridge.mass_kg: must be at least model.trolley_mass_kg (35" + why + "30");
+  EXPECT_EQ(error_of(light + "simulator:\n  trolley_mass_kg: 4\n"), "ok");
   // A plant with no bridge has no bridge to override.
   EXPECT_EQ(error_of("crane:\n  id: a\nsimulator:\n  step_s: 0.001\n  bridge_mass_kg: 30\n"),
             "plant.yaml:5: simulator.bridge_mass_kg: no crane of this plant has a bridge (crane.bridge)");

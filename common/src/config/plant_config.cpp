@@ -250,7 +250,9 @@ void read_bridge_overrides(Section& s, BridgeOverrides& o, bool plant_has_bridge
   s.optional_number("bridge_friction_kr_ns2pm2", o.friction_kr_ns2pm2, -1e9, 1e9);
 }
 
-void read_crane(Section s, CraneConfig& c) {
+/// Reads one crane; returns its bridge's section (for the checks that need the simulator's and the
+/// model's values), none without a bridge.
+std::optional<Section> read_crane(Section s, CraneConfig& c) {
   auto& l = c.limits;
   s.text("id", c.id);
   // A crane id travels as an IDL string<64> (crane/util/interface_bounds.h).
@@ -284,12 +286,15 @@ void read_crane(Section s, CraneConfig& c) {
   s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
             "must lie in the cable range [" + text::number(l.cable_min_m, 9) + ", " +
                 text::number(l.cable_max_m, 9) + "], got " + text::number(c.park_cable_m, 9));
+  std::optional<Section> bridge_section;
   if (s.has("bridge")) {
+    bridge_section.emplace(s.child("bridge"));
     BridgeConfig bridge;
-    read_bridge(s.child("bridge"), bridge);
+    read_bridge(*bridge_section, bridge);
     c.bridge = bridge;
   }
   s.finish();
+  return bridge_section;
 }
 
 void read_simulator(Section s, SimulatorConfig& c, BridgeOverrides& bridge, bool plant_has_bridge) {
@@ -320,6 +325,36 @@ void read_model(Section s, sim::CraneParams& m, BridgeOverrides& bridge, bool pl
   s.number("pendulum_offset_m", m.pendulum_offset_m, 0.0, kMaxCableM);
   read_bridge_overrides(s, bridge, plant_has_bridge);
   s.finish();
+}
+
+/// What the plant file says about one crane's bridge, for settle_bridge.
+struct BridgeSource {
+  const Section& bridge;     // crane.bridge
+  const Section& simulator;  // simulator: (bridge_* overrides: the truth)
+  const Section& model;      // model: (bridge_* overrides: the belief)
+};
+
+/// A bridge's truth: its own values overridden by simulator.bridge_*; its belief: the truth
+/// overridden by model.bridge_*. What moves along the runway carries the trolley, so it weighs at
+/// least the trolley, in the truth and in the belief; a failure stands at the key that set the mass.
+void settle_bridge(BridgeConfig& b, const BridgeSource& from, const BridgeOverrides& truth,
+                   const BridgeOverrides& belief, const sim::CraneParams& true_crane,
+                   const sim::CraneParams& believed_crane) {
+  truth.apply(b.simulator);
+  b.model = b.simulator;
+  belief.apply(b.model);
+  const auto check = [](const Section& at, const char* key, double bridge_kg, const char* trolley_key,
+                        double trolley_kg) {
+    at.require(bridge_kg >= trolley_kg, key,
+               "must be at least " + std::string(trolley_key) + " (" + text::number(trolley_kg, 9) +
+                   "): what moves along the runway is the bridge and the trolley, got " +
+                   text::number(bridge_kg, 9));
+  };
+  const Section& true_at = truth.mass_kg ? from.simulator : from.bridge;
+  const char* true_key = truth.mass_kg ? "bridge_mass_kg" : "mass_kg";
+  check(true_at, true_key, b.simulator.mass_kg, "simulator.trolley_mass_kg", true_crane.trolley_mass_kg);
+  check(belief.mass_kg ? from.model : true_at, belief.mass_kg ? "bridge_mass_kg" : true_key, b.model.mass_kg,
+        "model.trolley_mass_kg", believed_crane.trolley_mass_kg);
 }
 
 void read_controller(Section s, ControllerConfig& c) {
@@ -425,32 +460,33 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
     Section top(root, "", source);
     const bool single = top.has("crane"), several = top.has("cranes");
     if (single && several) top.fail_at("cranes", "give either crane (one) or cranes (a list), not both");
+    std::vector<std::optional<Section>> bridge_sections;  // one per crane
     if (several) {
       config.cranes.clear();
       for (Section entry : top.list("cranes")) {
         CraneConfig c = default_config().crane;
-        read_crane(entry, c);
+        bridge_sections.push_back(read_crane(entry, c));
         for (const auto& other : config.cranes) {
           entry.require(other.id != c.id, "id", "crane id '" + c.id + "' is used twice");
         }
         config.cranes.push_back(c);
       }
     } else {
-      read_crane(top.child("crane"), config.crane);
+      bridge_sections.push_back(read_crane(top.child("crane"), config.crane));
       config.cranes = {config.crane};
     }
     const bool plant_has_bridge = std::any_of(config.cranes.begin(), config.cranes.end(),
                                               [](const CraneConfig& c) { return c.bridge.has_value(); });
     BridgeOverrides true_bridge, believed_bridge;
-    read_simulator(top.child("simulator"), config.simulator, true_bridge, plant_has_bridge);
+    const Section simulator = top.child("simulator");
+    read_simulator(simulator, config.simulator, true_bridge, plant_has_bridge);
     config.model = config.simulator.crane;
-    read_model(top.child("model"), config.model, believed_bridge, plant_has_bridge);
-    // Each bridge: its own values, the simulator's overrides (the truth), then the model's.
-    for (auto& c : config.cranes) {
-      if (!c.bridge) continue;
-      true_bridge.apply(c.bridge->simulator);
-      c.bridge->model = c.bridge->simulator;
-      believed_bridge.apply(c.bridge->model);
+    const Section model = top.child("model");
+    read_model(model, config.model, believed_bridge, plant_has_bridge);
+    for (std::size_t i = 0; i < config.cranes.size(); ++i) {
+      if (!config.cranes[i].bridge) continue;
+      settle_bridge(*config.cranes[i].bridge, BridgeSource{*bridge_sections[i], simulator, model}, true_bridge,
+                    believed_bridge, config.simulator.crane, config.model);
     }
     config.crane = config.cranes.front();
     read_controller(top.child("controller"), config.controller);

@@ -39,7 +39,8 @@ struct BridgeConfig {
   /// controller and planner believe (those, overridden by `model.bridge_*`). The keys
   /// bridge_mass_kg, bridge_friction_static_n, bridge_friction_epsilon_mps and
   /// bridge_friction_kr_ns2pm2 of `simulator:` and `model:` apply to every bridge of the plant;
-  /// on a plant without one they are an error.
+  /// on a plant without one they are an error. The mass carries the trolley: at least
+  /// simulator.trolley_mass_kg in the truth, model.trolley_mass_kg in the belief.
   sim::BridgeParams simulator;
   sim::BridgeParams model;
 };
