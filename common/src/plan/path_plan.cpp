@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "crane/util/text.h"
 
@@ -27,10 +28,8 @@ Expected<PathPlan> plan_path(const PlanarTask& task, const CraneLimits& trolley,
   const double length = std::hypot(dx, dy);
   // A move without travel (hoist only) keeps the heading of the rail.
   const double c = length > 0.0 ? dx / length : 1.0, s = length > 0.0 ? dy / length : 0.0;
-  const double vx = std::abs(c) > 0.0 ? trolley.trolley_speed_max_mps / std::abs(c) : CraneLimits::kNone;
-  const double vy = std::abs(s) > 0.0 ? runway.bridge_speed_max_mps / std::abs(s) : CraneLimits::kNone;
   CraneLimits path = trolley;
-  path.trolley_speed_max_mps = std::min(vx, vy);
+  path.trolley_speed_max_mps = path_speed_limit_mps(c, s, trolley.trolley_speed_max_mps, runway.bridge_speed_max_mps);
   // The path's own coordinate s runs from 0 to D; the rail check is the trolley's, on x.
   for (double x : {task.start_x_m, task.target_x_m}) {
     if (x < trolley.rail_min_m || x > trolley.rail_max_m) {
@@ -52,6 +51,38 @@ Expected<PathPlan> plan_path(const PlanarTask& task, const CraneLimits& trolley,
   if (!planned) return planned.error();
   Trajectory trajectory = make_trajectory(along, planned.value());
   return PathPlan(task, std::move(planned).value(), std::move(trajectory), c, s, length, path.trolley_speed_max_mps);
+}
+
+double path_speed_limit_mps(double cos_psi, double sin_psi, double trolley_speed_max_mps,
+                            double bridge_speed_max_mps) {
+  const double vx = std::abs(cos_psi) > 0.0 ? trolley_speed_max_mps / std::abs(cos_psi) : CraneLimits::kNone;
+  const double vy = std::abs(sin_psi) > 0.0 ? bridge_speed_max_mps / std::abs(sin_psi) : CraneLimits::kNone;
+  return std::min(vx, vy);
+}
+
+namespace {
+
+/// The range of s for which origin + s·component lies within [min_m, max_m] (widened by
+/// kPathRoundingM); empty (first > second) when the path runs parallel to the axis outside it.
+std::pair<double, double> range_along(double origin_m, double component, double min_m, double max_m) {
+  const double lo = min_m - kPathRoundingM, hi = max_m + kPathRoundingM;
+  if (component > 0.0) return {(lo - origin_m) / component, (hi - origin_m) / component};
+  if (component < 0.0) return {(hi - origin_m) / component, (lo - origin_m) / component};
+  if (origin_m >= lo && origin_m <= hi) return {-CraneLimits::kNone, CraneLimits::kNone};
+  return {CraneLimits::kNone, -CraneLimits::kNone};
+}
+
+}  // namespace
+
+CraneLimits PathFrame::limits_along(const CraneLimits& trolley, const RunwayLimits& runway) const {
+  CraneLimits along = trolley;
+  along.trolley_speed_max_mps =
+      path_speed_limit_mps(cos_psi, sin_psi, trolley.trolley_speed_max_mps, runway.bridge_speed_max_mps);
+  const auto [x_lo, x_hi] = range_along(x0_m, cos_psi, trolley.rail_min_m, trolley.rail_max_m);
+  const auto [y_lo, y_hi] = range_along(y0_m, sin_psi, runway.runway_min_m, runway.runway_max_m);
+  along.rail_min_m = std::max(x_lo, y_lo);
+  along.rail_max_m = std::min(x_hi, y_hi);
+  return along;
 }
 
 PathFrame PathFrame::between(double x0_m, double y0_m, double x1_m, double y1_m) {

@@ -60,7 +60,23 @@ struct PathFrame {
   /// the left of the heading) [m].
   double along_m(double x_m, double y_m) const { return (x_m - x0_m) * cos_psi + (y_m - y0_m) * sin_psi; }
   double across_m(double x_m, double y_m) const { return -(x_m - x0_m) * sin_psi + (y_m - y0_m) * cos_psi; }
+  /// The crane's limits in the path's coordinate s, for checking a plan along it
+  /// (check_trajectory) or stopping on it (StopRamp): the path's speed limit (path_speed_limit_mps)
+  /// as trolley_speed_max_mps, the range of s whose points lie on both the rail and the runway as
+  /// rail_min_m / rail_max_m (widened by kPathRoundingM), the cable, hoist, swing (on φ) and
+  /// gravity as `trolley` has them. An origin off the rail or the runway with the path parallel
+  /// to it leaves an empty range (rail_min_m > rail_max_m).
+  CraneLimits limits_along(const CraneLimits& trolley, const RunwayLimits& runway) const;
 };
+
+/// A point of the path this close to the rail's or the runway's end [m] counts as on it: mapping
+/// s back to (x, y) rounds, and a plan may end exactly at an end.
+inline constexpr double kPathRoundingM = 1e-9;
+
+/// The speed limit along a path of heading (cos ψ, sin ψ) [m/s]: V = min(Vx / |cos ψ|,
+/// Vy / |sin ψ|), so each axis keeps its own (a component that is zero sets no bound).
+double path_speed_limit_mps(double cos_psi, double sin_psi, double trolley_speed_max_mps,
+                            double bridge_speed_max_mps);
 
 class PathPlan {
  public:
