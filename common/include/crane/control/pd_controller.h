@@ -14,6 +14,7 @@
 
 #include "crane/plan/trajectory.h"
 #include "crane/sim/crane_dynamics.h"
+#include "crane/sim/crane_dynamics_3d.h"
 
 namespace crane::control {
 
@@ -63,6 +64,42 @@ class PdController {
 
  private:
   ControllerSettings settings_;
+};
+
+/// The tracking law of a crane with a bridge: PD on each travel axis plus, in modes pd-ff and
+/// pd-ff-swing, the force each axis needs along the reference by the 3-D model
+/// (sim/crane_dynamics_3d.h), with the reference's ẍ, ÿ, θx, θy, θ̇x, θ̇y and pendulum L:
+///
+///   F_x = kp·e_x + kd·ė_x + M_x·ẍ + f_x(ẋ) − T·sin θx·cos θy      (trolley)
+///   F_y = kp_y·e_y + kd_y·ė_y + M_y·ÿ + f_y(ẏ) − T·sin θy          (bridge)
+///   T = m·(g·cos θx·cos θy + L·(cos²θy·θ̇x² + θ̇y²) − sin θx·cos θy·ẍ − sin θy·ÿ − L̈)
+///
+/// f_x the rail's friction law (sim::travel_friction, settings.model), f_y the runway's
+/// (sim::runway_friction, `bridge`). The bridge's gains are the trolley's scaled by
+/// (M_y + m)/(M_x + m) from the model's masses: each axis, with the payload it carries, then has
+/// the same closed-loop poles (the same tracking stiffness and damping per kilogram).
+/// Input: the reference of each axis and the measured axes. Output: both forces [N]. Stateless.
+class PlanarPdController {
+ public:
+  PlanarPdController(const ControllerSettings& settings, const sim::BridgeParams& bridge);
+
+  struct Forces {
+    double trolley_n = 0.0, bridge_n = 0.0;
+  };
+
+  /// `trolley`: the trolley's reference (x, ẋ, ẍ; θ is θx); `bridge`: the bridge's, in the same
+  /// fields (x_m is y, θ is θy); both carry the cable. Measured: x, ẋ, y, ẏ.
+  Forces update(const plan::TrajectorySample& trolley, const plan::TrajectorySample& bridge, double x_m,
+                double xd_mps, double y_m, double yd_mps) const;
+  /// The feedforward forces alone [N].
+  Forces feedforward(const plan::TrajectorySample& trolley, const plan::TrajectorySample& bridge) const;
+  /// kp_y / kp = kd_y / kd = (M_y + m) / (M_x + m).
+  double bridge_gain_scale() const { return bridge_gain_scale_; }
+
+ private:
+  ControllerSettings settings_;
+  sim::BridgeParams bridge_;
+  double bridge_gain_scale_ = 1.0;
 };
 
 }  // namespace crane::control
