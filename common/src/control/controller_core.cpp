@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <tuple>
 
 #include "crane/plan/constraints.h"
 
@@ -29,10 +30,24 @@ double pendulum_length_m(const sim::CraneParams& model, double cable_m) {
   return std::max(sim::pendulum(model, {cable_m, 0.0, 0.0}).length_m, 0.05);
 }
 
-bool finite(const Measurement& m) {
+bool finite(const Measurement& m, bool bridge) {
   return std::isfinite(m.crane_time_s) && std::isfinite(m.x_m) && std::isfinite(m.xd_mps) &&
          std::isfinite(m.cable_m) && m.cable_m > 0.0 && std::isfinite(m.cabled_mps) && std::isfinite(m.theta_rad) &&
-         std::isfinite(m.thetad_radps) && std::isfinite(m.received_s);
+         std::isfinite(m.thetad_radps) && std::isfinite(m.received_s) &&
+         (!bridge || (std::isfinite(m.y_m) && std::isfinite(m.yd_mps) && std::isfinite(m.theta_y_rad) &&
+                      std::isfinite(m.theta_yd_radps)));
+}
+
+/// The feedforward's model with the job's load (0: the model's payload).
+ControllerSettings with_payload(ControllerSettings pd, double payload_mass_kg) {
+  if (payload_mass_kg > 0.0) pd.model.payload_mass_kg = payload_mass_kg;
+  return pd;
+}
+
+std::optional<PlanarPdController> planar_law(const ControllerSettings& pd,
+                                             const std::optional<BridgeAxisSettings>& bridge) {
+  if (!bridge) return std::nullopt;
+  return PlanarPdController(pd, bridge->model);
 }
 
 Reported reported(Mode mode) {
@@ -55,7 +70,8 @@ Reported reported(Mode mode) {
 
 }  // namespace
 
-ControllerCore::ControllerCore(const ControllerCoreSettings& settings) : settings_(settings), pd_(settings.pd) {}
+ControllerCore::ControllerCore(const ControllerCoreSettings& settings)
+    : settings_(settings), pd_(settings.pd), planar_pd_(planar_law(settings.pd, settings.bridge)) {}
 
 // ------------------------------------------------------------------------------ commands in
 
@@ -109,27 +125,28 @@ StepOutput ControllerCore::step(double now, const std::optional<Measurement>& la
   process_commands(m, out);
   supervise(now, on_time, out);
   check_soft_limits(m, out);
-  const plan::TrajectorySample ref = reference(m, crane_now_s_, out);
+  const Reference ref = reference(m, crane_now_s_, out);
   out.command = command(ref, m);
   return out;
 }
 
 const Measurement* ControllerCore::fresh_measurement(double now, const std::optional<Measurement>& latest) {
-  if (!latest || !finite(*latest)) return nullptr;
+  if (!latest || !finite(*latest, settings_.bridge.has_value())) return nullptr;
   update_clock(now, *latest);
   last_x_m_ = latest->x_m;
+  last_y_m_ = latest->y_m;
   return now - latest->received_s <= settings_.telemetry_timeout_s ? &*latest : nullptr;
 }
 
 void ControllerCore::detect_fault(const Measurement* m, bool on_time, StepOutput& out) {
   if (m && !seen_crane_) {
     seen_crane_ = true;
-    reset_hold(m->x_m, m->cable_m);
+    reset_hold(m->x_m, m->y_m, m->cable_m);
   }
   if (!m && seen_crane_ && on_time && mode_ != Mode::kFault && mode_ != Mode::kEmergencyStop) enter_fault(out);
   if (m && mode_ == Mode::kFault) {
     out.log.push_back({Severity::kInfo, "telemetry back, holding the trolley where it is"});
-    reset_hold(m->x_m, m->cable_m);
+    reset_hold(m->x_m, m->y_m, m->cable_m);
     set_mode(Mode::kIdle, out);
   }
 }
@@ -160,6 +177,23 @@ double ControllerCore::soft_speed_mps() const {
   return settings_.limits.trolley_speed_max_mps * (1.0 + settings_.speed_margin);
 }
 
+double ControllerCore::soft_bridge_speed_mps() const {
+  return settings_.bridge ? settings_.bridge->runway.bridge_speed_max_mps * (1.0 + settings_.speed_margin) : 0.0;
+}
+
+bool ControllerCore::at_rest(const Measurement& m) const {
+  return std::abs(m.xd_mps) < settings_.rest_speed_mps &&
+         (!settings_.bridge || std::abs(m.yd_mps) < settings_.rest_speed_mps);
+}
+
+double ControllerCore::swing_rad(const Measurement& m) const {
+  return settings_.bridge ? sim::total_swing(m.theta_rad, m.theta_y_rad) : std::abs(m.theta_rad);
+}
+
+std::string ControllerCore::position_text(double x_m, double y_m) const {
+  return settings_.bridge ? "(" + num(x_m) + ", " + num(y_m) + ") m" : num(x_m) + " m";
+}
+
 bool ControllerCore::moving_under_plan() const {
   return mode_ == Mode::kTracking || mode_ == Mode::kSettling || (mode_ == Mode::kStopping && stop_);
 }
@@ -170,17 +204,31 @@ void ControllerCore::check_soft_limits(const Measurement* m, StepOutput& out) {
   const plan::CraneLimits& limits = settings_.limits;
   const bool off_rail =
       m->x_m < limits.rail_min_m - settings_.rail_margin_m || m->x_m > limits.rail_max_m + settings_.rail_margin_m;
-  if (!off_rail && std::abs(m->xd_mps) <= soft_speed_mps()) return;
+  if (off_rail || std::abs(m->xd_mps) > soft_speed_mps()) {
+    begin_brake(m, false,
+                off_rail ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
+                         : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
+                Severity::kInfo, out);
+    return;
+  }
+  if (!settings_.bridge) return;
+  // The bridge: the runway as the rail.
+  const plan::RunwayLimits& runway = settings_.bridge->runway;
+  const bool off_runway = m->y_m < runway.runway_min_m - settings_.rail_margin_m ||
+                          m->y_m > runway.runway_max_m + settings_.rail_margin_m;
+  if (!off_runway && std::abs(m->yd_mps) <= soft_bridge_speed_mps()) return;
   begin_brake(m, false,
-              off_rail ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
-                       : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
+              off_runway ? "soft limit: bridge at " + num(m->y_m) + " m, beyond the runway"
+                         : "soft limit: bridge at " + num(m->yd_mps) + " m/s, above the speed limit",
               Severity::kInfo, out);
 }
 
-plan::TrajectorySample ControllerCore::reference(const Measurement* m, double clock, StepOutput& out) {
-  plan::TrajectorySample ref;
-  ref.x_m = hold_x_m_;
-  ref.cable_m = hold_cable_m_;
+ControllerCore::Reference ControllerCore::reference(const Measurement* m, double clock, StepOutput& out) {
+  Reference ref;
+  ref.trolley.x_m = hold_trolley_.at_m;
+  ref.trolley.cable_m = hold_cable_m_;
+  ref.bridge.x_m = hold_bridge_.at_m;
+  ref.bridge.cable_m = hold_cable_m_;
   switch (mode_) {
     case Mode::kTracking:
     case Mode::kSettling:
@@ -201,93 +249,136 @@ plan::TrajectorySample ControllerCore::reference(const Measurement* m, double cl
   if (m && moving_under_plan()) {
     correct_for_swing(ref, *m, clock);
   } else {
-    swing_ = {};
+    swing_trolley_ = swing_bridge_ = {};
+    swing_clock_s_ = -1.0;
   }
 
-  // Soft limits on the reference itself: on the rail, within the speed bound.
+  // Soft limits on the reference itself: on the rail (and the runway), within the speed bounds.
   const plan::CraneLimits& limits = settings_.limits;
-  ref.x_m = std::clamp(ref.x_m, limits.rail_min_m, limits.rail_max_m);
-  ref.xd_mps = std::clamp(ref.xd_mps, -soft_speed_mps(), soft_speed_mps());
+  ref.trolley.x_m = std::clamp(ref.trolley.x_m, limits.rail_min_m, limits.rail_max_m);
+  ref.trolley.xd_mps = std::clamp(ref.trolley.xd_mps, -soft_speed_mps(), soft_speed_mps());
+  if (settings_.bridge) {
+    const plan::RunwayLimits& runway = settings_.bridge->runway;
+    ref.bridge.x_m = std::clamp(ref.bridge.x_m, runway.runway_min_m, runway.runway_max_m);
+    ref.bridge.xd_mps = std::clamp(ref.bridge.xd_mps, -soft_bridge_speed_mps(), soft_bridge_speed_mps());
+  }
   return ref;
 }
 
-plan::TrajectorySample ControllerCore::move_reference(const Measurement* m, double clock, StepOutput& out) {
+ControllerCore::Reference ControllerCore::on_axes(const plan::TrajectorySample& along,
+                                                  const std::optional<plan::PathFrame>& path) const {
+  if (!path) return Reference{along, {}};
+  const plan::PlanarSample p = path->map(along);
+  Reference ref;
+  ref.trolley = along;
+  ref.trolley.x_m = p.x_m;
+  ref.trolley.xd_mps = p.xd_mps;
+  ref.trolley.xdd_mps2 = p.xdd_mps2;
+  ref.trolley.theta_rad = p.theta_x_rad;
+  ref.trolley.thetad_radps = p.theta_xd_radps;
+  ref.bridge = ref.trolley;
+  ref.bridge.x_m = p.y_m;
+  ref.bridge.xd_mps = p.yd_mps;
+  ref.bridge.xdd_mps2 = p.ydd_mps2;
+  ref.bridge.theta_rad = p.theta_y_rad;
+  ref.bridge.thetad_radps = p.theta_yd_radps;
+  // The swing's second derivatives that the axes' accelerations give by the 3-D model (E1)/(E2).
+  const sim::CraneParams& model = pd_.settings().model;
+  const model::Cable pendulum = sim::pendulum(model, {along.cable_m, along.cabled_mps, along.cabledd_mps2});
+  std::tie(ref.trolley.thetadd_radps2, ref.bridge.thetadd_radps2) =
+      sim::swing_accelerations(p.theta_x_rad, p.theta_xd_radps, p.theta_y_rad, p.theta_yd_radps, p.xdd_mps2,
+                               p.ydd_mps2, pendulum, model.gravity_mps2);
+  return ref;
+}
+
+ControllerCore::Reference ControllerCore::move_reference(const Measurement* m, double clock, StepOutput& out) {
   const plan::Trajectory& trajectory = move_->trajectory;
   status_.move_time_s = clock - move_->start_s;
-  plan::TrajectorySample ref = trajectory.at(status_.move_time_s);
+  plan::TrajectorySample along = trajectory.at(status_.move_time_s);
   if (mode_ == Mode::kSettling) {
     // After the planned end the reference is the target at rest, with the payload hanging
     // still: what a plan of another method (a trapezoid) has left swinging is not wanted.
-    ref.xd_mps = ref.xdd_mps2 = 0.0;
-    ref.theta_rad = ref.thetad_radps = ref.thetadd_radps2 = 0.0;
-    ref.cabled_mps = ref.cabledd_mps2 = 0.0;
+    along.xd_mps = along.xdd_mps2 = 0.0;
+    along.theta_rad = along.thetad_radps = along.thetadd_radps2 = 0.0;
+    along.cabled_mps = along.cabledd_mps2 = 0.0;
   }
+  Reference ref = on_axes(along, move_->path);
   if (m) {
-    status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
-    if (mode_ == Mode::kSettling) status_.residual_swing_rad = std::max(status_.residual_swing_rad, std::abs(m->theta_rad));
+    status_.max_swing_rad = std::max(status_.max_swing_rad, swing_rad(*m));
+    if (mode_ == Mode::kSettling) status_.residual_swing_rad = std::max(status_.residual_swing_rad, swing_rad(*m));
   }
   if (mode_ == Mode::kTracking && status_.move_time_s >= trajectory.duration_s()) {
     set_mode(Mode::kSettling, out);
   } else if (mode_ == Mode::kSettling && status_.move_time_s >= trajectory.duration_s() + settings_.settle_s &&
              (swing_returned() ||
               status_.move_time_s >= trajectory.duration_s() + settings_.settle_s + swing_return_bound_s())) {
-    reset_hold(ref.x_m, ref.cable_m);
+    reset_hold(ref.trolley.x_m, ref.bridge.x_m, ref.trolley.cable_m);
     // The idle hold takes over the swing correction where it stands (no jump in the reference).
-    hold_ref_x_m_ += swing_.x_m;
-    hold_ref_v_mps_ = swing_.v_mps;
-    swing_ = {};
+    hold_trolley_.ref_m += swing_trolley_.x_m;
+    hold_trolley_.ref_v_mps = swing_trolley_.v_mps;
+    hold_bridge_.ref_m += swing_bridge_.x_m;
+    hold_bridge_.ref_v_mps = swing_bridge_.v_mps;
+    swing_trolley_ = swing_bridge_ = {};
+    swing_clock_s_ = -1.0;
     remember(move_->job_id);
-    end_move(MoveEnd::kCompleted, m ? m->x_m : ref.x_m, out);
+    end_move(MoveEnd::kCompleted, m ? m->x_m : ref.trolley.x_m, m ? m->y_m : ref.bridge.x_m, out);
     move_.reset();
-    status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
+    status_.trolley_at_rest = m && at_rest(*m);
     report(Reported::kDone, out);
     set_mode(Mode::kIdle, out);
-    ref.x_m = hold_x_m_;
+    ref.trolley.x_m = hold_trolley_.at_m;
+    ref.bridge.x_m = hold_bridge_.at_m;
   }
   return ref;
 }
 
-void ControllerCore::stop_reference(plan::TrajectorySample& ref, const Measurement* m, double clock, StepOutput& out) {
+void ControllerCore::stop_reference(Reference& ref, const Measurement* m, double clock, StepOutput& out) {
   if (mode_ == Mode::kEmergencyStop && !brake_ && m) {
     begin_brake(m, true, "emergency stop (telemetry back)", Severity::kWarn, out);
   }
   if (stop_) {
-    ref = stop_->at(clock);
+    ref = on_axes(stop_->at(clock), stop_->path);
     status_.move_time_s = clock - stop_->start_s;
   } else if (brake_) {
     ref = brake_->at(clock);
     status_.move_time_s = clock - brake_->start_s;
   }
-  if (m) status_.max_swing_rad = std::max(status_.max_swing_rad, std::abs(m->theta_rad));
+  if (m) status_.max_swing_rad = std::max(status_.max_swing_rad, swing_rad(*m));
   const double end_s = stop_ ? stop_->end_s + (shutting_down_ ? 0.0 : settings_.stop_hold_s)
                              : (brake_ ? brake_->end_s() : clock);
-  const bool still = m && std::abs(m->xd_mps) < settings_.rest_speed_mps;
+  const bool still = m && at_rest(*m);
   if (!(clock >= end_s && still && (stop_ || brake_) && !(mode_ == Mode::kEmergencyStop && brake_reached_rest_))) {
     return;
   }
-  if (!stopping_job_.empty()) end_move(MoveEnd::kStopped, m->x_m, out);
+  if (!stopping_job_.empty()) end_move(MoveEnd::kStopped, m->x_m, m->y_m, out);
   stopping_job_.clear();
   if (mode_ == Mode::kEmergencyStop) {
     brake_reached_rest_ = true;
-    brake_->x0_m = m->x_m;  // hold where it came to rest
-    brake_->v0_mps = 0.0;
-    out.log.push_back({Severity::kWarn, "emergency stop: trolley at rest at " + num(m->x_m) + " m; latched until reset"});
+    brake_->trolley.x0_m = m->x_m;  // hold where it came to rest
+    brake_->trolley.v0_mps = 0.0;
+    if (brake_->bridge) {
+      brake_->bridge->x0_m = m->y_m;
+      brake_->bridge->v0_mps = 0.0;
+    }
+    out.log.push_back({Severity::kWarn, "emergency stop: trolley at rest at " + position_text(m->x_m, m->y_m) +
+                                            "; latched until reset"});
     status_.job_id.clear();
     status_.trolley_at_rest = true;
     report(Reported::kEmergencyStop, out);
   } else {
-    reset_hold(m->x_m, ref.cable_m);
+    reset_hold(m->x_m, m->y_m, ref.trolley.cable_m);
     stop_.reset();
     brake_.reset();
     status_.trolley_at_rest = true;
     report(Reported::kStopped, out);
     set_mode(Mode::kIdle, out);
-    ref.x_m = hold_x_m_;
+    ref.trolley.x_m = hold_trolley_.at_m;
+    ref.bridge.x_m = hold_bridge_.at_m;
   }
 }
 
-std::optional<Command> ControllerCore::command(const plan::TrajectorySample& ref, const Measurement* m) {
-  status_.trolley_at_rest = m && std::abs(m->xd_mps) < settings_.rest_speed_mps &&
+std::optional<Command> ControllerCore::command(const Reference& ref, const Measurement* m) {
+  status_.trolley_at_rest = m && at_rest(*m) &&
                             ((mode_ == Mode::kIdle && hold_settled(*m)) ||
                              (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
   if (mode_ == Mode::kFault) {
@@ -299,11 +390,18 @@ std::optional<Command> ControllerCore::command(const plan::TrajectorySample& ref
     return Command{0.0, brake_ ? brake_->cable_m : fault_cable_m_, 0.0, 0.0, true};
   }
   if (!m) return std::nullopt;
-  status_.tracking_error_m = ref.x_m - m->x_m;
+  const plan::TrajectorySample& trolley = ref.trolley;
+  status_.tracking_error_m = settings_.bridge ? std::hypot(trolley.x_m - m->x_m, ref.bridge.x_m - m->y_m)
+                                              : trolley.x_m - m->x_m;
   if (mode_ != Mode::kIdle) {
     status_.max_tracking_error_m = std::max(status_.max_tracking_error_m, std::abs(status_.tracking_error_m));
   }
-  return Command{pd_.update(ref, m->x_m, m->xd_mps), ref.cable_m, ref.cabled_mps, ref.cabledd_mps2, false};
+  if (!planar_pd_) {
+    return Command{pd_.update(trolley, m->x_m, m->xd_mps), trolley.cable_m, trolley.cabled_mps, trolley.cabledd_mps2,
+                   false};
+  }
+  const PlanarPdController::Forces f = planar_pd_->update(trolley, ref.bridge, m->x_m, m->xd_mps, m->y_m, m->yd_mps);
+  return Command{f.trolley_n, trolley.cable_m, trolley.cabled_mps, trolley.cabledd_mps2, false, f.bridge_n};
 }
 
 double ControllerCore::update_clock(double now, const Measurement& m) {
@@ -330,6 +428,7 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
       status_.last_job_id = pending_order_->job_id;
       status_.last_job_end = MoveEnd::kStopped;
       status_.last_job_end_position_m = m ? m->x_m : status_.last_job_end_position_m;
+      status_.last_job_end_position_y_m = m ? m->y_m : status_.last_job_end_position_y_m;
       status_.max_swing_rad = 0.0;
       status_.residual_swing_rad = 0.0;
       pending_order_.reset();
@@ -343,15 +442,20 @@ void ControllerCore::process_commands(const Measurement* m, StepOutput& out) {
       out.log.push_back({Severity::kWarn, "reset: no emergency stop latched, nothing to do"});
     } else if (!m) {
       refuse("", "reset_refused", "no fresh telemetry: cannot tell that the trolley is at rest", out);
-    } else if (!brake_reached_rest_ || std::abs(m->xd_mps) >= settings_.rest_speed_mps) {
-      refuse("", "reset_refused", "the trolley still moves (" + num(m->xd_mps) + " m/s)", out);
+    } else if (!brake_reached_rest_ || !at_rest(*m)) {
+      refuse("", "reset_refused",
+             settings_.bridge && std::abs(m->xd_mps) < settings_.rest_speed_mps
+                 ? "the bridge still moves (" + num(m->yd_mps) + " m/s)"
+                 : "the trolley still moves (" + num(m->xd_mps) + " m/s)",
+             out);
     } else {
-      out.log.push_back({Severity::kWarn, "reset: emergency stop released, holding the trolley at " + num(m->x_m) + " m"});
+      out.log.push_back({Severity::kWarn, "reset: emergency stop released, holding the trolley at " +
+                                              position_text(m->x_m, m->y_m)});
       latched_ = false;
       released_s_ = last_step_s_;
       unlisted_since_release_ = false;
       brake_.reset();
-      reset_hold(m->x_m, m->cable_m);
+      reset_hold(m->x_m, m->y_m, m->cable_m);
       set_mode(Mode::kIdle, out);
     }
   }
@@ -402,18 +506,27 @@ void ControllerCore::begin_move(MoveOrder order, const Measurement& m, StepOutpu
     return;
   }
   // The feedforward assumes the job's load from now on (0: the model's payload).
-  ControllerSettings pd = settings_.pd;
-  if (order.payload_mass_kg > 0.0) pd.model.payload_mass_kg = order.payload_mass_kg;
+  const ControllerSettings pd = with_payload(settings_.pd, order.payload_mass_kg);
   pd_ = PdController(pd);
+  planar_pd_ = planar_law(pd, settings_.bridge);
   status_.job_id = order.job_id;
   status_.move_time_s = 0.0;
   status_.move_duration_s = order.trajectory.duration_s();
   status_.tracking_error_m = status_.max_tracking_error_m = 0.0;
   status_.max_swing_rad = status_.residual_swing_rad = 0.0;
-  out.log.push_back({Severity::kInfo, "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) +
-                                          " s move " + num(order.trajectory.task().start_m) + " -> " +
-                                          num(order.trajectory.task().target_m) + " m"});
-  move_ = Move{order.job_id, std::move(order.trajectory), crane_now_s_};
+  const plan::Task& task = order.trajectory.task();
+  std::string line = "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) + " s move ";
+  if (order.path) {
+    const plan::PlanarSample from = order.path->map(order.trajectory.at(0.0));
+    const plan::PlanarSample to = order.path->map(order.trajectory.at(order.trajectory.duration_s()));
+    line += position_text(from.x_m, from.y_m) + " -> " + position_text(to.x_m, to.y_m);
+  } else {
+    line += num(task.start_m) + " -> " + num(task.target_m) + " m";
+  }
+  out.log.push_back({Severity::kInfo, line});
+  const plan::CraneLimits limits =
+      order.path ? order.path->limits_along(settings_.limits, settings_.bridge->runway) : settings_.limits;
+  move_ = Move{order.job_id, std::move(order.trajectory), crane_now_s_, order.path, limits};
   set_mode(Mode::kTracking, out);
 }
 
@@ -423,6 +536,12 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
   if (shutting_down_) return std::string("the controller is shutting down");
   if (mode_ == Mode::kFault) return std::string("fault: no fresh telemetry from the crane");
   if (mode_ != Mode::kIdle) return "busy with job '" + status_.job_id + "'";
+  if (settings_.bridge && !order.path) {
+    return std::string("the plan moves the trolley alone; this crane has a bridge: a move needs its path in the plane");
+  }
+  if (!settings_.bridge && order.path) {
+    return std::string("the plan is a move in the plane; this crane has no bridge");
+  }
   const plan::Trajectory& trajectory = order.trajectory;
   const plan::Task& task = trajectory.task();
   const double d = task.direction();
@@ -443,6 +562,7 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
     return "the plan's payload " + num(order.payload_mass_kg) + " kg is beyond the crane's rated load " +
            num(settings_.payload_max_kg) + " kg";
   }
+  if (order.path) return check_path_order(order, m);
   if (std::abs(task.start_m - m.x_m) > settings_.start_tolerance_m) {
     return "the plan starts at " + num(task.start_m) + " m, the trolley is at " + num(m.x_m) + " m";
   }
@@ -452,6 +572,56 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
   const auto violations = plan::check_trajectory(trajectory, settings_.limits);
   if (!violations.empty()) {
     std::string text = "fails " + violations.front().name + ": " + violations.front().message;
+    if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
+    return text;
+  }
+  return std::nullopt;
+}
+
+std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& order, const Measurement& m) const {
+  const plan::Trajectory& trajectory = order.trajectory;
+  const plan::Task& task = trajectory.task();
+  const plan::PathFrame& path = *order.path;
+  if (!(std::isfinite(path.x0_m) && std::isfinite(path.y0_m) &&
+        std::abs(path.cos_psi * path.cos_psi + path.sin_psi * path.sin_psi - 1.0) <= 1e-9)) {
+    return "the plan's path (" + num(path.x0_m) + ", " + num(path.y0_m) + ") m heading (" + num(path.cos_psi) + ", " +
+           num(path.sin_psi) + ") is not a point and a unit direction";
+  }
+  if (std::abs(task.start_m) > plan::kPathRoundingM || task.target_m < task.start_m) {
+    return "the plan along its path runs from s = " + num(task.start_m) + " m to " + num(task.target_m) +
+           " m; it must start at 0 and run forwards";
+  }
+  const plan::PlanarSample start = path.map(trajectory.at(0.0));
+  const plan::PlanarSample end = path.map(trajectory.at(trajectory.duration_s()));
+  if (std::hypot(start.x_m - m.x_m, start.y_m - m.y_m) > settings_.start_tolerance_m) {
+    return "the plan starts at " + position_text(start.x_m, start.y_m) + ", the trolley and bridge are at " +
+           position_text(m.x_m, m.y_m);
+  }
+  if (std::abs(task.cable_start_m - m.cable_m) > settings_.start_tolerance_m) {
+    return "the plan starts with a " + num(task.cable_start_m) + " m cable, the cable is " + num(m.cable_m) + " m";
+  }
+  // Both ends on the rail and the runway (then so is the straight path between them), named in the
+  // plane; check_trajectory below checks the whole move in the path's coordinate.
+  const plan::CraneLimits& rail = settings_.limits;
+  const plan::RunwayLimits& runway = settings_.bridge->runway;
+  for (const plan::PlanarSample* p : {&start, &end}) {
+    if (p->x_m < rail.rail_min_m - plan::kPathRoundingM || p->x_m > rail.rail_max_m + plan::kPathRoundingM) {
+      return "the plan's path reaches x = " + num(p->x_m) + " m, beyond the rail [" + num(rail.rail_min_m) + ", " +
+             num(rail.rail_max_m) + "] m";
+    }
+    if (p->y_m < runway.runway_min_m - plan::kPathRoundingM || p->y_m > runway.runway_max_m + plan::kPathRoundingM) {
+      return "the plan's path reaches y = " + num(p->y_m) + " m, beyond the runway [" + num(runway.runway_min_m) +
+             ", " + num(runway.runway_max_m) + "] m";
+    }
+  }
+  const plan::CraneLimits along = path.limits_along(rail, runway);
+  const auto violations = plan::check_trajectory(trajectory, along);
+  if (!violations.empty()) {
+    std::string text = "fails " + violations.front().name + " along its path: " + violations.front().message;
+    if (violations.front().name == "speed_limit") {
+      text += " (the path's speed limit: the trolley's " + num(rail.trolley_speed_max_mps) + " m/s and the bridge's " +
+              num(runway.bridge_speed_max_mps) + " m/s)";
+    }
     if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
     return text;
   }
@@ -489,10 +659,12 @@ void ControllerCore::begin_stop(const char* why, Severity severity, StepOutput& 
     start.cable_m = r.cable_m;
     start.cabled_mps = r.cabled_mps;
     start.cabledd_mps2 = r.cabledd_mps2;
-    auto ramp = plan::StopRamp::plan(start, settings_.limits);
+    // The limits in the move's coordinate: the crane's on one axis, the path's on a path.
+    const plan::CraneLimits& limits = move_->limits;
+    auto ramp = plan::StopRamp::plan(start, limits);
     const double d = trajectory.task().direction();
     if (ramp && d * (ramp->stop_position_m() - trajectory.task().target_m) <= 1e-9 &&
-        ramp->stop_position_m() >= settings_.limits.rail_min_m && ramp->stop_position_m() <= settings_.limits.rail_max_m) {
+        ramp->stop_position_m() >= limits.rail_min_m && ramp->stop_position_m() <= limits.rail_max_m) {
       stop.end_s = crane_now_s_ + ramp->duration_s();
       stop.ramp = std::move(ramp).value();
     }
@@ -501,10 +673,18 @@ void ControllerCore::begin_stop(const char* why, Severity severity, StepOutput& 
     stop.plan_tail = move_;  // already decelerating (or no shorter stop): the plan itself stops
     stop.end_s = move_->start_s + trajectory.duration_s();
   }
+  stop.path = move_->path;
+  std::string where = " (the plan's own deceleration)";
+  if (stop.ramp && stop.path) {
+    plan::TrajectorySample at_stop;
+    at_stop.x_m = stop.ramp->stop_position_m();
+    const plan::PlanarSample p = stop.path->map(at_stop);
+    where = " at " + position_text(p.x_m, p.y_m) + " along the path";
+  } else if (stop.ramp) {
+    where = " at " + num(stop.ramp->stop_position_m()) + " m";
+  }
   out.log.push_back({severity, "job '" + move_->job_id + "': " + why + ": swing-free stop, at rest in " +
-                                   num(std::max(0.0, stop.end_s - crane_now_s_)) + " s" +
-                                   (stop.ramp ? " at " + num(stop.ramp->stop_position_m()) + " m"
-                                              : " (the plan's own deceleration)")});
+                                   num(std::max(0.0, stop.end_s - crane_now_s_)) + " s" + where});
   stopping_job_ = move_->job_id;
   remember(move_->job_id);
   status_.move_duration_s = stop.end_s - stop.start_s;
@@ -522,18 +702,27 @@ void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::st
   stopping_job_ = job;
   Brake brake;
   brake.start_s = crane_now_s_;
-  brake.decel_mps2 = settings_.emergency_decel_mps2;
+  brake.trolley.decel_mps2 = settings_.emergency_decel_mps2;
+  if (settings_.bridge) brake.bridge = BrakeAxis{hold_bridge_.at_m, 0.0, settings_.bridge->emergency_decel_mps2};
   if (m) {
-    brake.x0_m = m->x_m;
-    brake.v0_mps = m->xd_mps;
+    brake.trolley.x0_m = m->x_m;
+    brake.trolley.v0_mps = m->xd_mps;
     brake.cable_m = m->cable_m;
+    if (brake.bridge) {
+      brake.bridge->x0_m = m->y_m;
+      brake.bridge->v0_mps = m->yd_mps;
+    }
   } else {
-    brake.x0_m = hold_x_m_;
+    brake.trolley.x0_m = hold_trolley_.at_m;
     brake.cable_m = fault_cable_m_;
   }
+  const std::string bridge_text =
+      brake.bridge ? ", the bridge at " + num(brake.bridge->decel_mps2) + " m/s² from " + num(brake.bridge->v0_mps) +
+                         " m/s"
+                   : std::string();
   out.log.push_back({severity, why + (job.empty() ? std::string() : " (job '" + job + "')") + ": braking at " +
-                                   num(brake.decel_mps2) + " m/s² from " + num(brake.v0_mps) + " m/s, hoist held" +
-                                   (latch ? "; latched until reset" : "")});
+                                   num(brake.trolley.decel_mps2) + " m/s² from " + num(brake.trolley.v0_mps) +
+                                   " m/s" + bridge_text + ", hoist held" + (latch ? "; latched until reset" : "")});
   move_.reset();
   stop_.reset();
   brake_ = m ? std::optional<Brake>(brake) : std::nullopt;
@@ -552,19 +741,32 @@ plan::TrajectorySample ControllerCore::Stop::at(double clock) const {
   return plan_tail->trajectory.at(clock - plan_tail->start_s);
 }
 
-double ControllerCore::Brake::end_s() const { return start_s + std::abs(v0_mps) / decel_mps2; }
+double ControllerCore::BrakeAxis::end_s(double start_s) const { return start_s + std::abs(v0_mps) / decel_mps2; }
 
-plan::TrajectorySample ControllerCore::Brake::at(double clock) const {
+plan::TrajectorySample ControllerCore::BrakeAxis::at(double start_s, double clock, double cable_m) const {
   // Constant deceleration from the measured speed to rest, then hold.
-  const double t = std::clamp(clock - start_s, 0.0, end_s() - start_s);
+  const double end = end_s(start_s);
+  const double t = std::clamp(clock - start_s, 0.0, end - start_s);
   const double sign = v0_mps > 0.0 ? 1.0 : (v0_mps < 0.0 ? -1.0 : 0.0);
   plan::TrajectorySample s;
   s.time_s = clock - start_s;
   s.x_m = x0_m + v0_mps * t - 0.5 * sign * decel_mps2 * t * t;
   s.xd_mps = v0_mps - sign * decel_mps2 * t;
-  s.xdd_mps2 = clock < end_s() ? -sign * decel_mps2 : 0.0;
+  s.xdd_mps2 = clock < end ? -sign * decel_mps2 : 0.0;
   s.cable_m = cable_m;
   return s;
+}
+
+double ControllerCore::Brake::end_s() const {
+  const double trolley_end = trolley.end_s(start_s);
+  return bridge ? std::max(trolley_end, bridge->end_s(start_s)) : trolley_end;
+}
+
+ControllerCore::Reference ControllerCore::Brake::at(double clock) const {
+  Reference ref;
+  ref.trolley = trolley.at(start_s, clock, cable_m);
+  if (bridge) ref.bridge = bridge->at(start_s, clock, cable_m);
+  return ref;
 }
 
 void ControllerCore::enter_fault(StepOutput& out) {
@@ -578,7 +780,7 @@ void ControllerCore::enter_fault(StepOutput& out) {
     line += ", job '" + job + "' abandoned";
     remember(job);
     stopping_job_ = job;
-    end_move(MoveEnd::kAbandoned, last_x_m_, out);
+    end_move(MoveEnd::kAbandoned, last_x_m_, last_y_m_, out);
   }
   out.log.push_back({Severity::kWarn, line});
   move_.reset();
@@ -588,16 +790,17 @@ void ControllerCore::enter_fault(StepOutput& out) {
   set_mode(Mode::kFault, out);
 }
 
-void ControllerCore::end_move(MoveEnd end, double x_m, StepOutput& out) {
+void ControllerCore::end_move(MoveEnd end, double x_m, double y_m, StepOutput& out) {
   const std::string job = move_ ? move_->job_id : (stopping_job_.empty() ? status_.job_id : stopping_job_);
   // An abandoned move (telemetry lost mid-move) is trouble; a completed or stopped one is not.
   const Severity severity = end == MoveEnd::kAbandoned ? Severity::kWarn : Severity::kInfo;
-  out.log.push_back({severity, "job '" + job + "': move " + to_string(end) + " at " + num(x_m) + " m (max swing " +
+  out.log.push_back({severity, "job '" + job + "': move " + to_string(end) + " at " + position_text(x_m, y_m) + " (max swing " +
                                    num(status_.max_swing_rad) + " rad, residual " + num(status_.residual_swing_rad) +
                                    " rad)"});
   status_.last_job_id = job;
   status_.last_job_end = end;
   status_.last_job_end_position_m = x_m;
+  status_.last_job_end_position_y_m = y_m;
 }
 
 // ------------------------------------------------------------------------------ bookkeeping
@@ -628,37 +831,46 @@ void ControllerCore::remember(const std::string& job_id) {
   }
 }
 
-void ControllerCore::reset_hold(double x_m, double cable_m) {
-  hold_x_m_ = hold_ref_x_m_ = x_m;
+void ControllerCore::reset_hold(double x_m, double y_m, double cable_m) {
+  hold_trolley_ = {x_m, x_m, 0.0};
+  hold_bridge_ = {y_m, y_m, 0.0};
   hold_cable_m_ = cable_m;
-  hold_ref_v_mps_ = 0.0;
   hold_ref_clock_s_ = -1.0;
 }
 
-void ControllerCore::correct_for_swing(plan::TrajectorySample& ref, const Measurement& m, double clock) {
+void ControllerCore::correct_for_swing(Reference& ref, const Measurement& m, double clock) {
   const SwingFeedback& fb = settings_.pd.swing;
   if (!settings_.pd.swing_feedback()) return;
-  const double dt = swing_.clock_s < 0.0 ? 0.0 : std::clamp(clock - swing_.clock_s, 0.0, 0.01);
-  swing_.clock_s = clock;
+  const double dt = swing_clock_s_ < 0.0 ? 0.0 : std::clamp(clock - swing_clock_s_, 0.0, 0.01);
+  swing_clock_s_ = clock;
   const sim::CraneParams& model = settings_.pd.model;
   const double length = pendulum_length_m(model, m.cable_m);
   const double c = 2.0 * fb.damping_ratio * std::sqrt(model.gravity_mps2 * length);
+  // Each axis corrects for the swing in its own plane (θx the trolley, θy the bridge).
+  correct_axis(ref.trolley, swing_trolley_, m.thetad_radps, c, dt, settings_.limits.trolley_speed_max_mps);
+  if (settings_.bridge) {
+    correct_axis(ref.bridge, swing_bridge_, m.theta_yd_radps, c, dt, settings_.bridge->runway.bridge_speed_max_mps);
+  }
+}
+
+void ControllerCore::correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction, double swing_rate_radps,
+                                  double c, double dt, double vmax) const {
+  const SwingFeedback& fb = settings_.pd.swing;
   const double w = fb.return_radps;
-  double damping = c * (m.thetad_radps - ref.thetad_radps);
+  double damping = c * (swing_rate_radps - ref.thetad_radps);
   // At swing_max_offset_m from the plan the correction stops reaching further out and only
   // returns (smoothly: a hard stop there would itself jerk the trolley and swing the load).
-  if (std::abs(swing_.x_m) >= fb.max_offset_m && damping * swing_.x_m > 0.0) damping = 0.0;
-  const double a = std::clamp(damping - w * w * swing_.x_m - 2.0 * w * swing_.v_mps, -fb.max_accel_mps2,
+  if (std::abs(correction.x_m) >= fb.max_offset_m && damping * correction.x_m > 0.0) damping = 0.0;
+  const double a = std::clamp(damping - w * w * correction.x_m - 2.0 * w * correction.v_mps, -fb.max_accel_mps2,
                               fb.max_accel_mps2);
-  // The corrected reference never asks for more than the crane's speed limit (the plan may cruise
+  // The corrected reference never asks for more than the axis's speed limit (the plan may cruise
   // at it): the correction saturates there and does not wind up.
-  const double vmax = settings_.limits.trolley_speed_max_mps;
-  const double v = std::clamp(swing_.v_mps + a * dt, -vmax - ref.xd_mps, vmax - ref.xd_mps);
-  const double applied = dt > 0.0 ? (v - swing_.v_mps) / dt : 0.0;
-  swing_.v_mps = v;
-  swing_.x_m += swing_.v_mps * dt;
-  ref.x_m += swing_.x_m;
-  ref.xd_mps += swing_.v_mps;
+  const double v = std::clamp(correction.v_mps + a * dt, -vmax - ref.xd_mps, vmax - ref.xd_mps);
+  const double applied = dt > 0.0 ? (v - correction.v_mps) / dt : 0.0;
+  correction.v_mps = v;
+  correction.x_m += correction.v_mps * dt;
+  ref.x_m += correction.x_m;
+  ref.xd_mps += correction.v_mps;
   ref.xdd_mps2 += dt > 0.0 ? applied : a;
 }
 
@@ -667,7 +879,10 @@ double ControllerCore::swing_return_bound_s() const {
 }
 
 bool ControllerCore::swing_returned() const {
-  return std::abs(swing_.x_m) <= kSwingReturnedM && std::abs(swing_.v_mps) <= kSwingReturnedM;
+  const auto returned = [](const SwingCorrection& s) {
+    return std::abs(s.x_m) <= kSwingReturnedM && std::abs(s.v_mps) <= kSwingReturnedM;
+  };
+  return returned(swing_trolley_) && (!settings_.bridge || returned(swing_bridge_));
 }
 
 bool ControllerCore::hold_settled(const Measurement& m) const {
@@ -676,30 +891,50 @@ bool ControllerCore::hold_settled(const Measurement& m) const {
   const sim::CraneParams& model = settings_.pd.model;
   const double length = pendulum_length_m(model, m.cable_m);
   const double omega = std::sqrt(model.gravity_mps2 / length);
-  const double amplitude_rad = std::hypot(m.theta_rad, m.thetad_radps / omega);
+  if (!settings_.bridge) {
+    const double amplitude_rad = std::hypot(m.theta_rad, m.thetad_radps / omega);
+    return length * amplitude_rad <= 0.5 * settings_.start_tolerance_m &&
+           std::abs(hold_trolley_.ref_m - hold_trolley_.at_m) <= 0.25 * settings_.start_tolerance_m &&
+           std::abs(hold_trolley_.ref_v_mps) < settings_.rest_speed_mps;
+  }
+  // Both planes: the excursion, the distance from the hold point and the speed in the plane.
+  const double amplitude_rad = std::hypot(std::hypot(m.theta_rad, m.thetad_radps / omega),
+                                          std::hypot(m.theta_y_rad, m.theta_yd_radps / omega));
   return length * amplitude_rad <= 0.5 * settings_.start_tolerance_m &&
-         std::abs(hold_ref_x_m_ - hold_x_m_) <= 0.25 * settings_.start_tolerance_m &&
-         std::abs(hold_ref_v_mps_) < settings_.rest_speed_mps;
+         std::hypot(hold_trolley_.ref_m - hold_trolley_.at_m, hold_bridge_.ref_m - hold_bridge_.at_m) <=
+             0.25 * settings_.start_tolerance_m &&
+         std::hypot(hold_trolley_.ref_v_mps, hold_bridge_.ref_v_mps) < settings_.rest_speed_mps;
 }
 
-plan::TrajectorySample ControllerCore::hold_reference(const Measurement& m, double clock) {
+ControllerCore::Reference ControllerCore::hold_reference(const Measurement& m, double clock) {
   const double dt = hold_ref_clock_s_ < 0.0 ? 0.0 : std::clamp(clock - hold_ref_clock_s_, 0.0, 0.01);
   hold_ref_clock_s_ = clock;
   const double cable_m = std::max(m.cable_m, 0.05);
   const double c = 2.0 * kHoldDampingRatio * std::sqrt(settings_.pd.model.gravity_mps2 * cable_m);
-  const double w = kHoldReturnRadps;
-  const double a = std::clamp(c * m.thetad_radps - w * w * (hold_ref_x_m_ - hold_x_m_) - 2.0 * w * hold_ref_v_mps_,
-                              -kHoldAccelMaxMps2, kHoldAccelMaxMps2);
-  hold_ref_v_mps_ += a * dt;
-  hold_ref_x_m_ += hold_ref_v_mps_ * dt;
   const plan::CraneLimits& limits = settings_.limits;
-  if (hold_ref_x_m_ < limits.rail_min_m || hold_ref_x_m_ > limits.rail_max_m) {
-    hold_ref_x_m_ = std::clamp(hold_ref_x_m_, limits.rail_min_m, limits.rail_max_m);
-    hold_ref_v_mps_ = 0.0;  // at the end of the rail: damp from the other side only
+  Reference ref;
+  ref.trolley = hold_axis(hold_trolley_, m.thetad_radps, c, dt, limits.rail_min_m, limits.rail_max_m);
+  if (settings_.bridge) {
+    const plan::RunwayLimits& runway = settings_.bridge->runway;
+    ref.bridge = hold_axis(hold_bridge_, m.theta_yd_radps, c, dt, runway.runway_min_m, runway.runway_max_m);
+  }
+  return ref;
+}
+
+plan::TrajectorySample ControllerCore::hold_axis(AxisHold& hold, double swing_rate_radps, double c, double dt,
+                                                 double min_m, double max_m) const {
+  const double w = kHoldReturnRadps;
+  const double a = std::clamp(c * swing_rate_radps - w * w * (hold.ref_m - hold.at_m) - 2.0 * w * hold.ref_v_mps,
+                              -kHoldAccelMaxMps2, kHoldAccelMaxMps2);
+  hold.ref_v_mps += a * dt;
+  hold.ref_m += hold.ref_v_mps * dt;
+  if (hold.ref_m < min_m || hold.ref_m > max_m) {
+    hold.ref_m = std::clamp(hold.ref_m, min_m, max_m);
+    hold.ref_v_mps = 0.0;  // at the end of the rail: damp from the other side only
   }
   plan::TrajectorySample ref;
-  ref.x_m = hold_ref_x_m_;
-  ref.xd_mps = hold_ref_v_mps_;
+  ref.x_m = hold.ref_m;
+  ref.xd_mps = hold.ref_v_mps;
   ref.xdd_mps2 = a;
   ref.cable_m = hold_cable_m_;
   return ref;

@@ -56,6 +56,33 @@
 // L·ë + c·ė + g·e = 0: the swing the model did not predict (a wrong length, mass or friction, a
 // swing present at the start) dies out with damping ratio ζ at every cable length, and δx returns
 // to the plan at ω_r. When the settle window ends the idle hold takes the correction over.
+//
+// A crane with a bridge (settings.bridge): the bridge travels along the runway (y) carrying the
+// trolley (x) and the hoist; the payload swings in two planes (Measurement: θx = theta_rad, θy).
+// Without settings.bridge every figure is the one-axis crane's above. With it:
+//   - a move is an order with a path (MoveOrder::path): its trajectory is the plan along the
+//     straight path (s from 0 to D, θ the total swing φ), mapped to both axes each tick
+//     (plan::PathFrame::map; θ̈x, θ̈y from the 3-D swing equations). An order without a path is
+//     refused, and so is an order with a path on a crane without a bridge. The check is
+//     check_trajectory's in the path's coordinate (PathFrame::limits_along: s within the range
+//     on the rail and the runway, the path's speed limit V = min(Vx/|cos ψ|, Vy/|sin ψ|), the
+//     swing limit on φ, the cable range and the hoist speed), plus both ends of the path on the
+//     rail and the runway, and a start within start_tolerance_m (a distance in the plane) of the
+//     trolley and bridge and of the cable;
+//   - the law is PlanarPdController (pd_controller.h): PD on each axis, the bridge's gains the
+//     trolley's scaled by (M_y + m)/(M_x + m) from the model's masses so that both axes have the
+//     same closed-loop dynamics, and the 3-D model's feedforward per axis;
+//   - swing feedback and the idle hold act per axis, as above: θx's error (or rate) corrects the
+//     trolley's reference, θy's the bridge's (for small swing the two planes decouple:
+//     L·θ̈x + ẍ + g·θx = 0, L·θ̈y + ÿ + g·θy = 0);
+//   - a cancel stops along the path (plan::StopRamp on the path's reference, against the path's
+//     limits, or the plan's own deceleration), mapped to both axes; an emergency or protective
+//     stop brakes each axis from its measured speed (the trolley at emergency_decel_mps2, the
+//     bridge at bridge->emergency_decel_mps2), the hoist held; the holding brake holds both;
+//   - soft limits on both axes: the runway as the rail (rail_margin_m beyond its ends), each
+//     axis's speed bound Vmax·(1 + speed_margin);
+//   - "at rest" is both axes below rest_speed_mps; the status's tracking error is the distance in
+//     the plane from the reference, its swings the total swing φ = acos(cos θx·cos θy).
 
 #include <cstdint>
 #include <deque>
@@ -154,12 +181,18 @@ struct Status {
   Reported state = Reported::kIdle;
   std::string job_id;                 ///< job of the running (or stopping) move, "" when none
   double move_time_s = 0.0, move_duration_s = 0.0;
+  /// Reference − measured trolley position [m] (a crane with a bridge: the distance in the plane
+  /// between the two, ≥ 0), and its largest magnitude during the move.
   double tracking_error_m = 0.0, max_tracking_error_m = 0.0;
   bool supervised = false;
+  /// Largest |θ| of the move, and after its planned end [rad] (with a bridge: the total swing φ).
   double max_swing_rad = 0.0, residual_swing_rad = 0.0;
   std::string last_job_id;
   MoveEnd last_job_end = MoveEnd::kNone;
-  double last_job_end_position_m = 0.0;
+  double last_job_end_position_m = 0.0;    ///< the trolley's x where the last job ended
+  double last_job_end_position_y_m = 0.0;  ///< the bridge's y there (0 without a bridge)
+  /// Nothing moves: the trolley (and the bridge, on a crane with one) at rest, idle with no swing
+  /// left to damp, or held by a latched emergency stop.
   bool trolley_at_rest = false;
   std::uint32_t refusals = 0;
   std::string refused_job_id, refusal_code, refusal_text;
@@ -208,24 +241,51 @@ class ControllerCore {
   bool quiescent() const;
 
  private:
+  /// The reference of one tick, one sample per travel axis: the trolley's (x; θ is θx, the whole
+  /// reference of a one-axis crane) and the bridge's in the same fields (x_m is y, θ is θy;
+  /// unused without a bridge). Both carry the hoist set-point.
+  struct Reference {
+    plan::TrajectorySample trolley, bridge;
+  };
   struct Move {
     std::string job_id;
-    plan::Trajectory trajectory;
-    double start_s = 0.0;  ///< crane clock at t = 0
+    plan::Trajectory trajectory;   ///< along x, or along the path
+    double start_s = 0.0;          ///< crane clock at t = 0
+    std::optional<plan::PathFrame> path;  ///< a crane with a bridge: the move's path
+    plan::CraneLimits limits;      ///< the crane's limits in the trajectory's coordinate
   };
-  /// The reference of a stop: a StopRamp, or the tail of the move's own plan.
+  /// The reference of a stop: a StopRamp, or the tail of the move's own plan (along the move's
+  /// coordinate: x, or s on its path).
   struct Stop {
     double start_s = 0.0;       ///< crane clock when it began
     std::optional<plan::StopRamp> ramp;
     std::optional<Move> plan_tail;  ///< the plan itself is the stop (already decelerating)
+    std::optional<plan::PathFrame> path;  ///< the path the stop runs along (a crane with a bridge)
     double end_s = 0.0;         ///< crane clock the reference is at rest
     plan::TrajectorySample at(double clock) const;
   };
-  /// The braking reference of an emergency (or protective) stop.
+  /// One axis braking at constant deceleration from its measured speed, then held.
+  struct BrakeAxis {
+    double x0_m = 0.0, v0_mps = 0.0, decel_mps2 = 1.0;
+    plan::TrajectorySample at(double start_s, double clock, double cable_m) const;
+    double end_s(double start_s) const;
+  };
+  /// The braking reference of an emergency (or protective) stop: the trolley, and the bridge on a
+  /// crane with one.
   struct Brake {
-    double start_s = 0.0, x0_m = 0.0, v0_mps = 0.0, cable_m = 1.0, decel_mps2 = 1.0;
-    plan::TrajectorySample at(double clock) const;
-    double end_s() const;
+    double start_s = 0.0, cable_m = 1.0;
+    BrakeAxis trolley;
+    std::optional<BrakeAxis> bridge;
+    Reference at(double clock) const;
+    double end_s() const;  ///< both axes at rest
+  };
+  /// The idle hold of one axis: its hold point and its reference (see the header).
+  struct AxisHold {
+    double at_m = 0.0, ref_m = 0.0, ref_v_mps = 0.0;
+  };
+  /// The swing feedback's correction of one axis's reference (δx, δẋ).
+  struct SwingCorrection {
+    double x_m = 0.0, v_mps = 0.0;
   };
 
   // The steps of step(), in order.
@@ -239,44 +299,65 @@ class ControllerCore {
   /// A measured trolley beyond the rail or too fast during a move: a protective stop.
   void check_soft_limits(const Measurement* m, StepOutput& out);
   /// The reference of this tick for the mode, with swing feedback, within the soft limits.
-  plan::TrajectorySample reference(const Measurement* m, double clock, StepOutput& out);
+  Reference reference(const Measurement* m, double clock, StepOutput& out);
   /// The actuator command of this tick (nothing before the first fresh measurement).
-  std::optional<Command> command(const plan::TrajectorySample& ref, const Measurement* m);
+  std::optional<Command> command(const Reference& ref, const Measurement* m);
 
   /// Tracking and settling: the plan's reference (after its end the target at rest); ends the
   /// move (Done, then Idle) when the settle window is over.
-  plan::TrajectorySample move_reference(const Measurement* m, double clock, StepOutput& out);
+  Reference move_reference(const Measurement* m, double clock, StepOutput& out);
   /// Stopping and emergency stop: the stop ramp's or the brake's reference (`ref` kept when there
   /// is neither); at rest, Stopped then Idle, or the emergency stop held.
-  void stop_reference(plan::TrajectorySample& ref, const Measurement* m, double clock, StepOutput& out);
+  void stop_reference(Reference& ref, const Measurement* m, double clock, StepOutput& out);
+  /// A sample along the move's coordinate on the axes: itself on a one-axis crane, mapped from the
+  /// path on a crane with a bridge.
+  Reference on_axes(const plan::TrajectorySample& along, const std::optional<plan::PathFrame>& path) const;
   /// Tracking, settling or on a stop ramp: the soft limits and the swing feedback apply.
   bool moving_under_plan() const;
   double soft_speed_mps() const;  ///< Vmax·(1 + speed_margin)
+  double soft_bridge_speed_mps() const;  ///< the bridge's Vmax·(1 + speed_margin)
+  /// The axes below rest_speed_mps (the trolley, and the bridge on a crane with one).
+  bool at_rest(const Measurement& m) const;
+  /// The measured swing: |θ|, or on a crane with a bridge the total swing φ.
+  double swing_rad(const Measurement& m) const;
+  /// A position for the log: "x m", or "(x, y) m" on a crane with a bridge.
+  std::string position_text(double x_m, double y_m) const;
   void begin_move(MoveOrder order, const Measurement& m, StepOutput& out);
   std::optional<std::string> check_order(const MoveOrder& order, const Measurement& m) const;
+  /// The part of check_order particular to a move along a path: where it starts, its ends on
+  /// the rail and the runway, check_trajectory in the path's coordinate.
+  std::optional<std::string> check_path_order(const MoveOrder& order, const Measurement& m) const;
   void refuse(const std::string& job_id, const std::string& code, const std::string& text, StepOutput& out);
   void begin_stop(const char* why, Severity severity, StepOutput& out);
   void begin_brake(const Measurement* m, bool latch, const std::string& why, Severity severity,
                    StepOutput& out);
   void enter_fault(StepOutput& out);
-  void end_move(MoveEnd end, double x_m, StepOutput& out);
+  void end_move(MoveEnd end, double x_m, double y_m, StepOutput& out);
   void set_mode(Mode mode, StepOutput& out);
   void report(Reported state, StepOutput& out);
   void remember(const std::string& job_id);
-  plan::TrajectorySample hold_reference(const Measurement& m, double clock);
+  Reference hold_reference(const Measurement& m, double clock);
+  /// One axis of the idle hold: its reference this tick, damping the swing rate `swing_rate_radps`
+  /// with damping coefficient c, within [min_m, max_m].
+  plan::TrajectorySample hold_axis(AxisHold& hold, double swing_rate_radps, double c, double dt, double min_m,
+                                   double max_m) const;
   /// Swing feedback (settings.pd.swing): adds the correction to the reference of this tick.
-  void correct_for_swing(plan::TrajectorySample& ref, const Measurement& m, double clock);
+  void correct_for_swing(Reference& ref, const Measurement& m, double clock);
+  /// One axis of it: `ref` corrected for the measured swing rate, the speed within ±vmax.
+  void correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction, double swing_rate_radps, double c,
+                    double dt, double vmax_mps) const;
   bool swing_returned() const;  ///< the correction is back at the plan (1 mm, 1 mm/s)
   /// The idle hold has no swing left to damp (the payload's excursion within half the start
   /// tolerance) and is back at its hold point (within a quarter) and slow: a plan made from the
   /// trolley's position now still starts within the start tolerance when it arrives.
   bool hold_settled(const Measurement& m) const;
   double swing_return_bound_s() const;  ///< longest wait for it after the settle window
-  void reset_hold(double x_m, double cable_m);
+  void reset_hold(double x_m, double y_m, double cable_m);
   double update_clock(double now, const Measurement& m);
 
   ControllerCoreSettings settings_;
   PdController pd_;
+  std::optional<PlanarPdController> planar_pd_;  ///< a crane with a bridge: the law of both axes
   Mode mode_ = Mode::kIdle;
   Status status_;
 
@@ -305,16 +386,15 @@ class ControllerCore {
   // clock and measurement bookkeeping
   bool seen_crane_ = false;
   double crane_now_s_ = 0.0, last_sample_time_s_ = 0.0, last_step_s_ = -1.0;
-  double hold_x_m_ = 0.0, hold_cable_m_ = 1.0;
-  double hold_ref_x_m_ = 0.0, hold_ref_v_mps_ = 0.0, hold_ref_clock_s_ = -1.0;
+  AxisHold hold_trolley_, hold_bridge_;
+  double hold_cable_m_ = 1.0, hold_ref_clock_s_ = -1.0;
   double fault_cable_m_ = 1.0;
-  double last_x_m_ = 0.0;  ///< newest measured trolley position, fresh or not
+  double last_x_m_ = 0.0, last_y_m_ = 0.0;  ///< newest measured trolley (and bridge) position, fresh or not
 
-  /// The swing feedback's correction of the reference (δx, δẋ) and the clock of its last update.
-  struct SwingCorrection {
-    double x_m = 0.0, v_mps = 0.0, clock_s = -1.0;
-  };
-  SwingCorrection swing_;
+  /// The swing feedback's corrections of the trolley's and the bridge's reference, and the clock
+  /// of their last update.
+  SwingCorrection swing_trolley_, swing_bridge_;
+  double swing_clock_s_ = -1.0;
 
   std::deque<std::string> finished_order_;  ///< remembered job ids, oldest first (bounded)
   std::set<std::string> finished_;
