@@ -13,6 +13,7 @@ add_executable(crane_unit_tests
   crane_drive_test.cpp
   config_test.cpp
   controller_core_test.cpp
+  controller_bridge_test.cpp
   dispatcher_core_test.cpp
   dispatcher_parts_test.cpp
   store_records_test.cpp

@@ -144,3 +144,99 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdCon
 }
 
 }  // namespace crane::control
+
+namespace crane::control {
+
+PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, const plan::PathFrame& path,
+                                              const ControllerCoreSettings& controller,
+                                              const sim::CraneParams& crane, const sim::BridgeParams& bridge,
+                                              const ClosedLoopSettings& settings) {
+  const plan::PlanarSample start = path.map(along.at(0.0));
+  const plan::PlanarSample target = path.map(along.at(along.duration_s()));
+  sim::CraneState3D initial;
+  initial.x_m = start.x_m;
+  initial.y_m = start.y_m;
+  initial.cable_m = start.cable_m;
+  initial.theta_x_rad = settings.initial_swing_rad;
+  sim::CraneSimulator3D sim(crane, bridge, initial);
+  ControllerCoreSettings core_settings = controller;
+  core_settings.rate_hz = settings.control_rate_hz;
+  ControllerCore core(core_settings);
+  core.execute(MoveOrder{"offline", along, 0.0, path});
+
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  const double period = 1.0 / settings.control_rate_hz;
+  const double end = along.duration_s();
+  PlanarClosedLoopResult result;
+  result.duration_s = end;
+  std::optional<double> stop_command_s, rest_s;
+  double run_until = end + settings.settle_s;
+  bool braked = true;  // the crane starts braked
+  const long max_ticks = std::lround(std::ceil((end + 2.0 * settings.settle_s + 120.0) / period));
+  for (long i = 0; i < max_ticks; ++i) {
+    const double t = i * period;
+    if (t > run_until && (stop_command_s || core.mode() != Mode::kSettling)) break;
+    if (!stop_command_s && settings.estop_at_s && t >= *settings.estop_at_s) {
+      core.emergency_stop();
+      stop_command_s = t;
+    } else if (!stop_command_s && settings.cancel_at_s && t >= *settings.cancel_at_s) {
+      core.cancel("");
+      stop_command_s = t;
+    }
+    const sim::CraneState3D& state = sim.state();
+    Measurement m;
+    m.crane_time_s = sim.time_s();
+    m.x_m = state.x_m;
+    m.xd_mps = state.xd_mps;
+    m.y_m = state.y_m;
+    m.yd_mps = state.yd_mps;
+    m.cable_m = state.cable_m;
+    m.cabled_mps = state.cabled_mps;
+    m.theta_rad = state.theta_x_rad;
+    m.thetad_radps = state.theta_xd_radps;
+    m.theta_y_rad = state.theta_y_rad;
+    m.theta_yd_radps = state.theta_yd_radps;
+    m.braked = braked;
+    m.received_s = t;
+    const StepOutput out = core.step(t, m);
+    for (const Status& s : out.reports) {
+      if (s.refusals > 0 && result.refusal.empty()) result.refusal = s.refusal_code + ": " + s.refusal_text;
+      const bool at_rest = s.state == Reported::kStopped || (s.state == Reported::kEmergencyStop && s.trolley_at_rest);
+      if (stop_command_s && !rest_s && at_rest) {
+        rest_s = t;
+        run_until = t + settings.settle_s;
+      }
+    }
+    if (!result.refusal.empty()) break;
+    const Command command = out.command.value_or(Command{0.0, state.cable_m, 0.0, 0.0, true});
+    braked = command.brake;
+    double fx = command.force_n, fy = command.bridge_force_n;
+    sim::HoistSetpoint hoist{command.cable_m, command.cabled_mps, command.cabledd_mps2};
+    if (braked) {
+      // The holding brake, simply: the force that stops each axis within this period, the hoist held.
+      fx = -crane.trolley_mass_kg * state.xd_mps / period;
+      fy = -bridge.mass_kg * state.yd_mps / period;
+      hoist = {command.cable_m, 0.0, 0.0};
+    }
+    result.max_trolley_force_n = std::max(result.max_trolley_force_n, std::abs(fx));
+    result.max_bridge_force_n = std::max(result.max_bridge_force_n, std::abs(fy));
+    sim.advance(fx, fy, hoist, period, settings.sim_step_s);
+    const sim::CraneState3D& next = sim.state();
+    const double swing_deg = sim::total_swing(next.theta_x_rad, next.theta_y_rad) * kDeg;
+    result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
+    result.max_trolley_speed_mps = std::max(result.max_trolley_speed_mps, std::abs(next.xd_mps));
+    result.max_bridge_speed_mps = std::max(result.max_bridge_speed_mps, std::abs(next.yd_mps));
+    const bool after = stop_command_s ? rest_s.has_value() : t + period >= end;
+    if (after) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
+  }
+  result.final_crane = sim.state();
+  result.final_position_error_mm =
+      std::hypot(sim.state().x_m - target.x_m, sim.state().y_m - target.y_m) * 1e3;
+  if (stop_command_s) {
+    result.stop_time_s = rest_s ? *rest_s - *stop_command_s : std::numeric_limits<double>::quiet_NaN();
+  }
+  result.final_state = core.status().state;
+  return result;
+}
+
+}  // namespace crane::control

@@ -8,7 +8,8 @@
 // sees the simulated crane's state once per control period (a fresh measurement each tick,
 // optionally late and noisy) and its command is held until the next tick. The crane (`crane`) and
 // the controller's model (controller.pd.model) are separate: a model error is a difference
-// between the two.
+// between the two. run_planar_closed_loop is the same for a crane with a bridge, on the exact 3-D
+// model (sim::CraneSimulator3D), with a simple brake in place of the drive (see there).
 
 #include <cstdint>
 #include <functional>
@@ -17,8 +18,10 @@
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
 #include "crane/plan/trajectory.h"
+#include "crane/plan/path_plan.h"
 #include "crane/sim/crane_drive.h"
 #include "crane/sim/crane_dynamics.h"
+#include "crane/sim/crane_dynamics_3d.h"
 
 namespace crane::control {
 
@@ -77,5 +80,38 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const Contr
 ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdController& controller,
                                  const sim::CraneParams& crane, const ClosedLoopSettings& settings,
                                  const std::function<void(const ClosedLoopRecord&)>& log = {});
+
+/// What a planar closed loop measured (run_planar_closed_loop).
+struct PlanarClosedLoopResult {
+  double duration_s = 0.0;               ///< planned move duration
+  double max_swing_deg = 0.0;            ///< max total swing φ = acos(cos θx·cos θy) over the run
+  double residual_swing_deg = 0.0;       ///< max φ after the planned end (or after the stop's rest)
+  double final_position_error_mm = 0.0;  ///< distance in the plane from the path's end at the end of the run
+  double max_trolley_speed_mps = 0.0, max_bridge_speed_mps = 0.0;  ///< max |ẋ|, max |ẏ|
+  double max_trolley_force_n = 0.0, max_bridge_force_n = 0.0;      ///< max |F_x|, max |F_y|
+  /// A stop (cancel or emergency stop) was commanded: the time from the command until the
+  /// controller reported both axes at rest [s] (NaN when it never did within the run).
+  std::optional<double> stop_time_s;
+  std::string refusal;                   ///< the controller refused the plan: why ("" otherwise)
+  Reported final_state = Reported::kIdle;  ///< the controller's state at the end of the run
+  sim::CraneState3D final_crane;         ///< the crane's state at the end of the run
+};
+
+/// The deployed controller core on a simulated crane with a bridge (controller.bridge must be
+/// set): the plan `along` on the straight path `path` (a MoveOrder with a path), the crane
+/// `crane` (trolley and payload) and `bridge` (the runway axis) integrated by
+/// sim::CraneSimulator3D, which each control period gets the command's trolley and bridge force
+/// and hoist set-point. The crane starts at rest at the plan's start (initial_swing_rad as θx).
+/// Of `settings` it uses the control rate, the integrator step, settle_s, cancel_at_s,
+/// estop_at_s and initial_swing_rad; the telemetry is fresh and exact (no delay, no noise), the
+/// crane has no end stops and obeys every command.
+/// The holding brake (a command with brake set, or none yet) is modelled simply, standing in for
+/// a drive with a bridge (sim::CraneDrive has none yet): each axis gets the force that stops it
+/// within one control period, −M·v / period with M the axis's own mass (M_x, M_y), and the
+/// hoist holds the command's cable; the payload swings on under it.
+PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, const plan::PathFrame& path,
+                                              const ControllerCoreSettings& controller,
+                                              const sim::CraneParams& crane, const sim::BridgeParams& bridge,
+                                              const ClosedLoopSettings& settings);
 
 }  // namespace crane::control

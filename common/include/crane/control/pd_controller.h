@@ -9,6 +9,8 @@
 //
 // Input: the reference sample and the measured trolley state. Output: trolley force [N].
 // Stateless between calls (PD on the reference derivative needs no filter state).
+// A crane with a bridge: PlanarPdController below, the same law on both travel axes with the 3-D
+// model's feedforward.
 
 #include <string>
 
