@@ -87,7 +87,8 @@ ClosedLoopSettings loop_settings() {
 }
 
 PlanarClosedLoopResult run(const Move& move, const sim::CraneParams& crane = lab_crane(),
-                           const sim::BridgeParams& bridge = lab_bridge(), const ClosedLoopSettings& loop = loop_settings()) {
+                           const sim::BridgeParams& bridge = lab_bridge(),
+                           const ClosedLoopSettings& loop = loop_settings()) {
   const plan::PathPlan p = plan(move);
   return run_planar_closed_loop(p.trajectory(), p.frame(), bridge_controller(), crane, bridge, loop);
 }
@@ -108,7 +109,8 @@ TEST(ControllerBridge, BridgeGainsAreTheTrolleysScaledByTheAxisMasses) {
   trolley.cable_m = bridge.cable_m = 0.4;
   ControllerSettings pd = bridge_controller().pd;
   pd.mode = ControlMode::kPd;
-  const PlanarPdController::Forces f = PlanarPdController(pd, lab_bridge()).update(trolley, bridge, 0.0, 0.0, 0.0, 0.0);
+  const PlanarPdController::Forces f =
+      PlanarPdController(pd, lab_bridge()).update(trolley, bridge, 0.0, 0.0, 0.0, 0.0);
   EXPECT_DOUBLE_EQ(f.trolley_n, 7.0);
   EXPECT_DOUBLE_EQ(f.bridge_n, 7.0 * law.bridge_gain_scale());
 }
@@ -154,9 +156,11 @@ TEST(ControllerBridge, FeedforwardAloneDrivesTheExact3DModelAlongThePlan) {
 TEST(ControllerBridge, NominalMovesEndOnTargetWithoutSwing) {
   for (const Move& move : moves()) {
     const PlanarClosedLoopResult r = run(move);
-    std::printf("nominal %s: %.2f s, residual swing %.3g deg, max %.3g deg, final error %.3g mm, max speeds %.4f / %.4f m/s\n",
-                name(move).c_str(), r.duration_s, r.residual_swing_deg, r.max_swing_deg, r.final_position_error_mm,
-                r.max_trolley_speed_mps, r.max_bridge_speed_mps);
+    std::printf(
+        "nominal %s: %.2f s, residual swing %.3g deg, max %.3g deg, final error %.3g mm, max speeds %.4f / "
+        "%.4f m/s\n",
+        name(move).c_str(), r.duration_s, r.residual_swing_deg, r.max_swing_deg, r.final_position_error_mm,
+        r.max_trolley_speed_mps, r.max_bridge_speed_mps);
     EXPECT_EQ(r.refusal, "") << name(move);
     EXPECT_EQ(r.final_state, Reported::kIdle) << name(move);
     EXPECT_LT(r.residual_swing_deg, 0.005) << name(move);
@@ -184,7 +188,7 @@ PlanarClosedLoopResult run_with(const Move& move, const ModelError& e) {
 }
 
 TEST(ControllerBridge, EachSingleModelErrorLeavesLittleSwing) {
-  const ModelError errors[] = {{0.8, 1.0, 1.0}, {1.2, 1.0, 1.0}, {1.0, 0.95, 1.0},
+  const ModelError errors[] = {{0.8, 1.0, 1.0},  {1.2, 1.0, 1.0}, {1.0, 0.95, 1.0},
                                {1.0, 1.05, 1.0}, {1.0, 1.0, 0.5}, {1.0, 1.0, 1.5}};
   for (const Move& move : moves()) {
     for (const ModelError& e : errors) {
@@ -192,8 +196,8 @@ TEST(ControllerBridge, EachSingleModelErrorLeavesLittleSwing) {
       std::printf("%s payload x%.2f length x%.2f friction x%.1f: residual %.3g deg, final error %.3g mm\n",
                   name(move).c_str(), e.payload, e.length, e.friction, r.residual_swing_deg,
                   r.final_position_error_mm);
-      EXPECT_LT(r.residual_swing_deg, 0.05) << name(move) << " payload " << e.payload << " length " << e.length
-                                            << " friction " << e.friction;
+      EXPECT_LT(r.residual_swing_deg, 0.05)
+          << name(move) << " payload " << e.payload << " length " << e.length << " friction " << e.friction;
       EXPECT_EQ(r.final_state, Reported::kIdle);
     }
   }
@@ -209,8 +213,8 @@ TEST(ControllerBridge, TheWorstCombinationOfModelErrorsLeavesLittleSwing) {
           const PlanarClosedLoopResult r = run_with(move, {payload, length, friction});
           if (r.residual_swing_deg > worst) {
             worst = r.residual_swing_deg;
-            where = name(move) + " payload x" + std::to_string(payload) + " length x" + std::to_string(length) +
-                    " friction x" + std::to_string(friction);
+            where = name(move) + " payload x" + std::to_string(payload) + " length x" +
+                    std::to_string(length) + " friction x" + std::to_string(friction);
           }
         }
       }
@@ -231,10 +235,11 @@ TEST(ControllerBridge, ACancelStopsAlongThePathWithoutSwing) {
     const double decel_s = trj.duration_s() - trj.tf2_s();
     const double period_s = 2.0 * std::numbers::pi * std::sqrt(0.4 / 9.81);
     ASSERT_TRUE(r.stop_time_s.has_value());
-    std::printf("cancel %s at %.2f s: at rest after %.3f s (deceleration %.3f s + period %.3f s), residual %.3g deg, "
-                "%.3g mm off the path\n",
-                name(move).c_str(), *loop.cancel_at_s, *r.stop_time_s, decel_s, period_s, r.residual_swing_deg,
-                1e3 * std::abs(p.frame().across_m(r.final_crane.x_m, r.final_crane.y_m)));
+    std::printf(
+        "cancel %s at %.2f s: at rest after %.3f s (deceleration %.3f s + period %.3f s), residual %.3g deg, "
+        "%.3g mm off the path\n",
+        name(move).c_str(), *loop.cancel_at_s, *r.stop_time_s, decel_s, period_s, r.residual_swing_deg,
+        1e3 * std::abs(p.frame().across_m(r.final_crane.x_m, r.final_crane.y_m)));
     EXPECT_LE(*r.stop_time_s, decel_s + period_s) << name(move);
     EXPECT_LT(r.residual_swing_deg, 0.01) << name(move);
     EXPECT_EQ(r.final_state, Reported::kIdle);
@@ -253,9 +258,11 @@ TEST(ControllerBridge, AnEmergencyStopAtFullSpeedBrakesBothAxesToRestWithinOneSe
     const PlanarClosedLoopResult r =
         run_planar_closed_loop(trj, p.frame(), bridge_controller(), lab_crane(), lab_bridge(), loop);
     ASSERT_TRUE(r.stop_time_s.has_value());
-    std::printf("emergency stop %s at %.2f s: at rest after %.3f s, max swing %.3g deg, speeds at the end %.2g / %.2g m/s\n",
-                name(move).c_str(), *loop.estop_at_s, *r.stop_time_s, r.max_swing_deg, r.final_crane.xd_mps,
-                r.final_crane.yd_mps);
+    std::printf(
+        "emergency stop %s at %.2f s: at rest after %.3f s, max swing %.3g deg, speeds at the end %.2g / "
+        "%.2g m/s\n",
+        name(move).c_str(), *loop.estop_at_s, *r.stop_time_s, r.max_swing_deg, r.final_crane.xd_mps,
+        r.final_crane.yd_mps);
     EXPECT_LT(*r.stop_time_s, 1.0) << name(move);
     EXPECT_EQ(r.final_state, Reported::kEmergencyStop);
     EXPECT_LT(std::abs(r.final_crane.xd_mps), 0.005);
@@ -266,7 +273,8 @@ TEST(ControllerBridge, AnEmergencyStopAtFullSpeedBrakesBothAxesToRestWithinOneSe
 // ------------------------------------------------------------------------- refused plans
 
 /// The status after handing `order` to a core that sees the crane at (x, y) with `cable`.
-Status after_order(const ControllerCoreSettings& settings, MoveOrder order, double x, double y, double cable) {
+Status after_order(const ControllerCoreSettings& settings, MoveOrder order, double x, double y,
+                   double cable) {
   ControllerCore core(settings);
   Measurement m;
   m.x_m = x;
@@ -281,25 +289,29 @@ Status after_order(const ControllerCoreSettings& settings, MoveOrder order, doub
 
 TEST(ControllerBridge, APlanThatStartsWhereTheCraneIsIsAccepted) {
   const plan::PathPlan p = plan(moves()[0]);
-  const Status s = after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.1, 0.1, 0.6);
+  const Status s =
+      after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.1, 0.1, 0.6);
   EXPECT_EQ(s.refusals, 0u) << s.refusal_text;
   EXPECT_EQ(s.state, Reported::kTracking);
 }
 
 TEST(ControllerBridge, APlanThatDoesNotStartAtTheBridgeIsRefused) {
   const plan::PathPlan p = plan(moves()[0]);
-  const Status s = after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.1, 0.15, 0.6);
+  const Status s =
+      after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.1, 0.15, 0.6);
   EXPECT_EQ(s.refusals, 1u);
   EXPECT_EQ(s.refused_job_id, "j");
   EXPECT_EQ(s.refusal_code, "plan_rejected_by_controller");
-  EXPECT_NE(s.refusal_text.find("trolley and bridge are at (0.1, 0.15) m"), std::string::npos) << s.refusal_text;
+  EXPECT_NE(s.refusal_text.find("trolley and bridge are at (0.1, 0.15) m"), std::string::npos)
+      << s.refusal_text;
   EXPECT_EQ(s.state, Reported::kIdle);
 }
 
 TEST(ControllerBridge, APlanFasterThanTheBridgeIsRefused) {
   // Planned for a bridge of 0.4 m/s, handed to the 0.2 m/s one.
   const plan::PathPlan p = plan(moves()[2], lab_runway(0.4));
-  const Status s = after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.5, 0.1, 0.6);
+  const Status s =
+      after_order(bridge_controller(), MoveOrder{"j", p.trajectory(), 0.0, p.frame()}, 0.5, 0.1, 0.6);
   EXPECT_EQ(s.refusals, 1u);
   EXPECT_EQ(s.refusal_code, "plan_rejected_by_controller");
   EXPECT_NE(s.refusal_text.find("speed_limit along its path"), std::string::npos) << s.refusal_text;
@@ -320,8 +332,8 @@ TEST(ControllerBridge, AOneAxisOrderOnACraneWithABridgeIsRefused) {
   plan::Task task{0.1, 0.9, 0.6, 0.4, 0.6};
   auto planned = plan::plan_move(task, lab_rail(), plan::PlannerSettings{});
   ASSERT_TRUE(planned.ok());
-  const Status s =
-      after_order(bridge_controller(), MoveOrder{"j", plan::make_trajectory(task, planned.value())}, 0.1, 0.1, 0.6);
+  const Status s = after_order(bridge_controller(),
+                               MoveOrder{"j", plan::make_trajectory(task, planned.value())}, 0.1, 0.1, 0.6);
   EXPECT_EQ(s.refusals, 1u);
   EXPECT_NE(s.refusal_text.find("this crane has a bridge"), std::string::npos) << s.refusal_text;
 }
@@ -365,7 +377,8 @@ SoftLimitRun after_measuring(const std::function<void(Measurement&)>& change) {
 TEST(ControllerBridge, ABridgeTooFastOrOffTheRunwayStopsTheCrane) {
   const SoftLimitRun fast = after_measuring([](Measurement& m) { m.yd_mps = 0.25; });
   EXPECT_EQ(fast.mode, Mode::kStopping);
-  EXPECT_NE(fast.log.find("soft limit: bridge at 0.25 m/s, above the speed limit"), std::string::npos) << fast.log;
+  EXPECT_NE(fast.log.find("soft limit: bridge at 0.25 m/s, above the speed limit"), std::string::npos)
+      << fast.log;
   // Braking from the measured speed: the bridge is pushed back.
   EXPECT_LT(fast.command.bridge_force_n, 0.0);
   const SoftLimitRun off = after_measuring([](Measurement& m) { m.y_m = -0.02; });
@@ -397,7 +410,8 @@ TEST(ControllerBridge, AResetIsRefusedWhileTheBridgeStillMoves) {
   const StepOutput out = core.step(0.003, m);
   EXPECT_EQ(core.mode(), Mode::kEmergencyStop);
   EXPECT_EQ(core.status().refusal_code, "reset_refused");
-  EXPECT_NE(core.status().refusal_text.find("the bridge still moves"), std::string::npos) << core.status().refusal_text;
+  EXPECT_NE(core.status().refusal_text.find("the bridge still moves"), std::string::npos)
+      << core.status().refusal_text;
   ASSERT_TRUE(out.command.has_value());
   m.yd_mps = 0.0;
   core.reset();
@@ -435,7 +449,8 @@ TEST(ControllerBridge, TheIdleHoldDampsASwingInBothPlanes) {
   const auto amplitude_deg = [&] {
     const double w = std::sqrt(9.81 / 0.4);
     const sim::CraneState3D& s = sim.state();
-    return kDeg * std::hypot(std::hypot(s.theta_x_rad, s.theta_xd_radps / w), std::hypot(s.theta_y_rad, s.theta_yd_radps / w));
+    return kDeg * std::hypot(std::hypot(s.theta_x_rad, s.theta_xd_radps / w),
+                             std::hypot(s.theta_y_rad, s.theta_yd_radps / w));
   };
   const double before = amplitude_deg();
   bool at_rest = false;
@@ -455,11 +470,12 @@ TEST(ControllerBridge, TheIdleHoldDampsASwingInBothPlanes) {
     m.theta_yd_radps = s.theta_yd_radps;
     const StepOutput out = core.step(t, m);
     ASSERT_TRUE(out.command.has_value());
-    sim.advance(out.command->force_n, out.command->bridge_force_n, {out.command->cable_m, 0.0, 0.0}, 1e-3, 2.5e-4);
+    sim.advance(out.command->force_n, out.command->bridge_force_n, {out.command->cable_m, 0.0, 0.0}, 1e-3,
+                2.5e-4);
     at_rest = core.status().trolley_at_rest;
   }
-  std::printf("idle hold: swing amplitude %.3g deg -> %.3g deg in 15 s, held %.3g mm from the hold point\n", before,
-              amplitude_deg(), 1e3 * std::hypot(sim.state().x_m - 0.5, sim.state().y_m - 0.7));
+  std::printf("idle hold: swing amplitude %.3g deg -> %.3g deg in 15 s, held %.3g mm from the hold point\n",
+              before, amplitude_deg(), 1e3 * std::hypot(sim.state().x_m - 0.5, sim.state().y_m - 0.7));
   EXPECT_LT(amplitude_deg(), 0.05 * before);
   EXPECT_LT(std::hypot(sim.state().x_m - 0.5, sim.state().y_m - 0.7), 0.005);
   EXPECT_TRUE(at_rest);
@@ -473,14 +489,16 @@ TEST(ControllerBridge, WithoutABridgeTheOneAxisClosedLoopIsBitForBitAsBefore) {
   // cable 0.6 -> 0.4 -> 0.6, on a crane with 20 % more payload and a 5 % longer pendulum, in mode
   // pd-ff-swing: nominal, cancelled and emergency-stopped at half time, and with a swing at the start.
   const double expected[4][9] = {
-      {0x1.878b944f98196p+1, 0x1.a6a263148a564p-7, 0x1.df575ee9c721p-1, 0x1.cc5216b067fe3p-1, 0x1.3371c20749e1p-2,
-       0x1.a0afd736f2e21p+0, 0x1.e0a0d392b6cecp+2, -0x1p+0, 0x1.e8dba912996cp-10},
-      {0x1.eca16ed73b011p+1, 0x1.04006fbca0ac6p-5, 0x1.faad4c06f145fp+7, 0x1.4b1738502489cp-1, 0x1.3371c20749e1p-2,
-       0x1.3a2c261a4cfcep-1, 0x1.e0a0d392b6cecp+2, 0x1.7d70a3d70a3d7p+0, 0x1.f53253e06e212p-16},
-      {0x1.eb4df330d4bcap+2, 0x1.eb4df330d4bcap+2, 0x1.64807343ae78dp+8, 0x1.164566c6d1adbp-1, 0x1.3371c20749e1p-2,
-       0x1.3a2c261a4cfcep-1, 0x1.f1c5861e2b346p+2, 0x1.3333333333334p-2, 0x1.eaf44a94619e4p+2},
-      {0x1.839cc7fe7daf5p+1, 0x1.b8488423830fp-4, 0x1.ff5b0e7ec17a8p-1, 0x1.cc49e497efef4p-1, 0x1.3374a28c54c4cp-2,
-       0x1.190525a62918ap+6, 0x1.d3fd2af319a25p+2, -0x1p+0, 0x1.c6afcd050825dp-10},
+      {0x1.878b944f98196p+1, 0x1.a6a263148a564p-7, 0x1.df575ee9c721p-1, 0x1.cc5216b067fe3p-1,
+       0x1.3371c20749e1p-2, 0x1.a0afd736f2e21p+0, 0x1.e0a0d392b6cecp+2, -0x1p+0, 0x1.e8dba912996cp-10},
+      {0x1.eca16ed73b011p+1, 0x1.04006fbca0ac6p-5, 0x1.faad4c06f145fp+7, 0x1.4b1738502489cp-1,
+       0x1.3371c20749e1p-2, 0x1.3a2c261a4cfcep-1, 0x1.e0a0d392b6cecp+2, 0x1.7d70a3d70a3d7p+0,
+       0x1.f53253e06e212p-16},
+      {0x1.eb4df330d4bcap+2, 0x1.eb4df330d4bcap+2, 0x1.64807343ae78dp+8, 0x1.164566c6d1adbp-1,
+       0x1.3371c20749e1p-2, 0x1.3a2c261a4cfcep-1, 0x1.f1c5861e2b346p+2, 0x1.3333333333334p-2,
+       0x1.eaf44a94619e4p+2},
+      {0x1.839cc7fe7daf5p+1, 0x1.b8488423830fp-4, 0x1.ff5b0e7ec17a8p-1, 0x1.cc49e497efef4p-1,
+       0x1.3374a28c54c4cp-2, 0x1.190525a62918ap+6, 0x1.d3fd2af319a25p+2, -0x1p+0, 0x1.c6afcd050825dp-10},
   };
   const plan::CraneLimits limits = lab_rail();
   const plan::Task task{0.1, 0.9, 0.6, 0.4, 0.6};
@@ -498,10 +516,17 @@ TEST(ControllerBridge, WithoutABridgeTheOneAxisClosedLoopIsBitForBitAsBefore) {
     if (scenario == 2) loop.estop_at_s = 0.5 * trj.duration_s();
     if (scenario == 3) loop.initial_swing_rad = 0.02;
     const ClosedLoopResult r = run_closed_loop(trj, core, crane, loop);
-    const double got[9] = {r.max_swing_deg,         r.residual_swing_deg,   r.final_position_error_mm,
-                           r.final_position_m,      r.max_speed_mps,        r.rms_tracking_error_mm,
-                           r.max_force_n,           r.stop_time_s.value_or(-1.0), r.end_swing_amplitude_deg};
-    for (int i = 0; i < 9; ++i) EXPECT_EQ(got[i], expected[scenario][i]) << "scenario " << scenario << " figure " << i;
+    const double got[9] = {r.max_swing_deg,
+                           r.residual_swing_deg,
+                           r.final_position_error_mm,
+                           r.final_position_m,
+                           r.max_speed_mps,
+                           r.rms_tracking_error_mm,
+                           r.max_force_n,
+                           r.stop_time_s.value_or(-1.0),
+                           r.end_swing_amplitude_deg};
+    for (int i = 0; i < 9; ++i)
+      EXPECT_EQ(got[i], expected[scenario][i]) << "scenario " << scenario << " figure " << i;
   }
 }
 

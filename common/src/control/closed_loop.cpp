@@ -201,7 +201,8 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
     const StepOutput out = core.step(t, m);
     for (const Status& s : out.reports) {
       if (s.refusals > 0 && result.refusal.empty()) result.refusal = s.refusal_code + ": " + s.refusal_text;
-      const bool at_rest = s.state == Reported::kStopped || (s.state == Reported::kEmergencyStop && s.trolley_at_rest);
+      const bool at_rest =
+          s.state == Reported::kStopped || (s.state == Reported::kEmergencyStop && s.trolley_at_rest);
       if (stop_command_s && !rest_s && at_rest) {
         rest_s = t;
         run_until = t + settings.settle_s;

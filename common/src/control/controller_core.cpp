@@ -1,13 +1,12 @@
 #include "crane/control/controller_core.h"
 
-#include "crane/util/text.h"
-
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <tuple>
 
 #include "crane/plan/constraints.h"
+#include "crane/util/text.h"
 
 namespace crane::control {
 namespace {
@@ -32,8 +31,8 @@ double pendulum_length_m(const sim::CraneParams& model, double cable_m) {
 
 bool finite(const Measurement& m, bool bridge) {
   return std::isfinite(m.crane_time_s) && std::isfinite(m.x_m) && std::isfinite(m.xd_mps) &&
-         std::isfinite(m.cable_m) && m.cable_m > 0.0 && std::isfinite(m.cabled_mps) && std::isfinite(m.theta_rad) &&
-         std::isfinite(m.thetad_radps) && std::isfinite(m.received_s) &&
+         std::isfinite(m.cable_m) && m.cable_m > 0.0 && std::isfinite(m.cabled_mps) &&
+         std::isfinite(m.theta_rad) && std::isfinite(m.thetad_radps) && std::isfinite(m.received_s) &&
          (!bridge || (std::isfinite(m.y_m) && std::isfinite(m.yd_mps) && std::isfinite(m.theta_y_rad) &&
                       std::isfinite(m.theta_yd_radps)));
 }
@@ -178,7 +177,8 @@ double ControllerCore::soft_speed_mps() const {
 }
 
 double ControllerCore::soft_bridge_speed_mps() const {
-  return settings_.bridge ? settings_.bridge->runway.bridge_speed_max_mps * (1.0 + settings_.speed_margin) : 0.0;
+  return settings_.bridge ? settings_.bridge->runway.bridge_speed_max_mps * (1.0 + settings_.speed_margin)
+                          : 0.0;
 }
 
 bool ControllerCore::at_rest(const Measurement& m) const {
@@ -206,8 +206,9 @@ void ControllerCore::check_soft_limits(const Measurement* m, StepOutput& out) {
       m->x_m < limits.rail_min_m - settings_.rail_margin_m || m->x_m > limits.rail_max_m + settings_.rail_margin_m;
   if (off_rail || std::abs(m->xd_mps) > soft_speed_mps()) {
     begin_brake(m, false,
-                off_rail ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
-                         : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
+                off_rail
+                    ? "soft limit: trolley at " + std::string(num(m->x_m)) + " m, beyond the rail"
+                    : "soft limit: trolley at " + std::string(num(m->xd_mps)) + " m/s, above the speed limit",
                 Severity::kInfo, out);
     return;
   }
@@ -291,7 +292,8 @@ ControllerCore::Reference ControllerCore::on_axes(const plan::TrajectorySample& 
   return ref;
 }
 
-ControllerCore::Reference ControllerCore::move_reference(const Measurement* m, double clock, StepOutput& out) {
+ControllerCore::Reference ControllerCore::move_reference(const Measurement* m, double clock,
+                                                         StepOutput& out) {
   const plan::Trajectory& trajectory = move_->trajectory;
   status_.move_time_s = clock - move_->start_s;
   plan::TrajectorySample along = trajectory.at(status_.move_time_s);
@@ -305,7 +307,9 @@ ControllerCore::Reference ControllerCore::move_reference(const Measurement* m, d
   Reference ref = on_axes(along, move_->path);
   if (m) {
     status_.max_swing_rad = std::max(status_.max_swing_rad, swing_rad(*m));
-    if (mode_ == Mode::kSettling) status_.residual_swing_rad = std::max(status_.residual_swing_rad, swing_rad(*m));
+    if (mode_ == Mode::kSettling) {
+      status_.residual_swing_rad = std::max(status_.residual_swing_rad, swing_rad(*m));
+    }
   }
   if (mode_ == Mode::kTracking && status_.move_time_s >= trajectory.duration_s()) {
     set_mode(Mode::kSettling, out);
@@ -360,8 +364,8 @@ void ControllerCore::stop_reference(Reference& ref, const Measurement* m, double
       brake_->bridge->x0_m = m->y_m;
       brake_->bridge->v0_mps = 0.0;
     }
-    out.log.push_back({Severity::kWarn, "emergency stop: trolley at rest at " + position_text(m->x_m, m->y_m) +
-                                            "; latched until reset"});
+    out.log.push_back({Severity::kWarn, "emergency stop: trolley at rest at " +
+                                            position_text(m->x_m, m->y_m) + "; latched until reset"});
     status_.job_id.clear();
     status_.trolley_at_rest = true;
     report(Reported::kEmergencyStop, out);
@@ -378,9 +382,9 @@ void ControllerCore::stop_reference(Reference& ref, const Measurement* m, double
 }
 
 std::optional<Command> ControllerCore::command(const Reference& ref, const Measurement* m) {
-  status_.trolley_at_rest = m && at_rest(*m) &&
-                            ((mode_ == Mode::kIdle && hold_settled(*m)) ||
-                             (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
+  status_.trolley_at_rest =
+      m && at_rest(*m) &&
+      ((mode_ == Mode::kIdle && hold_settled(*m)) || (mode_ == Mode::kEmergencyStop && brake_reached_rest_));
   if (mode_ == Mode::kFault) {
     // No (fresh) telemetry: nothing to feed back. Zero trolley force (the holding brake while an
     // emergency stop is latched), hoist held.
@@ -391,16 +395,17 @@ std::optional<Command> ControllerCore::command(const Reference& ref, const Measu
   }
   if (!m) return std::nullopt;
   const plan::TrajectorySample& trolley = ref.trolley;
-  status_.tracking_error_m = settings_.bridge ? std::hypot(trolley.x_m - m->x_m, ref.bridge.x_m - m->y_m)
-                                              : trolley.x_m - m->x_m;
+  status_.tracking_error_m =
+      settings_.bridge ? std::hypot(trolley.x_m - m->x_m, ref.bridge.x_m - m->y_m) : trolley.x_m - m->x_m;
   if (mode_ != Mode::kIdle) {
     status_.max_tracking_error_m = std::max(status_.max_tracking_error_m, std::abs(status_.tracking_error_m));
   }
   if (!planar_pd_) {
-    return Command{pd_.update(trolley, m->x_m, m->xd_mps), trolley.cable_m, trolley.cabled_mps, trolley.cabledd_mps2,
-                   false};
+    return Command{pd_.update(trolley, m->x_m, m->xd_mps), trolley.cable_m, trolley.cabled_mps,
+                   trolley.cabledd_mps2, false};
   }
-  const PlanarPdController::Forces f = planar_pd_->update(trolley, ref.bridge, m->x_m, m->xd_mps, m->y_m, m->yd_mps);
+  const PlanarPdController::Forces f =
+      planar_pd_->update(trolley, ref.bridge, m->x_m, m->xd_mps, m->y_m, m->yd_mps);
   return Command{f.trolley_n, trolley.cable_m, trolley.cabled_mps, trolley.cabledd_mps2, false, f.bridge_n};
 }
 
@@ -515,7 +520,8 @@ void ControllerCore::begin_move(MoveOrder order, const Measurement& m, StepOutpu
   status_.tracking_error_m = status_.max_tracking_error_m = 0.0;
   status_.max_swing_rad = status_.residual_swing_rad = 0.0;
   const plan::Task& task = order.trajectory.task();
-  std::string line = "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) + " s move ";
+  std::string line =
+      "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) + " s move ";
   if (order.path) {
     const plan::PlanarSample from = order.path->map(order.trajectory.at(0.0));
     const plan::PlanarSample to = order.path->map(order.trajectory.at(order.trajectory.duration_s()));
@@ -537,7 +543,8 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
   if (mode_ == Mode::kFault) return std::string("fault: no fresh telemetry from the crane");
   if (mode_ != Mode::kIdle) return "busy with job '" + status_.job_id + "'";
   if (settings_.bridge && !order.path) {
-    return std::string("the plan moves the trolley alone; this crane has a bridge: a move needs its path in the plane");
+    return std::string(
+        "the plan moves the trolley alone; this crane has a bridge: a move needs its path in the plane");
   }
   if (!settings_.bridge && order.path) {
     return std::string("the plan is a move in the plane; this crane has no bridge");
@@ -578,14 +585,15 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
   return std::nullopt;
 }
 
-std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& order, const Measurement& m) const {
+std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& order,
+                                                            const Measurement& m) const {
   const plan::Trajectory& trajectory = order.trajectory;
   const plan::Task& task = trajectory.task();
   const plan::PathFrame& path = *order.path;
   if (!(std::isfinite(path.x0_m) && std::isfinite(path.y0_m) &&
         std::abs(path.cos_psi * path.cos_psi + path.sin_psi * path.sin_psi - 1.0) <= 1e-9)) {
-    return "the plan's path (" + num(path.x0_m) + ", " + num(path.y0_m) + ") m heading (" + num(path.cos_psi) + ", " +
-           num(path.sin_psi) + ") is not a point and a unit direction";
+    return "the plan's path (" + num(path.x0_m) + ", " + num(path.y0_m) + ") m heading (" +
+           num(path.cos_psi) + ", " + num(path.sin_psi) + ") is not a point and a unit direction";
   }
   if (std::abs(task.start_m) > plan::kPathRoundingM || task.target_m < task.start_m) {
     return "the plan along its path runs from s = " + num(task.start_m) + " m to " + num(task.target_m) +
@@ -598,7 +606,8 @@ std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& ord
            position_text(m.x_m, m.y_m);
   }
   if (std::abs(task.cable_start_m - m.cable_m) > settings_.start_tolerance_m) {
-    return "the plan starts with a " + num(task.cable_start_m) + " m cable, the cable is " + num(m.cable_m) + " m";
+    return "the plan starts with a " + num(task.cable_start_m) + " m cable, the cable is " + num(m.cable_m) +
+           " m";
   }
   // Both ends on the rail and the runway (then so is the straight path between them), named in the
   // plane; check_trajectory below checks the whole move in the path's coordinate.
@@ -606,12 +615,13 @@ std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& ord
   const plan::RunwayLimits& runway = settings_.bridge->runway;
   for (const plan::PlanarSample* p : {&start, &end}) {
     if (p->x_m < rail.rail_min_m - plan::kPathRoundingM || p->x_m > rail.rail_max_m + plan::kPathRoundingM) {
-      return "the plan's path reaches x = " + num(p->x_m) + " m, beyond the rail [" + num(rail.rail_min_m) + ", " +
-             num(rail.rail_max_m) + "] m";
+      return "the plan's path reaches x = " + num(p->x_m) + " m, beyond the rail [" + num(rail.rail_min_m) +
+             ", " + num(rail.rail_max_m) + "] m";
     }
-    if (p->y_m < runway.runway_min_m - plan::kPathRoundingM || p->y_m > runway.runway_max_m + plan::kPathRoundingM) {
-      return "the plan's path reaches y = " + num(p->y_m) + " m, beyond the runway [" + num(runway.runway_min_m) +
-             ", " + num(runway.runway_max_m) + "] m";
+    if (p->y_m < runway.runway_min_m - plan::kPathRoundingM ||
+        p->y_m > runway.runway_max_m + plan::kPathRoundingM) {
+      return "the plan's path reaches y = " + num(p->y_m) + " m, beyond the runway [" +
+             num(runway.runway_min_m) + ", " + num(runway.runway_max_m) + "] m";
     }
   }
   const plan::CraneLimits along = path.limits_along(rail, runway);
@@ -619,8 +629,8 @@ std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& ord
   if (!violations.empty()) {
     std::string text = "fails " + violations.front().name + " along its path: " + violations.front().message;
     if (violations.front().name == "speed_limit") {
-      text += " (the path's speed limit: the trolley's " + num(rail.trolley_speed_max_mps) + " m/s and the bridge's " +
-              num(runway.bridge_speed_max_mps) + " m/s)";
+      text += " (the path's speed limit: the trolley's " + num(rail.trolley_speed_max_mps) +
+              " m/s and the bridge's " + num(runway.bridge_speed_max_mps) + " m/s)";
     }
     if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
     return text;
@@ -703,7 +713,8 @@ void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::st
   Brake brake;
   brake.start_s = crane_now_s_;
   brake.trolley.decel_mps2 = settings_.emergency_decel_mps2;
-  if (settings_.bridge) brake.bridge = BrakeAxis{hold_bridge_.at_m, 0.0, settings_.bridge->emergency_decel_mps2};
+  if (settings_.bridge)
+    brake.bridge = BrakeAxis{hold_bridge_.at_m, 0.0, settings_.bridge->emergency_decel_mps2};
   if (m) {
     brake.trolley.x0_m = m->x_m;
     brake.trolley.v0_mps = m->xd_mps;
@@ -716,13 +727,13 @@ void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::st
     brake.trolley.x0_m = hold_trolley_.at_m;
     brake.cable_m = fault_cable_m_;
   }
-  const std::string bridge_text =
-      brake.bridge ? ", the bridge at " + num(brake.bridge->decel_mps2) + " m/s² from " + num(brake.bridge->v0_mps) +
-                         " m/s"
-                   : std::string();
-  out.log.push_back({severity, why + (job.empty() ? std::string() : " (job '" + job + "')") + ": braking at " +
-                                   num(brake.trolley.decel_mps2) + " m/s² from " + num(brake.trolley.v0_mps) +
-                                   " m/s" + bridge_text + ", hoist held" + (latch ? "; latched until reset" : "")});
+  const std::string bridge_text = brake.bridge ? ", the bridge at " + num(brake.bridge->decel_mps2) +
+                                                     " m/s² from " + num(brake.bridge->v0_mps) + " m/s"
+                                               : std::string();
+  out.log.push_back({severity, why + (job.empty() ? std::string() : " (job '" + job + "')") +
+                                   ": braking at " + num(brake.trolley.decel_mps2) + " m/s² from " +
+                                   num(brake.trolley.v0_mps) + " m/s" + bridge_text + ", hoist held" +
+                                   (latch ? "; latched until reset" : "")});
   move_.reset();
   stop_.reset();
   brake_ = m ? std::optional<Brake>(brake) : std::nullopt;
@@ -741,7 +752,9 @@ plan::TrajectorySample ControllerCore::Stop::at(double clock) const {
   return plan_tail->trajectory.at(clock - plan_tail->start_s);
 }
 
-double ControllerCore::BrakeAxis::end_s(double start_s) const { return start_s + std::abs(v0_mps) / decel_mps2; }
+double ControllerCore::BrakeAxis::end_s(double start_s) const {
+  return start_s + std::abs(v0_mps) / decel_mps2;
+}
 
 plan::TrajectorySample ControllerCore::BrakeAxis::at(double start_s, double clock, double cable_m) const {
   // Constant deceleration from the measured speed to rest, then hold.
@@ -794,9 +807,9 @@ void ControllerCore::end_move(MoveEnd end, double x_m, double y_m, StepOutput& o
   const std::string job = move_ ? move_->job_id : (stopping_job_.empty() ? status_.job_id : stopping_job_);
   // An abandoned move (telemetry lost mid-move) is trouble; a completed or stopped one is not.
   const Severity severity = end == MoveEnd::kAbandoned ? Severity::kWarn : Severity::kInfo;
-  out.log.push_back({severity, "job '" + job + "': move " + to_string(end) + " at " + position_text(x_m, y_m) + " (max swing " +
-                                   num(status_.max_swing_rad) + " rad, residual " + num(status_.residual_swing_rad) +
-                                   " rad)"});
+  out.log.push_back({severity, "job '" + job + "': move " + to_string(end) + " at " +
+                                   position_text(x_m, y_m) + " (max swing " + num(status_.max_swing_rad) +
+                                   " rad, residual " + num(status_.residual_swing_rad) + " rad)"});
   status_.last_job_id = job;
   status_.last_job_end = end;
   status_.last_job_end_position_m = x_m;
@@ -849,20 +862,21 @@ void ControllerCore::correct_for_swing(Reference& ref, const Measurement& m, dou
   // Each axis corrects for the swing in its own plane (θx the trolley, θy the bridge).
   correct_axis(ref.trolley, swing_trolley_, m.thetad_radps, c, dt, settings_.limits.trolley_speed_max_mps);
   if (settings_.bridge) {
-    correct_axis(ref.bridge, swing_bridge_, m.theta_yd_radps, c, dt, settings_.bridge->runway.bridge_speed_max_mps);
+    correct_axis(ref.bridge, swing_bridge_, m.theta_yd_radps, c, dt,
+                 settings_.bridge->runway.bridge_speed_max_mps);
   }
 }
 
-void ControllerCore::correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction, double swing_rate_radps,
-                                  double c, double dt, double vmax) const {
+void ControllerCore::correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction,
+                                  double swing_rate_radps, double c, double dt, double vmax) const {
   const SwingFeedback& fb = settings_.pd.swing;
   const double w = fb.return_radps;
   double damping = c * (swing_rate_radps - ref.thetad_radps);
   // At swing_max_offset_m from the plan the correction stops reaching further out and only
   // returns (smoothly: a hard stop there would itself jerk the trolley and swing the load).
   if (std::abs(correction.x_m) >= fb.max_offset_m && damping * correction.x_m > 0.0) damping = 0.0;
-  const double a = std::clamp(damping - w * w * correction.x_m - 2.0 * w * correction.v_mps, -fb.max_accel_mps2,
-                              fb.max_accel_mps2);
+  const double a = std::clamp(damping - w * w * correction.x_m - 2.0 * w * correction.v_mps,
+                              -fb.max_accel_mps2, fb.max_accel_mps2);
   // The corrected reference never asks for more than the axis's speed limit (the plan may cruise
   // at it): the correction saturates there and does not wind up.
   const double v = std::clamp(correction.v_mps + a * dt, -vmax - ref.xd_mps, vmax - ref.xd_mps);
@@ -924,8 +938,9 @@ ControllerCore::Reference ControllerCore::hold_reference(const Measurement& m, d
 plan::TrajectorySample ControllerCore::hold_axis(AxisHold& hold, double swing_rate_radps, double c, double dt,
                                                  double min_m, double max_m) const {
   const double w = kHoldReturnRadps;
-  const double a = std::clamp(c * swing_rate_radps - w * w * (hold.ref_m - hold.at_m) - 2.0 * w * hold.ref_v_mps,
-                              -kHoldAccelMaxMps2, kHoldAccelMaxMps2);
+  const double a =
+      std::clamp(c * swing_rate_radps - w * w * (hold.ref_m - hold.at_m) - 2.0 * w * hold.ref_v_mps,
+                 -kHoldAccelMaxMps2, kHoldAccelMaxMps2);
   hold.ref_v_mps += a * dt;
   hold.ref_m += hold.ref_v_mps * dt;
   if (hold.ref_m < min_m || hold.ref_m > max_m) {

@@ -47,11 +47,14 @@ PlanarPdController::Forces PlanarPdController::feedforward(const plan::Trajector
   const double sx = std::sin(trolley.theta_rad), cx = std::cos(trolley.theta_rad);
   const double sy = std::sin(bridge.theta_rad), cy = std::cos(bridge.theta_rad);
   const double wx = trolley.thetad_radps, wy = bridge.thetad_radps;
-  const double tension = p.payload_mass_kg * (p.gravity_mps2 * cx * cy + l.length_m * (cy * cy * wx * wx + wy * wy) -
-                                              sx * cy * trolley.xdd_mps2 - sy * bridge.xdd_mps2 - l.accel_mps2);
+  const double tension =
+      p.payload_mass_kg * (p.gravity_mps2 * cx * cy + l.length_m * (cy * cy * wx * wx + wy * wy) -
+                           sx * cy * trolley.xdd_mps2 - sy * bridge.xdd_mps2 - l.accel_mps2);
   Forces f;
-  f.trolley_n = p.trolley_mass_kg * trolley.xdd_mps2 + sim::rail_friction(p, trolley.xd_mps) - tension * sx * cy;
-  f.bridge_n = bridge_.mass_kg * bridge.xdd_mps2 + sim::runway_friction(bridge_, bridge.xd_mps) - tension * sy;
+  f.trolley_n =
+      p.trolley_mass_kg * trolley.xdd_mps2 + sim::rail_friction(p, trolley.xd_mps) - tension * sx * cy;
+  f.bridge_n =
+      bridge_.mass_kg * bridge.xdd_mps2 + sim::runway_friction(bridge_, bridge.xd_mps) - tension * sy;
   return f;
 }
 

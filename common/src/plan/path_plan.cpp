@@ -29,7 +29,8 @@ Expected<PathPlan> plan_path(const PlanarTask& task, const CraneLimits& trolley,
   // A move without travel (hoist only) keeps the heading of the rail.
   const double c = length > 0.0 ? dx / length : 1.0, s = length > 0.0 ? dy / length : 0.0;
   CraneLimits path = trolley;
-  path.trolley_speed_max_mps = path_speed_limit_mps(c, s, trolley.trolley_speed_max_mps, runway.bridge_speed_max_mps);
+  path.trolley_speed_max_mps =
+      path_speed_limit_mps(c, s, trolley.trolley_speed_max_mps, runway.bridge_speed_max_mps);
   // The path's own coordinate s runs from 0 to D; the rail check is the trolley's, on x.
   for (double x : {task.start_x_m, task.target_x_m}) {
     if (x < trolley.rail_min_m || x > trolley.rail_max_m) {

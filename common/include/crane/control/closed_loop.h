@@ -17,8 +17,8 @@
 
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
-#include "crane/plan/trajectory.h"
 #include "crane/plan/path_plan.h"
+#include "crane/plan/trajectory.h"
 #include "crane/sim/crane_drive.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/sim/crane_dynamics_3d.h"
@@ -92,9 +92,9 @@ struct PlanarClosedLoopResult {
   /// A stop (cancel or emergency stop) was commanded: the time from the command until the
   /// controller reported both axes at rest [s] (NaN when it never did within the run).
   std::optional<double> stop_time_s;
-  std::string refusal;                   ///< the controller refused the plan: why ("" otherwise)
+  std::string refusal;                     ///< the controller refused the plan: why ("" otherwise)
   Reported final_state = Reported::kIdle;  ///< the controller's state at the end of the run
-  sim::CraneState3D final_crane;         ///< the crane's state at the end of the run
+  sim::CraneState3D final_crane;           ///< the crane's state at the end of the run
 };
 
 /// The deployed controller core on a simulated crane with a bridge (controller.bridge must be

@@ -249,10 +249,10 @@ class ControllerCore {
   };
   struct Move {
     std::string job_id;
-    plan::Trajectory trajectory;   ///< along x, or along the path
-    double start_s = 0.0;          ///< crane clock at t = 0
+    plan::Trajectory trajectory;          ///< along x, or along the path
+    double start_s = 0.0;                 ///< crane clock at t = 0
     std::optional<plan::PathFrame> path;  ///< a crane with a bridge: the move's path
-    plan::CraneLimits limits;      ///< the crane's limits in the trajectory's coordinate
+    plan::CraneLimits limits;             ///< the crane's limits in the trajectory's coordinate
   };
   /// The reference of a stop: a StopRamp, or the tail of the move's own plan (along the move's
   /// coordinate: x, or s on its path).
@@ -344,8 +344,8 @@ class ControllerCore {
   /// Swing feedback (settings.pd.swing): adds the correction to the reference of this tick.
   void correct_for_swing(Reference& ref, const Measurement& m, double clock);
   /// One axis of it: `ref` corrected for the measured swing rate, the speed within ±vmax.
-  void correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction, double swing_rate_radps, double c,
-                    double dt, double vmax_mps) const;
+  void correct_axis(plan::TrajectorySample& ref, SwingCorrection& correction, double swing_rate_radps,
+                    double c, double dt, double vmax_mps) const;
   bool swing_returned() const;  ///< the correction is back at the plan (1 mm, 1 mm/s)
   /// The idle hold has no swing left to damp (the payload's excursion within half the start
   /// tolerance) and is back at its hold point (within a quarter) and slow: a plan made from the
