@@ -170,6 +170,30 @@ TEST(ControllerBridge, NominalMovesEndOnTargetWithoutSwing) {
   }
 }
 
+TEST(ControllerBridge, TheModesDoOnTheBridgeWhatTheyDoOnOneAxis) {
+  // PD alone lags and leaves swing; the feedforward removes it on the model; the swing feedback
+  // removes what a pendulum 5 % longer than the model leaves.
+  const plan::PathPlan p = plan(moves()[0]);
+  sim::CraneParams longer = lab_crane();
+  longer.pendulum_scale = 1.05;
+  const auto residual = [&](ControlMode mode, const sim::CraneParams& crane) {
+    ControllerCoreSettings settings = bridge_controller();
+    settings.pd.mode = mode;
+    return run_planar_closed_loop(p.trajectory(), p.frame(), settings, crane, lab_bridge(), loop_settings())
+        .residual_swing_deg;
+  };
+  const double pd = residual(ControlMode::kPd, lab_crane());
+  const double ff = residual(ControlMode::kPdFf, lab_crane());
+  const double ff_longer = residual(ControlMode::kPdFf, longer);
+  const double swing_longer = residual(ControlMode::kPdFfSwing, longer);
+  std::printf("residual swing: pd %.3g deg, pd-ff %.3g deg; pendulum x1.05: pd-ff %.3g deg, pd-ff-swing %.3g deg\n",
+              pd, ff, ff_longer, swing_longer);
+  EXPECT_GT(pd, 0.1);
+  EXPECT_LT(ff, 0.005);
+  EXPECT_GT(ff_longer, 0.1);
+  EXPECT_LT(swing_longer, 0.05);
+}
+
 /// The crane differs from the model: payload ×, pendulum length ×, friction × on both axes.
 struct ModelError {
   double payload = 1.0, length = 1.0, friction = 1.0;

@@ -7,7 +7,8 @@
 //      shutdown(), heard_supervisor(now), supervisor_lists(listed, heard): the supervising
 //      dispatcher's emergency-stop latch of this crane, a second path to the brake. They take
 //      effect at the next step, so within one control period of their arrival.
-// Out: step() returns the actuator command for this tick (trolley force, hoist set-point, brake)
+// Out: step() returns the actuator command for this tick (trolley force, bridge force on a crane
+//      with a bridge, hoist set-point, brake)
 //      and the statuses to publish now (one per state change, in order), and the lines for the
 //      service log, each with its severity (warn: a fault, a loss, a refusal, an emergency stop);
 //      status() is the current report at any time.
@@ -70,8 +71,10 @@
 //     rail and the runway, and a start within start_tolerance_m (a distance in the plane) of the
 //     trolley and bridge and of the cable;
 //   - the law is PlanarPdController (pd_controller.h): PD on each axis, the bridge's gains the
-//     trolley's scaled by (M_y + m)/(M_x + m) from the model's masses so that both axes have the
-//     same closed-loop dynamics, and the 3-D model's feedforward per axis;
+//     trolley's scaled by (M_y + m)/(M_x + m) from the model's masses (m the job's load when it
+//     names one) so that both axes have the same closed-loop dynamics, and the 3-D model's
+//     feedforward per axis (sim::travel_friction / runway_friction, the cable tension of the
+//     reference);
 //   - swing feedback and the idle hold act per axis, as above: θx's error (or rate) corrects the
 //     trolley's reference, θy's the bridge's (for small swing the two planes decouple:
 //     L·θ̈x + ẍ + g·θx = 0, L·θ̈y + ÿ + g·θy = 0);

@@ -78,8 +78,9 @@ class PdController {
 ///
 /// f_x the rail's friction law (sim::travel_friction, settings.model), f_y the runway's
 /// (sim::runway_friction, `bridge`). The bridge's gains are the trolley's scaled by
-/// (M_y + m)/(M_x + m) from the model's masses: each axis, with the payload it carries, then has
-/// the same closed-loop poles (the same tracking stiffness and damping per kilogram).
+/// (M_y + m)/(M_x + m) from the model's masses (settings.model's payload: ControllerCore passes the
+/// job's load when the job names one): each axis, with the payload it carries, then has the same
+/// closed-loop poles (the same tracking stiffness and damping per kilogram).
 /// Input: the reference of each axis and the measured axes. Output: both forces [N]. Stateless.
 class PlanarPdController {
  public:
