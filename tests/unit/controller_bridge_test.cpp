@@ -194,6 +194,20 @@ TEST(ControllerBridge, TheModesDoOnTheBridgeWhatTheyDoOnOneAxis) {
   EXPECT_LT(swing_longer, 0.05);
 }
 
+TEST(ControllerBridge, AHoistOnlyMoveKeepsTheCraneWhereItIs) {
+  const plan::PlanarTask task{0.5, 0.7, 0.5, 0.7, 0.6, 0.6, 0.3, 0.0};
+  auto planned = plan::plan_path(task, lab_rail(), lab_runway(), plan::PlannerSettings{});
+  ASSERT_TRUE(planned.ok()) << planned.error().message;
+  const PlanarClosedLoopResult r = run_planar_closed_loop(planned.value().trajectory(), planned.value().frame(),
+                                                          bridge_controller(), lab_crane(), lab_bridge(), loop_settings());
+  std::printf("hoist only 0.6 -> 0.3 m at (0.5, 0.7): %.2f s, residual %.3g deg, %.3g mm from where it was, cable %.4f m\n",
+              r.duration_s, r.residual_swing_deg, r.final_position_error_mm, r.final_crane.cable_m);
+  EXPECT_EQ(r.refusal, "");
+  EXPECT_LT(r.residual_swing_deg, 0.005);
+  EXPECT_LT(r.final_position_error_mm, 1.0);
+  EXPECT_NEAR(r.final_crane.cable_m, 0.3, 1e-9);
+}
+
 /// The crane differs from the model: payload ×, pendulum length ×, friction × on both axes.
 struct ModelError {
   double payload = 1.0, length = 1.0, friction = 1.0;
