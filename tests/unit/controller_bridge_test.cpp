@@ -522,7 +522,16 @@ TEST(ControllerBridge, TheIdleHoldDampsASwingInBothPlanes) {
 
 // ---------------------------------------------------------- without a bridge: as before
 
+/// The recorded figures are those of x86-64 (SSE2, no fused multiply-add): a compiler that fuses
+/// multiply and add (GCC on aarch64 by default) rounds differently, bit for bit.
+#if defined(__x86_64__) && !defined(__FMA__)
+constexpr bool kRecordedArithmetic = true;
+#else
+constexpr bool kRecordedArithmetic = false;
+#endif
+
 TEST(ControllerBridge, WithoutABridgeTheOneAxisClosedLoopIsBitForBitAsBefore) {
+  if (!kRecordedArithmetic) GTEST_SKIP() << "figures recorded on x86-64 without FMA";
   // Figures of main at 1915b18 (before the bridge), recorded in hexadecimal: a move 0.1 -> 0.9 m,
   // cable 0.6 -> 0.4 -> 0.6, on a crane with 20 % more payload and a 5 % longer pendulum, in mode
   // pd-ff-swing: nominal, cancelled and emergency-stopped at half time, and with a swing at the start.
@@ -569,6 +578,7 @@ TEST(ControllerBridge, WithoutABridgeTheOneAxisClosedLoopIsBitForBitAsBefore) {
 }
 
 TEST(ControllerBridge, WithoutABridgeTheIdleHoldEmergencyStopAndResetAreBitForBitAsBefore) {
+  if (!kRecordedArithmetic) GTEST_SKIP() << "figures recorded on x86-64 without FMA";
   // main at 1915b18: the core idle with a swinging payload, an emergency stop at 3 s, a reset at
   // 6 s, on the one-axis simulator; the trolley, the swing and the sum of the commanded forces.
   ControllerCoreSettings settings;
