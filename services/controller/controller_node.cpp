@@ -24,6 +24,11 @@ control::Measurement measurement_of(const crane_dds::Telemetry& t, double receiv
   m.thetad_radps = t.swing_rate_radps();
   m.braked = t.braked();
   m.end_stop = t.end_stop();
+  m.y_m = t.bridge_position_m();  // 0 on a crane without a bridge
+  m.yd_mps = t.bridge_speed_mps();
+  m.theta_y_rad = t.swing_y_rad();
+  m.theta_yd_radps = t.swing_y_rate_radps();
+  m.end_stop_y = t.bridge_end_stop();
   m.received_s = received_s;
   return m;
 }
@@ -181,8 +186,10 @@ void ControlledCrane::check_waiting_plan() {
     // with another model fails the core's check of the cable profile.
     plan::Task task = dds::task_of(p);
     task.pendulum_offset_m = config_.model.pendulum_offset_m;
+    // A plan along a path (a crane with a bridge) names its path; the core refuses one that does
+    // not fit the crane (a path for a one-axis crane, or none for a crane with a bridge).
     core_.execute(control::MoveOrder{p.job_id().to_string(), plan::make_trajectory(task, dds::core_plan(p)),
-                                     p.payload_mass_kg()});
+                                     p.payload_mass_kg(), dds::path_of(p)});
     waiting_plan_.reset();
   } else if (now > waiting_plan_->deadline_s) {
     // Not our live dispatcher's: a stranger on the bus, or a dispatcher we no longer hear.
@@ -250,6 +257,7 @@ void ControlledCrane::tick() {
     c.hoist_cable_speed_mps(out.command->cabled_mps);
     c.hoist_cable_accel_mps2(out.command->cabledd_mps2);
     c.brake(out.command->brake);
+    c.bridge_force_n(out.command->bridge_force_n);
     commands_.write(c);
   }
   for (const auto& status : out.reports) publish(status);
@@ -278,6 +286,7 @@ void ControlledCrane::publish(const control::Status& st) {
   s.last_job_id(st.last_job_id);
   s.last_job_end(dds::to_idl(st.last_job_end));
   s.last_job_end_position_m(st.last_job_end_position_m);
+  s.last_job_end_bridge_position_m(st.last_job_end_position_y_m);
   s.trolley_at_rest(st.trolley_at_rest);
   s.refusals(st.refusals);
   s.refused_job_id(st.refused_job_id);

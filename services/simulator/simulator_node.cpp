@@ -45,16 +45,40 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
 }
 
 namespace {
-sim::CraneState initial_state(const config::PlantConfig& config) {
-  sim::CraneState s;
-  s.x_m = config.crane.park_position_m;
-  s.cable_m = config.crane.park_cable_m;
-  return s;
+
+/// The crane of the plant's selected crane at its park position: a trolley on its rail, or (a
+/// crane with a bridge) the bridge on its runway carrying it, with the bridge's true mass and
+/// friction (`bridge.simulator`).
+sim::CraneDrive make_drive(const config::PlantConfig& config) {
+  const config::CraneConfig& crane = config.crane;
+  const sim::CraneParams& params = config.simulator.crane;
+  if (!crane.bridge) {
+    sim::CraneState s;
+    s.x_m = crane.park_position_m;
+    s.cable_m = crane.park_cable_m;
+    return sim::CraneDrive(params, s,
+                           sim::drive_settings(params, crane.limits, crane.end_stop_overtravel_m,
+                                               config.simulator.command_timeout_s, config.simulator.step_s));
+  }
+  const config::BridgeConfig& bridge = *crane.bridge;
+  sim::CraneState3D s;
+  s.x_m = crane.park_position_m;
+  s.y_m = bridge.park_position_m;
+  s.cable_m = crane.park_cable_m;
+  return sim::CraneDrive(params, bridge.simulator, s,
+                         sim::drive_settings(params, bridge.simulator, crane.limits, bridge.runway,
+                                             crane.end_stop_overtravel_m, bridge.end_stop_overtravel_m,
+                                             config.simulator.command_timeout_s, config.simulator.step_s));
 }
 
 sim::DriveCommand drive_command_of(const crane_dds::ActuatorCommand& c) {
-  return {c.trolley_force_n(), {c.hoist_cable_m(), c.hoist_cable_speed_mps(), c.hoist_cable_accel_mps2()}, c.brake()};
+  return {c.trolley_force_n(), {c.hoist_cable_m(), c.hoist_cable_speed_mps(), c.hoist_cable_accel_mps2()}, c.brake(),
+          c.bridge_force_n()};
 }
+
+/// An angle in [-pi, pi].
+double wrapped(double angle_rad) { return std::remainder(angle_rad, 2.0 * std::numbers::pi); }
+
 }  // namespace
 
 SimulatedCrane::SimulatedCrane(asio::io_context& io, const config::PlantConfig& config,
@@ -65,9 +89,7 @@ SimulatedCrane::SimulatedCrane(asio::io_context& io, const config::PlantConfig& 
       timer_(io),
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
-      drive_(config.simulator.crane, initial_state(config),
-             sim::drive_settings(config.simulator.crane, config.crane.limits, config.crane.end_stop_overtravel_m,
-                                 config.simulator.command_timeout_s, config.simulator.step_s)),
+      drive_(make_drive(config)),
       monitor_every_(config.simulator.monitor_every()),
       telemetry_samples_(dds::metrics().counter("crane_telemetry_samples_total",
                                                 "Telemetry samples published.", {{"crane", config.crane.id}})) {
@@ -133,6 +155,11 @@ void SimulatedCrane::tick() {
           << " m, " << end_stop_hits_ << " so far): drive towards it cut, brake on";
     }
   }
+  if (step.reached_end_stop_y && dds::worth_logging(++end_stop_hits_)) {
+    dds::LogLine(dds::Level::kWarn).crane(config_.crane.id)
+        << "bridge at the " << (step.end_stop_y > 0 ? "+y" : "-y") << " end stop (y = " << drive_.state3d().y_m
+        << " m, " << end_stop_hits_ << " so far): drive towards it cut, brake on";
+  }
 
   const sim::CraneState& s = drive_.state();
   crane_dds::Telemetry t;
@@ -144,11 +171,20 @@ void SimulatedCrane::tick() {
   t.trolley_speed_mps(s.xd_mps);
   t.cable_length_m(s.cable_m);
   t.cable_speed_mps(s.cabled_mps);
-  t.swing_rad(std::remainder(s.theta_rad, 2.0 * std::numbers::pi));  // an angle: in [-pi, pi]
+  t.swing_rad(wrapped(s.theta_rad));
   t.swing_rate_radps(s.thetad_radps);
   t.applied_force_n(step.applied_force_n);
   t.braked(step.braked);
   t.end_stop(step.end_stop);
+  if (drive_.has_bridge()) {
+    const sim::CraneState3D s3 = drive_.state3d();
+    t.bridge_position_m(s3.y_m);
+    t.bridge_speed_mps(s3.yd_mps);
+    t.swing_y_rad(wrapped(s3.theta_y_rad));
+    t.swing_y_rate_radps(s3.theta_yd_radps);
+    t.bridge_force_n(step.applied_bridge_force_n);
+    t.bridge_end_stop(step.end_stop_y);
+  }
   if (telemetry_.write(t)) telemetry_samples_.inc();
   if (sample_number_ % static_cast<std::uint64_t>(monitor_every_) == 0) monitor_.write(t);
   {
