@@ -160,6 +160,7 @@ TEST(Planner, IsReproducibleForASeed) {
 
 TEST(Planner, FinishingStepImprovesOnPsoAlone) {
   auto p = test::experiment();
+  p.settings.method = PlannerMethod::kPso;  // the finishing step belongs to the PSO search
   const Plan finished = plan_ok(p);
   p.settings.finish = false;
   const Plan raw = plan_ok(p);

@@ -4,6 +4,7 @@
 #include "crane/util/text.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -164,14 +165,16 @@ class Finisher {
     const double k_est = k_for_speed_estimate(speed_room(task_, limits_, tf1), tf1, limits_.gravity_mps2);
     double k_up = largest_feasible(motion, 1e-6 * k_est, k_est);
     if (!(k_up > 0.0)) return Candidate{};
-    if (!(sign(k_up) > 0.0)) {
+    Candidate at_bound = eval_(tf1, k_up, tf3, true);
+    if (!at_bound.feasible && at_bound.violated.rfind("sign_condition", 0) == 0) {
       k_up = largest_feasible(sign, 1e-6 * k_up, k_up);
       if (!(k_up > 0.0)) return Candidate{};
+      at_bound = eval_(tf1, k_up, tf3, true);
     }
-    Candidate at_bound = eval_(tf1, k_up, tf3, true);
     if (!at_bound.feasible) return at_bound;
     // If F still falls towards the bound, the bound is the optimum (F is convex in k0 here).
-    const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, true);
+    // The probe's sign margin is the sampled one; whatever it leads to is judged precisely below.
+    const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, false);
     if (!inside.feasible || inside.objective >= at_bound.objective) return at_bound;
     const auto objective = [&](double k) {
       const Candidate c = eval_(tf1, k, tf3, false);
@@ -263,6 +266,206 @@ Expected<Plan> plan_hoist_only(const Task& task, const CraneLimits& limits,
   return plan;
 }
 
+/// For an asymmetric job and stage-1 duration t1: the candidate with the shortest T3 whose ramp
+/// is feasible and swings no more than stage 1 (best_for(t1, T3) for each T3). Past that T3 the
+/// swing term of F no longer falls, and the time grows; before it, stage 3 sets the swing, and
+/// for the weights of these jobs F falls with T3. search_boundary checks that assumption on its
+/// result. `ratio` (T3 / t1) is where the search starts and what it leaves for the next call.
+/// The crossing is bracketed, then narrowed by regula falsi (Illinois) on θ3 − θ1 where both
+/// ends are feasible and by bisection where one end is not (the sign condition or the hoist).
+Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double& ratio) {
+  const auto ok = [](const Candidate& c) { return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad(); };
+  const auto excess = [](const Candidate& c) { return c.decel.peak_swing_rad() - c.accel.peak_swing_rad(); };
+  const auto in_box = [&](double t) { return std::clamp(t, box.t_lo, box.t_hi); };
+  double b = in_box(t1 * ratio * 1.02);
+  Candidate cb = finisher.best_for(t1, b);
+  for (int i = 0; i < 40 && !ok(cb) && b < box.t_hi; ++i) {
+    b = in_box(b * 1.25);
+    cb = finisher.best_for(t1, b);
+  }
+  if (!ok(cb)) return cb;
+  double a = in_box(std::min(b, t1 * ratio) / 1.04);
+  Candidate ca = finisher.best_for(t1, a);
+  for (int i = 0; i < 40 && ok(ca); ++i) {
+    if (a <= box.t_lo) {
+      ratio = a / t1;
+      return ca;
+    }
+    b = a;
+    cb = ca;
+    a = in_box(a / 1.25);
+    ca = finisher.best_for(t1, a);
+  }
+  int side = 0;
+  double ea = excess(ca), eb = excess(cb);
+  for (int it = 0; it < 100 && b - a > 1e-7 * b; ++it) {
+    double x = 0.5 * (a + b);
+    if (ca.feasible && eb < ea) {
+      x = b - eb * (b - a) / (eb - ea);
+      if (!(x > a && x < b)) x = 0.5 * (a + b);
+    }
+    const Candidate cx = finisher.best_for(t1, x);
+    if (ok(cx)) {
+      b = x;
+      cb = cx;
+      eb = excess(cx);
+      if (side == 1) ea *= 0.5;
+      side = 1;
+      if (-eb <= 1e-12 * cx.accel.peak_swing_rad()) break;  // on the crossing
+    } else {
+      a = x;
+      ca = cx;
+      ea = excess(cx);
+      if (side == -1) eb *= 0.5;
+      side = -1;
+    }
+  }
+  ratio = b / t1;
+  return cb;
+}
+
+/// What a search found: the best candidate and F before any finishing step.
+struct Found {
+  Candidate best;
+  double unfinished_objective = 0.0;
+  PlannerMethod method = PlannerMethod::kBoundary;
+};
+
+/// The paper's PSO over (T, k0) or (T, k0, T3), then (settings.finish) the finishing step:
+/// golden-section search on the reduced problem around the swarm's best.
+Expected<Found> search_pso(const Evaluator& eval, const Task& task, const CraneLimits& limits,
+                           const PlannerSettings& settings, const SearchBox& box) {
+  const bool symmetric = task.symmetric();
+  const double g = limits.gravity_mps2;
+  std::map<std::string, int> rejected;
+  PsoProblem problem;
+  problem.dimensions = symmetric ? 2 : 3;
+  problem.lower = {box.t_lo, 0.0};
+  problem.upper = {box.t_hi, box.k_hi};
+  if (!symmetric) {
+    problem.lower.push_back(box.t_lo);
+    problem.upper.push_back(box.t_hi);
+  }
+  problem.objective = [&](const std::vector<double>& p) -> std::optional<double> {
+    const auto c = eval(p[0], p[1], symmetric ? std::nullopt : std::optional(p[2]), false);
+    if (!c.feasible) {
+      ++rejected[c.violated];
+      return std::nullopt;
+    }
+    return c.objective;
+  };
+  // Draw k0 where the limits leave room: k0 = u · k(v, T), the small-angle k that reaches the
+  // largest admissible speed v. Keeps re-drawn particles mostly feasible across the range of T.
+  problem.draw = [&](const std::vector<double>& u) {
+    std::vector<double> p(u.size());
+    p[0] = box.t_lo + u[0] * (box.t_hi - box.t_lo);
+    p[1] = u[1] * std::min(box.k_hi, 1.2 * k_for_speed_estimate(speed_room(task, limits, p[0]), p[0], g));
+    if (!symmetric) p[2] = box.t_lo + u[2] * (box.t_hi - box.t_lo);
+    return p;
+  };
+  const PsoResult pso = run_pso(problem, settings.pso);
+  if (!pso.found) {
+    std::string worst = "none";
+    int count = -1;
+    for (const auto& [name, n] : rejected) {
+      if (n > count) { worst = name; count = n; }
+    }
+    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + text::number(box.t_lo) +
+                                   ", " + text::number(box.t_hi) + "] s): most candidates violate " + worst};
+  }
+  const std::optional<double> pso_t3 = symmetric ? std::nullopt : std::optional(pso.best[2]);
+  Found found{eval(pso.best[0], pso.best[1], pso_t3, true), pso.best_value, PlannerMethod::kPso};
+
+  if (settings.finish) {
+    Finisher finisher(eval, task, limits);
+    const auto reduced = [&](double t1, std::optional<double> t3) {
+      const Candidate c = finisher.best_for(t1, t3);
+      return c.feasible ? c.objective : kInf;
+    };
+    // Symmetric: one golden-section search over T. Asymmetric: nested searches, T3 inside T,
+    // because F holds max(|θ1|, |θ3|) and a coordinate-wise search stalls on its kink.
+    double t1 = pso.best[0];
+    std::optional<double> t3 = pso_t3;
+    const auto clamp_box = [&](double t, double f) {
+      return std::pair{std::max(box.t_lo, t * (1.0 - f)), std::min(box.t_hi, t * (1.0 + f))};
+    };
+    if (symmetric) {
+      const auto [lo, hi] = clamp_box(t1, 0.25);
+      const auto along_t = [&](double t) { return reduced(t, std::nullopt); };
+      t1 = numeric::golden_section_minimize_to(along_t, lo, hi, 1e-6).x;
+    } else {
+      const auto best_t3 = [&](double t) {
+        const auto [lo, hi] = clamp_box(*pso_t3, 0.5);
+        return numeric::golden_section_minimize_to([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
+      };
+      const auto [lo, hi] = clamp_box(t1, 0.5);
+      t1 = numeric::golden_section_minimize_to([&](double t) { return best_t3(t).value; }, lo, hi, 1e-6).x;
+      t3 = best_t3(t1).x;
+    }
+    const Candidate finished = finisher.best_for(t1, t3);
+    if (finished.feasible && (!found.best.feasible || finished.objective < found.best.objective)) {
+      found.best = finished;
+    }
+  }
+  return found;
+}
+
+/// The boundary search: the reduced problem R(T) = F(T, best k0 for T) (Finisher::best_for)
+/// sampled at kScanPoints durations spaced evenly in log T across the box, then golden-section
+/// search between the best sample's neighbours. For an asymmetric job R(T) takes, for each T,
+/// the T3 of stage3_for. nullopt when the structure this relies on does not hold — no feasible
+/// sample, samples that are not unimodal, or a result one of whose neighbours is better — and
+/// the caller then runs the PSO.
+std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, const CraneLimits& limits,
+                                     const SearchBox& box) {
+  constexpr int kScanPoints = 12;
+  constexpr double kTolerance = 1e-6;  // relative width of the final bracket in T
+  const bool symmetric = task.symmetric();
+  Finisher finisher(eval, task, limits);
+  double ratio = 1.0;  // T3 / T of the last stage-3 search: where the next one starts
+  const auto at = [&](double t1) -> Candidate {
+    if (symmetric) return finisher.best_for(t1, std::nullopt);
+    return stage3_for(finisher, t1, box, ratio);
+  };
+  const auto value = [](const Candidate& c) { return c.feasible ? c.objective : kInf; };
+
+  std::array<double, kScanPoints> t{}, f{};
+  int best = -1;
+  for (int i = 0; i < kScanPoints; ++i) {
+    t[i] = box.t_lo * std::pow(box.t_hi / box.t_lo, static_cast<double>(i) / (kScanPoints - 1));
+    f[i] = value(at(t[i]));
+    if (f[i] < kInf && (best < 0 || f[i] < f[best])) best = i;
+  }
+  if (best < 0) return std::nullopt;
+  // Unimodal: falling (or infeasible) up to the best sample, rising (or infeasible) after it.
+  for (int i = 1; i <= best; ++i) {
+    if (f[i - 1] < kInf && f[i] > f[i - 1]) return std::nullopt;
+  }
+  for (int i = best + 1; i < kScanPoints; ++i) {
+    if (f[i] < kInf && f[i] < f[i - 1]) return std::nullopt;
+  }
+  const double lo = t[std::max(best - 1, 0)], hi = t[std::min(best + 1, kScanPoints - 1)];
+  const auto objective = [&](double t1) { return value(at(t1)); };
+  const double t_best = numeric::golden_section_minimize_to(objective, lo, hi, kTolerance).x;
+  Found found;
+  found.best = at(t_best);
+  if (!found.best.feasible) return std::nullopt;
+  // Local check: neither neighbour at a few times the tolerance is better.
+  for (const double step : {-4.0 * kTolerance, 4.0 * kTolerance}) {
+    const double neighbour = std::clamp(t_best * (1.0 + step), box.t_lo, box.t_hi);
+    if (value(at(neighbour)) < found.best.objective * (1.0 - 1e-9)) return std::nullopt;
+  }
+  if (!symmetric) {
+    const double t1 = found.best.accel.duration_s, t3 = found.best.decel.duration_s;
+    for (const double step : {-4.0 * kTolerance, 4.0 * kTolerance}) {
+      const double neighbour = std::clamp(t3 * (1.0 + step), box.t_lo, box.t_hi);
+      if (value(finisher.best_for(t1, neighbour)) < found.best.objective * (1.0 - 1e-9)) return std::nullopt;
+    }
+  }
+  found.unfinished_objective = found.best.objective;
+  return found;
+}
+
 }  // namespace
 
 Candidate evaluate_candidate(const Task& task, const CraneLimits& limits, double alpha,
@@ -322,84 +525,20 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
                                       text::number(settings.max_duration_s) + " s a move may last"};
   }
 
-  const bool symmetric = task.symmetric();
   const Evaluator eval(task, limits, settings.alpha, settings.strict_margin);
   const SearchBox box = search_box(task, limits, settings);
   if (!(box.t_lo > 0.0 && box.t_hi > box.t_lo && box.k_hi > 0.0)) {
     return Error{"bad_bounds", "planner search box is empty: tf1 in [" + text::number(box.t_lo) + ", " +
                                    text::number(box.t_hi) + "] s, k0 up to " + text::number(box.k_hi)};
   }
-  const double g = limits.gravity_mps2;
-
-  // Global search: PSO over (T, k0) or (T, k0, T3).
-  std::map<std::string, int> rejected;
-  PsoProblem problem;
-  problem.dimensions = symmetric ? 2 : 3;
-  problem.lower = {box.t_lo, 0.0};
-  problem.upper = {box.t_hi, box.k_hi};
-  if (!symmetric) {
-    problem.lower.push_back(box.t_lo);
-    problem.upper.push_back(box.t_hi);
+  std::optional<Found> found;
+  if (settings.method == PlannerMethod::kBoundary) found = search_boundary(eval, task, limits, box);
+  if (!found) {
+    auto swarm = search_pso(eval, task, limits, settings, box);
+    if (!swarm) return swarm.error();
+    found = swarm.value();
   }
-  problem.objective = [&](const std::vector<double>& p) -> std::optional<double> {
-    const auto c = eval(p[0], p[1], symmetric ? std::nullopt : std::optional(p[2]), false);
-    if (!c.feasible) {
-      ++rejected[c.violated];
-      return std::nullopt;
-    }
-    return c.objective;
-  };
-  // Draw k0 where the limits leave room: k0 = u · k(v, T), the small-angle k that reaches the
-  // largest admissible speed v. Keeps re-drawn particles mostly feasible across the range of T.
-  problem.draw = [&](const std::vector<double>& u) {
-    std::vector<double> p(u.size());
-    p[0] = box.t_lo + u[0] * (box.t_hi - box.t_lo);
-    p[1] = u[1] * std::min(box.k_hi, 1.2 * k_for_speed_estimate(speed_room(task, limits, p[0]), p[0], g));
-    if (!symmetric) p[2] = box.t_lo + u[2] * (box.t_hi - box.t_lo);
-    return p;
-  };
-  const PsoResult pso = run_pso(problem, settings.pso);
-  if (!pso.found) {
-    std::string worst = "none";
-    int count = -1;
-    for (const auto& [name, n] : rejected) {
-      if (n > count) { worst = name; count = n; }
-    }
-    return Error{"infeasible", "no feasible plan in the search box (tf1 in [" + text::number(box.t_lo) +
-                                   ", " + text::number(box.t_hi) + "] s): most candidates violate " + worst};
-  }
-  const std::optional<double> pso_t3 = symmetric ? std::nullopt : std::optional(pso.best[2]);
-  Candidate best = eval(pso.best[0], pso.best[1], pso_t3, true);
-
-  if (settings.finish) {
-    Finisher finisher(eval, task, limits);
-    const auto reduced = [&](double t1, std::optional<double> t3) {
-      const Candidate c = finisher.best_for(t1, t3);
-      return c.feasible ? c.objective : kInf;
-    };
-    // Symmetric: one golden-section search over T. Asymmetric: nested searches, T3 inside T,
-    // because F holds max(|θ1|, |θ3|) and a coordinate-wise search stalls on its kink.
-    double t1 = pso.best[0];
-    std::optional<double> t3 = pso_t3;
-    const auto clamp_box = [&](double t, double f) {
-      return std::pair{std::max(box.t_lo, t * (1.0 - f)), std::min(box.t_hi, t * (1.0 + f))};
-    };
-    if (symmetric) {
-      const auto [lo, hi] = clamp_box(t1, 0.25);
-      const auto along_t = [&](double t) { return reduced(t, std::nullopt); };
-      t1 = numeric::golden_section_minimize_to(along_t, lo, hi, 1e-6).x;
-    } else {
-      const auto best_t3 = [&](double t) {
-        const auto [lo, hi] = clamp_box(*pso_t3, 0.5);
-        return numeric::golden_section_minimize_to([&](double u) { return reduced(t, u); }, lo, hi, 1e-5);
-      };
-      const auto [lo, hi] = clamp_box(t1, 0.5);
-      t1 = numeric::golden_section_minimize_to([&](double t) { return best_t3(t).value; }, lo, hi, 1e-6).x;
-      t3 = best_t3(t1).x;
-    }
-    const Candidate finished = finisher.best_for(t1, t3);
-    if (finished.feasible && (!best.feasible || finished.objective < best.objective)) best = finished;
-  }
+  const Candidate& best = found->best;
   if (!best.feasible) {
     return Error{"infeasible", "best candidate violates " + best.violated};
   }
@@ -412,7 +551,8 @@ Expected<Plan> plan_move(const Task& task, const CraneLimits& limits,
   plan.peak_swing_rad = best.peak_swing_rad;
   plan.cruise_speed_mps = best.cruise_speed_mps;
   plan.evaluations = eval.evaluations();
-  plan.pso_objective = pso.best_value;
+  plan.pso_objective = found->unfinished_objective;
+  plan.method = found->method;
 
   // Final word: the dense checker on the built trajectory (200 samples per stage on top of the
   // precise sign margins; tests run it at the default density).

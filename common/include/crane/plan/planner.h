@@ -5,11 +5,18 @@
 //
 //     F = Δt + α · |θ|max
 //
-// subject to every constraint of plan/constraints.h. PSO does the global search; a finishing
-// step then follows the reduced problem — for each T the largest k0 the constraints allow, or
-// the interior optimum in k0 if that is smaller — with golden-section search, so the result lands
-// on the active constraint (speed limit, sign condition, ...) instead of near it. A returned plan
-// has passed the dense constraint checker; otherwise the result says which constraint failed.
+// subject to every constraint of plan/constraints.h. Both searches work on the reduced problem —
+// for each T the largest k0 the constraints allow, or the interior optimum in k0 if that is
+// smaller — so the result lands on the active constraint (speed limit, sign condition, ...)
+// instead of near it:
+//   - `boundary` (the default) scans the reduced problem over the search box and refines the
+//     best point by golden-section search; for an asymmetric job T3 is the shortest stage-3 ramp
+//     that swings no more than stage 1 (or its own shortest feasible one). A result that fails
+//     its local check (a neighbour is better) or a scan that is not unimodal hands the job to:
+//   - `pso`, the paper's particle swarm over (T, k0[, T3]) followed by the finishing step
+//     (golden-section search on the reduced problem around the swarm's best).
+// A returned plan has passed the dense constraint checker; otherwise the result says which
+// constraint failed.
 
 #include <cstdint>
 #include <optional>
@@ -24,7 +31,14 @@
 
 namespace crane::plan {
 
+/// How plan_move searches (planner.method in the plant file); see the header comment.
+enum class PlannerMethod {
+  kBoundary,  ///< scan and refine the reduced problem on the constraint boundary (fast)
+  kPso,       ///< the paper's PSO, then the finishing step
+};
+
 struct PlannerSettings {
+  PlannerMethod method = PlannerMethod::kBoundary;
   double alpha = 5.0;  ///< weight of |θ|max in F [s/rad]
   /// Largest α a job may ask for [s/rad]: a huge α makes a move of minutes for a swing saving of
   /// micro-radians (planner.alpha_max in the plant file).
@@ -40,7 +54,7 @@ struct PlannerSettings {
   /// Relative safety margin kept from the speed limit and the sign condition, so that a plan is
   /// strictly feasible and not just on the boundary.
   double strict_margin = 1e-6;
-  bool finish = true;  ///< run the finishing step after PSO
+  bool finish = true;  ///< run the finishing step after PSO (method pso only)
   /// The planner service's plans computed at once (planner.workers; 0: one per processor core).
   /// Not used by plan_move itself.
   int workers = 0;
@@ -53,8 +67,11 @@ struct Plan {
   double duration_s = 0.0;     ///< Δt
   double peak_swing_rad = 0.0; ///< |θ|max over both ramps
   double cruise_speed_mps = 0.0;  ///< |v|
-  int evaluations = 0;         ///< objective evaluations, PSO and finish together
-  double pso_objective = 0.0;  ///< F of the PSO result before finishing
+  int evaluations = 0;         ///< objective evaluations of the whole search (and its fallback)
+  /// F of the PSO result before finishing (method pso, or the boundary search's fallback);
+  /// equal to `objective` when the boundary search alone planned the job.
+  double pso_objective = 0.0;
+  PlannerMethod method = PlannerMethod::kBoundary;  ///< the search that found the plan
 };
 
 /// Plans `task`. Errors: a task that fails validate_task (its code), "move_too_long" when the
