@@ -167,7 +167,8 @@ class Finisher {
     if (!(k_up > 0.0)) return Candidate{};
     Candidate at_bound = eval_(tf1, k_up, tf3, true);
     if (!at_bound.feasible && at_bound.violated.rfind("sign_condition", 0) == 0) {
-      k_up = largest_feasible(sign, 1e-6 * k_up, k_up);
+      const double k_motion = k_up;
+      k_up = largest_feasible(sign, 1e-6 * k_motion, k_motion);
       if (!(k_up > 0.0)) return Candidate{};
       at_bound = eval_(tf1, k_up, tf3, true);
     }
@@ -188,9 +189,11 @@ class Finisher {
   int inner_calls() const { return inner_calls_; }
 
  private:
+
   /// For a slack decreasing in k: the largest k with slack(k) > 0, starting from a bracket
   /// guess [k_lo, k_hi] (widened upwards as needed). 0 when even k_lo fails. Illinois regula
-  /// falsi, which keeps the returned end feasible.
+  /// falsi, which keeps the returned end feasible; it stops when the bracket is 1e-12 of k wide
+  /// or the feasible end's slack is below 1e-12 (the slacks are relative).
   template <typename Slack>
   static double largest_feasible(Slack&& slack, double k_lo, double k_hi) {
     double s_lo = slack(k_lo);
@@ -203,7 +206,7 @@ class Finisher {
     }
     if (s_hi > 0.0) return k_hi;
     int side = 0;
-    for (int it = 0; it < 100 && k_hi - k_lo > 1e-12 * k_hi; ++it) {
+    for (int it = 0; it < 100 && k_hi - k_lo > 1e-12 * k_hi && s_lo > 1e-12; ++it) {
       double k = std::isfinite(s_hi) ? k_hi - s_hi * (k_hi - k_lo) / (s_hi - s_lo) : 0.5 * (k_lo + k_hi);
       if (!(k > k_lo && k < k_hi)) k = 0.5 * (k_lo + k_hi);
       const double s = slack(k);
@@ -419,7 +422,7 @@ Expected<Found> search_pso(const Evaluator& eval, const Task& task, const CraneL
 std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, const CraneLimits& limits,
                                      const SearchBox& box) {
   constexpr int kScanPoints = 12;
-  constexpr double kTolerance = 1e-6;  // relative width of the final bracket in T
+  constexpr double kTolerance = 1e-5;  // relative width of the final bracket in T
   const bool symmetric = task.symmetric();
   Finisher finisher(eval, task, limits);
   double ratio = 1.0;  // T3 / T of the last stage-3 search: where the next one starts
