@@ -156,9 +156,13 @@ class Finisher {
   Finisher(const Evaluator& eval, const Task& task, const CraneLimits& limits)
       : eval_(eval), task_(task), limits_(limits) {}
 
+  /// Which limit set k0 in the last best_for call.
+  enum class Bound { kNone, kMotion, kSign, kInterior };
+
   /// Best k0 for the given durations and its candidate (infeasible if none).
   Candidate best_for(double tf1, std::optional<double> tf3) {
     ++inner_calls_;
+    last_bound_ = Bound::kNone;
     const auto motion = [&](double k) { return eval_.motion_slack(tf1, k, tf3); };
     const auto sign = [&](double k) { return eval_.sign_slack(tf1, k, tf3); };
     // Largest k0 the speed, swing and cruise limits allow, then the sign condition on top.
@@ -171,8 +175,11 @@ class Finisher {
       k_up = largest_feasible(sign, 1e-6 * k_motion, k_motion);
       if (!(k_up > 0.0)) return Candidate{};
       at_bound = eval_(tf1, k_up, tf3, true);
+      if (!at_bound.feasible) return at_bound;
+      last_bound_ = Bound::kSign;
     }
     if (!at_bound.feasible) return at_bound;
+    if (last_bound_ == Bound::kNone) last_bound_ = Bound::kMotion;
     // If F still falls towards the bound, the bound is the optimum (F is convex in k0 here).
     // The probe's sign margin is the sampled one; whatever it leads to is judged precisely below.
     const Candidate inside = eval_(tf1, k_up * (1.0 - 1e-5), tf3, false);
@@ -183,12 +190,27 @@ class Finisher {
     };
     const double k_best = numeric::golden_section_minimize_to(objective, 1e-6 * k_up, k_up, 1e-9).x;
     const Candidate c = eval_(tf1, k_best, tf3, true);
-    return c.feasible && c.objective < at_bound.objective ? c : at_bound;
+    if (!(c.feasible && c.objective < at_bound.objective)) return at_bound;
+    last_bound_ = Bound::kInterior;
+    return c;
+  }
+
+  Bound last_bound() const { return last_bound_; }
+
+  /// The precise sign slack at the largest k0 the speed, swing and cruise limits allow (−∞ when
+  /// none): where it crosses zero in T, the bound on k0 passes from those limits to the sign
+  /// condition.
+  double sign_slack_at_motion_bound(double tf1, std::optional<double> tf3) {
+    const auto motion = [&](double k) { return eval_.motion_slack(tf1, k, tf3); };
+    const double k_est = k_for_speed_estimate(speed_room(task_, limits_, tf1), tf1, limits_.gravity_mps2);
+    const double k_up = largest_feasible(motion, 1e-6 * k_est, k_est);
+    return k_up > 0.0 ? eval_.sign_slack(tf1, k_up, tf3) : -kInf;
   }
 
   int inner_calls() const { return inner_calls_; }
 
  private:
+  Bound last_bound_ = Bound::kNone;
 
   /// For a slack decreasing in k: the largest k with slack(k) > 0, starting from a bracket
   /// guess [k_lo, k_hi] (widened upwards as needed). 0 when even k_lo fails. Illinois regula
@@ -327,6 +349,33 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double
   return cb;
 }
 
+/// The smallest T in [lo, hi] at which the largest k0 the speed, swing and cruise limits allow
+/// also meets the sign condition (a T a little above the crossing, within rel_tol · T), for a
+/// symmetric job whose sign slack there is < 0 at lo and > 0 at hi; regula falsi (Illinois) on
+/// that slack. Returns hi when the slack does not change sign.
+double sign_switch(Finisher& finisher, double lo, double hi, double rel_tol) {
+  const auto slack = [&](double t) { return finisher.sign_slack_at_motion_bound(t, std::nullopt); };
+  double s_lo = slack(lo), s_hi = slack(hi);
+  if (!(s_hi > 0.0) || s_lo > 0.0) return hi;
+  int side = 0;
+  for (int it = 0; it < 100 && hi - lo > rel_tol * hi; ++it) {
+    double t = std::isfinite(s_lo) ? hi - s_hi * (hi - lo) / (s_hi - s_lo) : 0.5 * (lo + hi);
+    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+    const double s = slack(t);
+    if (s > 0.0) {
+      hi = t; s_hi = s;
+      if (side == 1) s_lo *= 0.5;
+      side = 1;
+      if (s <= 1e-9) break;  // on the crossing: the slack is relative
+    } else {
+      lo = t; s_lo = s;
+      if (side == -1) s_hi *= 0.5;
+      side = -1;
+    }
+  }
+  return hi;
+}
+
 /// What a search found: the best candidate and F before any finishing step.
 struct Found {
   Candidate best;
@@ -421,7 +470,7 @@ Expected<Found> search_pso(const Evaluator& eval, const Task& task, const CraneL
 /// the caller then runs the PSO.
 std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, const CraneLimits& limits,
                                      const SearchBox& box) {
-  constexpr int kScanPoints = 12;
+  constexpr int kScanPoints = 8;
   constexpr double kTolerance = 1e-5;  // relative width of the final bracket in T
   const bool symmetric = task.symmetric();
   Finisher finisher(eval, task, limits);
@@ -432,11 +481,14 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   };
   const auto value = [](const Candidate& c) { return c.feasible ? c.objective : kInf; };
 
+  using Bound = Finisher::Bound;
   std::array<double, kScanPoints> t{}, f{};
+  std::array<Bound, kScanPoints> bound{};
   int best = -1;
   for (int i = 0; i < kScanPoints; ++i) {
     t[i] = box.t_lo * std::pow(box.t_hi / box.t_lo, static_cast<double>(i) / (kScanPoints - 1));
     f[i] = value(at(t[i]));
+    bound[i] = finisher.last_bound();
     if (f[i] < kInf && (best < 0 || f[i] < f[best])) best = i;
   }
   if (best < 0) return std::nullopt;
@@ -447,17 +499,39 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   for (int i = best + 1; i < kScanPoints; ++i) {
     if (f[i] < kInf && f[i] < f[i - 1]) return std::nullopt;
   }
-  const double lo = t[std::max(best - 1, 0)], hi = t[std::min(best + 1, kScanPoints - 1)];
+  double lo = t[std::max(best - 1, 0)];
+  const double hi = t[std::min(best + 1, kScanPoints - 1)];
   const auto objective = [&](double t1) { return value(at(t1)); };
-  const double t_best = numeric::golden_section_minimize_to(objective, lo, hi, kTolerance).x;
+  // Local check: neither neighbour at a few times the tolerance is better.
+  const auto is_local_minimum = [&](double t_best, double f_best) {
+    for (const double step : {4.0 * kTolerance, -4.0 * kTolerance}) {
+      const double neighbour = std::clamp(t_best * (1.0 + step), box.t_lo, box.t_hi);
+      if (value(at(neighbour)) < f_best * (1.0 - 1e-9)) return false;
+    }
+    return true;
+  };
   Found found;
+  // Where the bound on k0 passes from the speed, swing and cruise limits to the sign condition
+  // between the best sample and a neighbour, R(T) has a kink that is often the minimum (the
+  // paper's experiment): find that T by regula falsi and take it if it is a local minimum.
+  if (symmetric) {
+    int a = -1;
+    if (bound[best] == Bound::kMotion && best > 0 && bound[best - 1] != Bound::kMotion) a = best - 1;
+    if (bound[best] == Bound::kSign && best + 1 < kScanPoints && bound[best + 1] == Bound::kMotion) a = best;
+    if (a >= 0) {
+      const double t_wall = sign_switch(finisher, t[a], t[a + 1], kTolerance);
+      found.best = at(t_wall);
+      if (found.best.feasible && (found.best.objective <= f[best]) && is_local_minimum(t_wall, found.best.objective)) {
+        found.unfinished_objective = found.best.objective;
+        return found;
+      }
+      if (a == best - 1) lo = std::max(lo, t_wall);  // R falls to the right of the kink
+    }
+  }
+  const double t_best = numeric::brent_minimize_to(objective, lo, hi, kTolerance).x;
   found.best = at(t_best);
   if (!found.best.feasible) return std::nullopt;
-  // Local check: neither neighbour at a few times the tolerance is better.
-  for (const double step : {-4.0 * kTolerance, 4.0 * kTolerance}) {
-    const double neighbour = std::clamp(t_best * (1.0 + step), box.t_lo, box.t_hi);
-    if (value(at(neighbour)) < found.best.objective * (1.0 - 1e-9)) return std::nullopt;
-  }
+  if (!is_local_minimum(t_best, found.best.objective)) return std::nullopt;
   if (!symmetric) {
     const double t1 = found.best.accel.duration_s, t3 = found.best.decel.duration_s;
     for (const double step : {-4.0 * kTolerance, 4.0 * kTolerance}) {

@@ -14,7 +14,9 @@
 // ~6e-6, 32 to ~2e-7). It finds a local minimum of a function that is unimodal on the bracket;
 // the caller finds the bracket (a sampled minimum and its two neighbours, a box around a guess).
 // Used by the ramps' sign margins and peaks, the stop ramp's fallbacks and the planner's
-// finishing step.
+// finishing step. Brent's method (golden section with parabolic steps where they are safe)
+// needs far fewer evaluations where f is smooth near its minimum and falls back to golden
+// steps where it is not (a kink, a wall of +∞): the planner's boundary search.
 //
 // Header-only templates: the integrands are lambdas that the compiler inlines.
 
@@ -131,6 +133,64 @@ Minimum golden_section_minimize_to(F&& f, double lo, double hi, double rel_tol) 
   return golden_section_minimize_until(f, lo, hi, [rel_tol](double l, double h, int) {
     return !(h - l > rel_tol * std::max(std::abs(l), std::abs(h)));
   });
+}
+
+/// Brent's minimisation of f on [lo, hi] (Brent 1973, "localmin"): golden-section steps, and
+/// parabolic steps through the three best points where they stay well inside the bracket. Stops
+/// when the bracket is at most about rel_tol · |x| wide around the best point x. Same contract
+/// as the golden-section search: f unimodal on [lo, hi]; +∞ allowed (such points only take
+/// golden steps), NaN not.
+template <typename F>
+Minimum brent_minimize_to(F&& f, double lo, double hi, double rel_tol) {
+  constexpr double kGoldenStep = 0.3819660112501051;  // 2 − φ
+  double a = lo, b = hi;
+  double x = a + kGoldenStep * (b - a), w = x, v = x;
+  double fx = f(x), fw = fx, fv = fx;
+  double d = 0.0, e = 0.0;
+  for (int it = 0; it < 500; ++it) {
+    const double mid = 0.5 * (a + b);
+    const double tol1 = 0.25 * rel_tol * std::abs(x) + 1e-300, tol2 = 2.0 * tol1;
+    if (std::abs(x - mid) <= tol2 - 0.5 * (b - a)) break;
+    bool golden = true;
+    if (std::abs(e) > tol1) {
+      // Parabola through (x, fx), (w, fw), (v, fv); its vertex is x + p / q.
+      const double r = (x - w) * (fx - fv);
+      double q = (x - v) * (fx - fw);
+      double p = (x - v) * q - (x - w) * r;
+      q = 2.0 * (q - r);
+      if (q > 0.0) p = -p;
+      q = std::abs(q);
+      const double e_before = e;
+      e = d;
+      if (std::abs(p) < std::abs(0.5 * q * e_before) && p > q * (a - x) && p < q * (b - x)) {
+        d = p / q;
+        const double u = x + d;
+        if (u - a < tol2 || b - u < tol2) d = std::copysign(tol1, mid - x);
+        golden = false;
+      }
+    }
+    if (golden) {
+      e = (x >= mid) ? a - x : b - x;
+      d = kGoldenStep * e;
+    }
+    const double u = std::abs(d) >= tol1 ? x + d : x + std::copysign(tol1, d);
+    const double fu = f(u);
+    if (fu <= fx) {
+      (u >= x ? a : b) = x;
+      v = w; fv = fw;
+      w = x; fw = fx;
+      x = u; fx = fu;
+    } else {
+      (u < x ? a : b) = u;
+      if (fu <= fw || w == x) {
+        v = w; fv = fw;
+        w = u; fw = fu;
+      } else if (fu <= fv || v == x || v == w) {
+        v = u; fv = fu;
+      }
+    }
+  }
+  return Minimum{x, fx};
 }
 
 }  // namespace crane::numeric
