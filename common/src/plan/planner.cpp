@@ -37,11 +37,11 @@ double speed_room(const Task& task, const CraneLimits& limits, double duration_s
   return std::min(limits.trolley_speed_max_mps, task.distance_m() / duration_s);
 }
 
-/// Finds k so that the ramp `shape` (its k ignored) reaches |v| = speed_mps. v is close to
-/// linear in k, so the rescaling iteration k ← k·v*/v(k) followed by secant steps converges in
-/// a handful of integrations.
-std::pair<double, RampSummary> solve_k_for_speed(RampShape shape, double speed_mps) {
-  shape.k = k_for_speed_estimate(speed_mps, shape.duration_s, shape.gravity_mps2);
+/// Finds k so that the ramp `shape` (its k ignored) reaches |v| = speed_mps, starting from
+/// `guess` times the small-angle estimate. v is close to linear in k, so secant steps (the
+/// first through k = 0) converge in a handful of integrations, fewer from a good guess.
+std::pair<double, RampSummary> solve_k_for_speed(RampShape shape, double speed_mps, double guess) {
+  shape.k = guess * k_for_speed_estimate(speed_mps, shape.duration_s, shape.gravity_mps2);
   RampSummary sum = summarize_ramp(shape);
   double k_prev = 0.0, f_prev = -speed_mps;  // v(0) = 0
   for (int it = 0; it < 30; ++it) {
@@ -115,7 +115,9 @@ class Evaluator {
     if (tf3) {
       c.decel = decel_shape(task_, g, *tf3, 0.0);
       if (c.decel.peak_hoist_speed_mps() > limits_.hoist_speed_max_mps) return early("hoist_speed_limit");
-      std::tie(c.decel.k, b) = solve_k_for_speed(c.decel, m.speed);
+      std::tie(c.decel.k, b) = solve_k_for_speed(c.decel, m.speed, k3_guess_);
+      // The next candidate is most likely a neighbour: start it where this one ended.
+      k3_guess_ = c.decel.k / k_for_speed_estimate(m.speed, *tf3, g);
     }
     m.peak_swing = std::max(c.accel.peak_swing_rad(), c.decel.peak_swing_rad());
     m.cruise_m = task_.distance_m() - std::abs(a.displacement_m) - std::abs(b.displacement_m);
@@ -145,6 +147,7 @@ class Evaluator {
   double alpha_;
   double margin_;
   mutable int evaluations_ = 0;
+  mutable double k3_guess_ = 1.0;  // k3 / its small-angle estimate, last asymmetric candidate
 };
 
 /// The finishing step. For fixed ramp durations the constraints that bind as k0 grows (speed,
@@ -302,14 +305,19 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double
   const auto ok = [](const Candidate& c) { return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad(); };
   const auto excess = [](const Candidate& c) { return c.decel.peak_swing_rad() - c.accel.peak_swing_rad(); };
   const auto in_box = [&](double t) { return std::clamp(t, box.t_lo, box.t_hi); };
-  double b = in_box(t1 * ratio * 1.02);
+  // Bracket: 1e-3 either side of where the last search ended, widened eightfold as needed.
+  const double guess = t1 * ratio;
+  double width = 1e-3;
+  double b = in_box(guess * (1.0 + width));
   Candidate cb = finisher.best_for(t1, b);
   for (int i = 0; i < 40 && !ok(cb) && b < box.t_hi; ++i) {
-    b = in_box(b * 1.25);
+    width *= 8.0;
+    b = in_box(guess * (1.0 + width));
     cb = finisher.best_for(t1, b);
   }
   if (!ok(cb)) return cb;
-  double a = in_box(std::min(b, t1 * ratio) / 1.04);
+  width = 1e-3;
+  double a = in_box(std::min(b, guess) / (1.0 + width));
   Candidate ca = finisher.best_for(t1, a);
   for (int i = 0; i < 40 && ok(ca); ++i) {
     if (a <= box.t_lo) {
@@ -318,7 +326,8 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double
     }
     b = a;
     cb = ca;
-    a = in_box(a / 1.25);
+    width *= 8.0;
+    a = in_box(guess / (1.0 + width));
     ca = finisher.best_for(t1, a);
   }
   int side = 0;
