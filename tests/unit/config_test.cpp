@@ -30,6 +30,18 @@ TEST(Config, ShippedPlantFilesLoad) {
   EXPECT_EQ(lab->crane.limits.trolley_speed_max_mps, 0.3);
   EXPECT_EQ(lab->planner.alpha, 5.0);
   EXPECT_EQ(lab->planner.pso.swarm_size, 20);
+  EXPECT_EQ(lab->planner.method, plan::PlannerMethod::kBoundary);
+}
+
+TEST(Config, PlannerMethodIsBoundaryOrPso) {
+  EXPECT_EQ(parse_plant_config("", "empty.yaml")->planner.method, plan::PlannerMethod::kBoundary);
+  auto c = parse_plant_config("planner:\n  method: pso\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->planner.method, plan::PlannerMethod::kPso);
+  EXPECT_EQ(parse_plant_config("planner:\n  method: boundary\n", "plant.yaml")->planner.method,
+            plan::PlannerMethod::kBoundary);
+  EXPECT_EQ(error_of("planner:\n  method: fast\n"),
+            "plant.yaml:2: planner.method: must be one of boundary, pso, got 'fast'");
 }
 
 TEST(Config, EmptyFileGivesTheDefaults) {

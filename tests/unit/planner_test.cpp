@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
 
 #include "crane/plan/planner.h"
 #include "paper_tasks.h"
@@ -166,6 +169,94 @@ TEST(Planner, FinishingStepImprovesOnPsoAlone) {
   const Plan raw = plan_ok(p);
   EXPECT_LT(finished.objective, raw.objective);
   EXPECT_DOUBLE_EQ(finished.pso_objective, raw.pso_objective);
+}
+
+// ---- the boundary search against the paper's PSO ----
+
+Plan plan_with(test::PaperTask p, PlannerMethod method) {
+  p.settings.method = method;
+  return plan_ok(p);
+}
+
+TEST(Planner, TheMethodSettingChoosesTheSearch) {
+  const auto p = test::experiment();
+  const Plan boundary = plan_with(p, PlannerMethod::kBoundary);
+  const Plan pso = plan_with(p, PlannerMethod::kPso);
+  EXPECT_EQ(boundary.method, PlannerMethod::kBoundary);
+  EXPECT_EQ(pso.method, PlannerMethod::kPso);
+  EXPECT_LT(boundary.evaluations * 4, pso.evaluations) << boundary.evaluations << " vs " << pso.evaluations;
+  EXPECT_EQ(boundary.pso_objective, boundary.objective) << "no PSO ran";
+  EXPECT_NE(pso.pso_objective, pso.objective) << "the finishing step improved on the swarm";
+  EXPECT_EQ(PlannerSettings{}.method, PlannerMethod::kBoundary) << "the default";
+}
+
+// Every job of these tests, and more: the boundary search reaches the PSO's objective (or a
+// better one) within 0.01 %, itself, without falling back to the PSO.
+TEST(Planner, TheBoundarySearchReachesThePsosObjective) {
+  std::vector<std::pair<std::string, test::PaperTask>> jobs;
+  const auto add = [&](const std::string& name, const test::PaperTask& p) { jobs.emplace_back(name, p); };
+  add("experiment (speed limit and sign condition)", test::experiment());
+  add("simulation (speed limit)", test::simulation());
+  auto p = test::simulation();
+  p.task.cable_end_m = 2.2;
+  add("asymmetric simulation, drop at 2.2 m", p);
+  p = test::simulation();
+  p.task = {0.0, 10.0, 1.5, 3.0, 1.5};
+  add("lowering while travelling", p);
+  p = test::simulation();
+  p.task = {0.0, 10.0, 3.0, 1.5, 1.5};
+  add("asymmetric, hoist in stage 1 only", p);
+  p = test::experiment();
+  p.task = {0.0, 0.6, 0.5, 0.35, 0.3};
+  add("asymmetric lab job", p);
+  p = test::experiment();
+  p.task = {0.9, 0.1, 0.3, 0.55, 0.3};
+  add("backwards, paying out cable", p);
+  for (double target : {0.15, 0.05, 1e-6}) {
+    p = test::experiment();
+    p.task.target_m = target;
+    add("short move to " + std::to_string(target) + " m (no cruise)", p);
+  }
+  p = test::experiment();
+  p.task.start_m = 0.6;
+  p.task.target_m = 0.0;
+  add("experiment backwards", p);
+  p = test::experiment();
+  p.task.target_m = 1e5;
+  add("a hundred kilometres (speed limit)", p);
+  p = test::experiment();
+  p.task = {0.0, 0.6, 50.0, 50.0, 50.0};
+  add("50 m cable", p);
+  p = test::simulation();
+  p.settings.alpha = 2.0;
+  add("simulation, alpha 2", p);
+  p = test::simulation();
+  p.limits.hoist_speed_max_mps = 0.5;
+  add("simulation, slow hoist", p);
+  p = test::simulation();
+  p.limits.swing_limit_rad = 0.05;
+  add("simulation, swing limit 0.05 rad", p);
+  p = test::experiment();
+  p.limits.swing_limit_rad = 0.03;
+  add("experiment, swing limit 0.03 rad", p);
+  for (double vmax : {0.1, 1.0, 10.0, 1e9}) {
+    p = test::experiment();
+    p.limits.trolley_speed_max_mps = vmax;
+    add("experiment, Vmax " + std::to_string(vmax), p);
+  }
+  p = test::experiment();
+  p.settings.alpha = 100.0;
+  add("experiment, alpha 100", p);
+  for (const auto& [name, job] : jobs) {
+    const Plan boundary = plan_with(job, PlannerMethod::kBoundary);
+    const Plan pso = plan_with(job, PlannerMethod::kPso);
+    EXPECT_LE(boundary.objective, pso.objective * (1.0 + 1e-4))
+        << name << ": boundary F = " << boundary.objective << ", PSO F = " << pso.objective;
+    EXPECT_EQ(boundary.method, PlannerMethod::kBoundary) << name << ": fell back to the PSO";
+    EXPECT_TRUE(check_trajectory(make_trajectory(job.task, boundary), job.limits).empty()) << name;
+    std::printf("[ boundary ] %-48s F %.9g (PSO %.9g), %d evaluations (PSO %d)\n", name.c_str(),
+                boundary.objective, pso.objective, boundary.evaluations, pso.evaluations);
+  }
 }
 
 // ---- degenerate jobs ----

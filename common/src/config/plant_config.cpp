@@ -287,6 +287,9 @@ void read_planner(Section s, plan::PlannerSettings& p) {
   s.require(p.alpha <= p.alpha_max, "alpha",
             "must not exceed planner.alpha_max (" + text::number(p.alpha_max, 9) + "), got " +
                 text::number(p.alpha, 9));
+  std::string method = p.method == plan::PlannerMethod::kPso ? "pso" : "boundary";
+  s.choice("method", method, {"boundary", "pso"});
+  p.method = method == "pso" ? plan::PlannerMethod::kPso : plan::PlannerMethod::kBoundary;
   s.boolean("finish", p.finish);
   s.integer("workers", p.workers, 0, 64);
   s.optional_positive("tf1_min_s", p.tf1_min_s);

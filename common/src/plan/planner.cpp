@@ -73,7 +73,7 @@ class Evaluator {
     const Metrics m = measure(tf1, k0, tf3, false);
     if (m.failed_early) return -kInf;
     double slack = 1.0 - margin_ - m.speed / limits_.trolley_speed_max_mps;
-    slack = std::min(slack, 1.0 - m.peak_swing / limits_.swing_limit_rad);
+    slack = std::min(slack, 1.0 - margin_ - m.peak_swing / limits_.swing_limit_rad);
     return std::min(slack, m.cruise_m / task_.distance_m());
   }
 
@@ -134,7 +134,7 @@ class Evaluator {
     Candidate& c = m.c;
     if (m.failed_early) return c;
     if (m.speed > limits_.trolley_speed_max_mps * (1.0 - margin_)) c.violated = "speed_limit";
-    else if (m.peak_swing > limits_.swing_limit_rad) c.violated = "swing_limit";
+    else if (m.peak_swing > limits_.swing_limit_rad * (1.0 - margin_)) c.violated = "swing_limit";
     else if (m.cruise_m < 0.0) c.violated = "cruise_length";
     else if (!(m.sign_a > margin_)) c.violated = "sign_condition_stage1";
     else if (!(m.sign_b > margin_)) c.violated = "sign_condition_stage3";
@@ -199,6 +199,7 @@ class Finisher {
   }
 
   Bound last_bound() const { return last_bound_; }
+  const Evaluator& evaluator() const { return eval_; }
 
   /// The precise sign slack at the largest k0 the speed, swing and cruise limits allow (−∞ when
   /// none): where it crosses zero in T, the bound on k0 passes from those limits to the sign
@@ -294,22 +295,34 @@ Expected<Plan> plan_hoist_only(const Task& task, const CraneLimits& limits,
   return plan;
 }
 
-/// For an asymmetric job and stage-1 duration t1: the candidate with the shortest T3 whose ramp
-/// is feasible and swings no more than stage 1 (best_for(t1, T3) for each T3). Past that T3 the
-/// swing term of F no longer falls, and the time grows; before it, stage 3 sets the swing, and
-/// for the weights of these jobs F falls with T3. search_boundary checks that assumption on its
-/// result. `ratio` (T3 / t1) is where the search starts and what it leaves for the next call.
+/// Where stage3_for's searches start: what the previous call found (successive calls ask for
+/// nearby stage-1 durations).
+struct Stage3Hint {
+  double crossing_ratio = 1.0;  ///< T3 / T where the two ramps swing alike
+  double wall_s = 0.0;          ///< stage 3's shortest feasible T3 (0: not known)
+};
+
+/// For an asymmetric job and stage-1 duration t1: the best candidate over T3 (best_for(t1, T3)
+/// for each T3), found where it usually is: at the shortest T3 whose ramp is feasible and swings
+/// no more than stage 1. Past that T3 the swing term of F no longer falls, and the time grows;
+/// before it, stage 3 sets the swing, and F usually falls with T3 — where it does not, the
+/// search continues below (see the end). search_boundary checks the result's neighbours.
+/// Without `refine` the search below the crossing only compares the crossing with the wall.
 /// The crossing is bracketed, then narrowed by regula falsi (Illinois) on θ3 − θ1 where both
 /// ends are feasible and by bisection where one end is not (the sign condition or the hoist).
-Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double& ratio) {
+Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3Hint& hint, bool refine) {
   const auto ok = [](const Candidate& c) { return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad(); };
   const auto excess = [](const Candidate& c) { return c.decel.peak_swing_rad() - c.accel.peak_swing_rad(); };
   const auto in_box = [&](double t) { return std::clamp(t, box.t_lo, box.t_hi); };
   // Bracket: 1e-3 either side of where the last search ended, widened eightfold as needed.
-  const double guess = t1 * ratio;
+  const double guess = t1 * hint.crossing_ratio;
   double width = 1e-3;
   double b = in_box(guess * (1.0 + width));
   Candidate cb = finisher.best_for(t1, b);
+  if (!ok(cb) && b < box.t_hi) {
+    Candidate longest = finisher.best_for(t1, box.t_hi);
+    if (!ok(longest)) return longest;  // no T3 will do (stage 1 itself fails, mostly)
+  }
   for (int i = 0; i < 40 && !ok(cb) && b < box.t_hi; ++i) {
     width *= 8.0;
     b = in_box(guess * (1.0 + width));
@@ -321,7 +334,7 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double
   Candidate ca = finisher.best_for(t1, a);
   for (int i = 0; i < 40 && ok(ca); ++i) {
     if (a <= box.t_lo) {
-      ratio = a / t1;
+      hint.crossing_ratio = a / t1;
       return ca;
     }
     b = a;
@@ -354,8 +367,70 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, double
       side = -1;
     }
   }
-  ratio = b / t1;
-  return cb;
+  // Before the crossing stage 3 sets the swing, and with a light α F may rise towards the
+  // crossing instead of falling: then the best T3 lies below it, down to stage 3's own shortest
+  // feasible ramp (Brent's method; +∞ below that wall).
+  hint.crossing_ratio = b / t1;
+  // One candidate just below, with the crossing's k0 (the speed limit's k0 does not depend on
+  // T3; where k0 does, the result's local check still has the last word).
+  const Candidate before = finisher.evaluator()(t1, cb.accel.k, b * (1.0 - 1e-4), false);
+  if (!(before.feasible && before.objective < cb.objective)) return cb;
+  // Stage 3's shortest feasible ramp: regula falsi (Illinois) on the precise sign slack at the
+  // crossing's k0, bisection where the hoist's limit leaves no slack to interpolate.
+  const double k1 = cb.accel.k;
+  const auto wall_slack = [&](double t3) { return finisher.evaluator().sign_slack(t1, k1, t3); };
+  double lo = a, hi = b;
+  if (hint.wall_s > 0.0 && hint.wall_s * (1.0 + 1e-4) < b) {  // near the last wall: it moves little
+    lo = hint.wall_s * (1.0 - 1e-4);
+    hi = hint.wall_s * (1.0 + 1e-4);
+  }
+  double s_lo = wall_slack(lo), s_hi = wall_slack(hi);
+  if (hi < b && !(s_hi > 0.0)) {
+    lo = hi;
+    s_lo = s_hi;
+    hi = b;
+    s_hi = wall_slack(hi);
+  }
+  width = 1e-3;
+  for (int i = 0; i < 40 && s_lo > 0.0 && lo > box.t_lo; ++i) {
+    width *= 8.0;
+    hi = lo;
+    s_hi = s_lo;
+    lo = in_box(hi / (1.0 + width));
+    s_lo = wall_slack(lo);
+  }
+  double wall = s_lo > 0.0 ? lo : hi;
+  if (!(s_lo > 0.0) && s_hi > 0.0) {
+    int side = 0;
+    for (int it = 0; it < 100 && hi - lo > 1e-7 * hi && s_hi > 1e-9; ++it) {
+      double t = std::isfinite(s_lo) ? hi - s_hi * (hi - lo) / (s_hi - s_lo) : 0.5 * (lo + hi);
+      if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
+      const double st = wall_slack(t);
+      if (st > 0.0) {
+        hi = t; s_hi = st;
+        if (side == 1) s_lo *= 0.5;
+        side = 1;
+      } else {
+        lo = t; s_lo = st;
+        if (side == -1) s_hi *= 0.5;
+        side = -1;
+      }
+    }
+    wall = hi;
+  }
+  hint.wall_s = wall;
+  const auto objective = [&](double t3) {
+    const Candidate c = finisher.best_for(t1, t3);
+    return c.feasible ? c.objective : kInf;
+  };
+  // At the wall when F rises from it, else Brent's method between the wall and the crossing.
+  Candidate below = finisher.best_for(t1, wall);
+  double t3 = wall;
+  if (refine && (!below.feasible || objective(wall * (1.0 + 1e-4)) < below.objective)) {
+    t3 = numeric::brent_minimize_to(objective, wall, b, 1e-6).x;
+    below = finisher.best_for(t1, t3);
+  }
+  return below.feasible && below.objective < cb.objective ? below : cb;
 }
 
 /// The smallest T in [lo, hi] at which the largest k0 the speed, swing and cruise limits allow
@@ -483,10 +558,11 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   constexpr double kTolerance = 1e-5;  // relative width of the final bracket in T
   const bool symmetric = task.symmetric();
   Finisher finisher(eval, task, limits);
-  double ratio = 1.0;  // T3 / T of the last stage-3 search: where the next one starts
+  Stage3Hint hint;
+  bool refine = false;  // while scanning: the samples only choose the bracket
   const auto at = [&](double t1) -> Candidate {
     if (symmetric) return finisher.best_for(t1, std::nullopt);
-    return stage3_for(finisher, t1, box, ratio);
+    return stage3_for(finisher, t1, box, hint, refine);
   };
   const auto value = [](const Candidate& c) { return c.feasible ? c.objective : kInf; };
 
@@ -508,6 +584,7 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   for (int i = best + 1; i < kScanPoints; ++i) {
     if (f[i] < kInf && f[i] < f[i - 1]) return std::nullopt;
   }
+  refine = true;
   double lo = t[std::max(best - 1, 0)];
   const double hi = t[std::min(best + 1, kScanPoints - 1)];
   const auto objective = [&](double t1) { return value(at(t1)); };
