@@ -46,7 +46,7 @@ std::pair<double, RampSummary> solve_k_for_speed(RampShape shape, double speed_m
   double k_prev = 0.0, f_prev = -speed_mps;  // v(0) = 0
   for (int it = 0; it < 30; ++it) {
     const double f = std::abs(sum.end_speed_mps) - speed_mps;
-    if (std::abs(f) <= 1e-14 * speed_mps) break;
+    if (std::abs(f) <= 1e-12 * speed_mps) break;
     double k_next = (f != f_prev) ? shape.k - f * (shape.k - k_prev) / (f - f_prev) : shape.k;
     if (!(k_next > 0.0) || !std::isfinite(k_next)) k_next = 0.5 * shape.k;
     k_prev = shape.k;
@@ -69,10 +69,13 @@ class Evaluator {
 
   /// Slack of the constraints that tighten smoothly as k0 grows — speed, swing, cruise —
   /// normalised (> 0: all satisfied); −inf when the durations themselves are not allowed.
+  /// Over the speed limit it is the speed's slack alone (< 0 as the full one; the stage-3 ramp
+  /// of an asymmetric job, solved for that speed, is then not needed).
   double motion_slack(double tf1, double k0, std::optional<double> tf3) const {
-    const Metrics m = measure(tf1, k0, tf3, false);
+    const Metrics m = measure(tf1, k0, tf3, false, true);
     if (m.failed_early) return -kInf;
     double slack = 1.0 - margin_ - m.speed / limits_.trolley_speed_max_mps;
+    if (m.over_speed) return slack;
     slack = std::min(slack, 1.0 - margin_ - m.peak_swing / limits_.swing_limit_rad);
     return std::min(slack, m.cruise_m / task_.distance_m());
   }
@@ -90,11 +93,13 @@ class Evaluator {
   struct Metrics {
     Candidate c;
     bool failed_early = false;
+    bool over_speed = false;  // measured no further than stage 1's speed
     double speed = 0.0, peak_swing = 0.0, cruise_m = 0.0;
     double sign_a = kInf, sign_b = kInf;
   };
 
-  Metrics measure(double tf1, double k0, std::optional<double> tf3, bool precise) const {
+  /// `stop_over_speed`: return once stage 1 is over the speed limit (Metrics::over_speed).
+  Metrics measure(double tf1, double k0, std::optional<double> tf3, bool precise, bool stop_over_speed = false) const {
     ++evaluations_;
     Metrics m;
     Candidate& c = m.c;
@@ -111,6 +116,10 @@ class Evaluator {
     const RampSummary a = summarize_ramp(c.accel);
     m.speed = std::abs(a.end_speed_mps);
     if (!(m.speed > 0.0)) return early("no_motion");
+    if (stop_over_speed && m.speed > limits_.trolley_speed_max_mps * (1.0 - margin_)) {
+      m.over_speed = true;
+      return m;
+    }
     RampSummary b = a;
     if (tf3) {
       c.decel = decel_shape(task_, g, *tf3, 0.0);
