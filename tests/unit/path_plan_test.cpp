@@ -109,6 +109,37 @@ TEST(PathPlan, ADiagonalMoveLeavesNoSwingInTheExact3DModel) {
   }
 }
 
+// The boundary search (the default) against the paper's PSO on diagonal moves: the same
+// objective within 0.01 % (or a better one), found without falling back to the PSO.
+TEST(PathPlan, TheBoundarySearchReachesThePsosObjectiveOnDiagonalMoves) {
+  struct Move {
+    double x0, y0, x1, y1, cable_start, cable_travel, cable_end;
+  };
+  for (const Move& m : {Move{0.05, 0.1, 0.6, 1.0, 0.4, 0.4, 0.4}, Move{0.05, 0.1, 0.9, 0.3, 0.5, 0.35, 0.5},
+                        Move{0.05, 0.1, 0.1, 1.4, 0.5, 0.35, 0.5}, Move{0.0, 0.0, 0.3, 0.3, 0.5, 0.5, 0.5},
+                        Move{0.9, 1.2, 0.2, 0.2, 0.6, 0.3, 0.45}}) {
+    PlanarTask task;
+    task.start_x_m = m.x0;
+    task.start_y_m = m.y0;
+    task.target_x_m = m.x1;
+    task.target_y_m = m.y1;
+    task.cable_start_m = m.cable_start;
+    task.cable_travel_m = m.cable_travel;
+    task.cable_end_m = m.cable_end;
+    PlannerSettings boundary = settings(), pso = settings();
+    boundary.method = PlannerMethod::kBoundary;
+    pso.method = PlannerMethod::kPso;
+    auto b = plan_path(task, lab_trolley(), lab_runway(), boundary);
+    auto p = plan_path(task, lab_trolley(), lab_runway(), pso);
+    ASSERT_TRUE(b.ok() && p.ok()) << "to (" << m.x1 << ", " << m.y1 << ")";
+    EXPECT_LE(b->plan().objective, p->plan().objective * (1.0 + 1e-4))
+        << "to (" << m.x1 << ", " << m.y1 << "): boundary F = " << b->plan().objective
+        << ", PSO F = " << p->plan().objective;
+    EXPECT_EQ(b->plan().method, PlannerMethod::kBoundary) << "to (" << m.x1 << ", " << m.y1 << ")";
+    EXPECT_LT(b->plan().evaluations, p->plan().evaluations);
+  }
+}
+
 TEST(PathPlan, AMoveAlongTheRailIsTheOneAxisPlan) {
   PlanarTask task;
   task.start_x_m = 0.1;
