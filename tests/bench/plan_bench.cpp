@@ -1,5 +1,7 @@
-// Plan time of the paper's two tasks (target: median < 2 ms per plan, objective within 0.1 % of
-// the optimum), plus the pieces a plan is made of and the offline closed loop.
+// Plan time of the paper's two tasks, an asymmetric job and a diagonal move (the default
+// boundary search; target: median < 0.3 ms per symmetric plan, < 2 ms per asymmetric one, at the
+// PSO's objective; the _Pso cases run the paper's PSO and finishing step for comparison), plus
+// the pieces a plan is made of and the offline closed loop.
 
 #include <benchmark/benchmark.h>
 
@@ -45,6 +47,13 @@ void run_plan(benchmark::State& state, const Job& job) {
 void BM_PlanExperiment(benchmark::State& state) { run_plan(state, experiment()); }
 void BM_PlanSimulation(benchmark::State& state) { run_plan(state, simulation()); }
 void BM_PlanAsymmetric(benchmark::State& state) { run_plan(state, asymmetric()); }
+
+Job with_pso(Job job) {
+  job.settings.method = plan::PlannerMethod::kPso;
+  return job;
+}
+void BM_PlanExperiment_Pso(benchmark::State& state) { run_plan(state, with_pso(experiment())); }
+void BM_PlanAsymmetric_Pso(benchmark::State& state) { run_plan(state, with_pso(asymmetric())); }
 
 /// The lab crane on a bridge (runway 0-1.5 m, 0.2 m/s): a diagonal move along the straight path.
 void BM_PlanDiagonal(benchmark::State& state) {
@@ -137,6 +146,8 @@ BENCHMARK(BM_ControllerCoreStep)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_PlanSimulation)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlanAsymmetric)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlanDiagonal)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanExperiment_Pso)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanAsymmetric_Pso)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampSummary)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SignMargin)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedLoopExperiment)->Unit(benchmark::kMillisecond);

@@ -9,10 +9,12 @@
 // for each T the largest k0 the constraints allow, or the interior optimum in k0 if that is
 // smaller — so the result lands on the active constraint (speed limit, sign condition, ...)
 // instead of near it:
-//   - `boundary` (the default) scans the reduced problem over the search box and refines the
-//     best point by golden-section search; for an asymmetric job T3 is the shortest stage-3 ramp
-//     that swings no more than stage 1 (or its own shortest feasible one). A result that fails
-//     its local check (a neighbour is better) or a scan that is not unimodal hands the job to:
+//   - `boundary` (the default) samples the reduced problem at 8 durations across the search box
+//     and refines the best by Brent's method, or lands directly on the T where the bound on k0
+//     passes to the sign condition when that kink is the minimum; for an asymmetric job, T3 is
+//     where the stage-3 ramp swings as much as stage 1, or between there and its own shortest
+//     feasible ramp. A few hundred evaluations. A result that fails its local check (a
+//     neighbour is better) or samples that are not unimodal hand the job to:
 //   - `pso`, the paper's particle swarm over (T, k0[, T3]) followed by the finishing step
 //     (golden-section search on the reduced problem around the swarm's best).
 // A returned plan has passed the dense constraint checker; otherwise the result says which
@@ -51,8 +53,8 @@ struct PlannerSettings {
   PsoSettings pso;
   /// Search box for T (and T3) [s] and k0 [rad/s⁶]; left empty, it is derived from the task.
   std::optional<double> tf1_min_s, tf1_max_s, k0_max;
-  /// Relative safety margin kept from the speed limit and the sign condition, so that a plan is
-  /// strictly feasible and not just on the boundary.
+  /// Relative safety margin kept from the speed limit, the swing limit and the sign condition,
+  /// so that a plan is strictly feasible and not just on the boundary.
   double strict_margin = 1e-6;
   bool finish = true;  ///< run the finishing step after PSO (method pso only)
   /// The planner service's plans computed at once (planner.workers; 0: one per processor core).
