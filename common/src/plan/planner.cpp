@@ -316,10 +316,9 @@ struct Stage3Hint {
 /// no more than stage 1. Past that T3 the swing term of F no longer falls, and the time grows;
 /// before it, stage 3 sets the swing, and F usually falls with T3 — where it does not, the
 /// search continues below (see the end). search_boundary checks the result's neighbours.
-/// Without `refine` the search below the crossing only compares the crossing with the wall.
 /// The crossing is bracketed, then narrowed by regula falsi (Illinois) on θ3 − θ1 where both
 /// ends are feasible and by bisection where one end is not (the sign condition or the hoist).
-Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3Hint& hint, bool refine) {
+Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3Hint& hint) {
   const auto ok = [](const Candidate& c) { return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad(); };
   const auto excess = [](const Candidate& c) { return c.decel.peak_swing_rad() - c.accel.peak_swing_rad(); };
   const auto in_box = [&](double t) { return std::clamp(t, box.t_lo, box.t_hi); };
@@ -435,7 +434,7 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3
   // At the wall when F rises from it, else Brent's method between the wall and the crossing.
   Candidate below = finisher.best_for(t1, wall);
   double t3 = wall;
-  if (refine && (!below.feasible || objective(wall * (1.0 + 1e-4)) < below.objective)) {
+  if (!below.feasible || objective(wall * (1.0 + 1e-4)) < below.objective) {
     t3 = numeric::brent_minimize_to(objective, wall, b, 1e-6).x;
     below = finisher.best_for(t1, t3);
   }
@@ -556,11 +555,12 @@ Expected<Found> search_pso(const Evaluator& eval, const Task& task, const CraneL
 }
 
 /// The boundary search: the reduced problem R(T) = F(T, best k0 for T) (Finisher::best_for)
-/// sampled at kScanPoints durations spaced evenly in log T across the box, then golden-section
-/// search between the best sample's neighbours. For an asymmetric job R(T) takes, for each T,
-/// the T3 of stage3_for. nullopt when the structure this relies on does not hold — no feasible
-/// sample, samples that are not unimodal, or a result one of whose neighbours is better — and
-/// the caller then runs the PSO.
+/// sampled at kScanPoints durations spaced evenly in log T across the box (an asymmetric job's
+/// samples with T3 = T), then, between the best sample's neighbours, either the kink where the
+/// sign condition takes over the bound on k0 (sign_switch) or Brent's method. For an asymmetric
+/// job R(T) then takes, for each T, the T3 of stage3_for. nullopt when the structure this
+/// relies on does not hold — no feasible sample, samples that are not unimodal, or a result one
+/// of whose neighbours is better — and the caller then runs the PSO.
 std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, const CraneLimits& limits,
                                      const SearchBox& box) {
   constexpr int kScanPoints = 8;
@@ -568,10 +568,12 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   const bool symmetric = task.symmetric();
   Finisher finisher(eval, task, limits);
   Stage3Hint hint;
-  bool refine = false;  // while scanning: the samples only choose the bracket
+  // While scanning, the samples only choose the bracket: an asymmetric job's take T3 = T.
+  bool scanning = true;
   const auto at = [&](double t1) -> Candidate {
     if (symmetric) return finisher.best_for(t1, std::nullopt);
-    return stage3_for(finisher, t1, box, hint, refine);
+    if (scanning) return finisher.best_for(t1, t1);
+    return stage3_for(finisher, t1, box, hint);
   };
   const auto value = [](const Candidate& c) { return c.feasible ? c.objective : kInf; };
 
@@ -593,7 +595,7 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
   for (int i = best + 1; i < kScanPoints; ++i) {
     if (f[i] < kInf && f[i] < f[i - 1]) return std::nullopt;
   }
-  refine = true;
+  scanning = false;
   double lo = t[std::max(best - 1, 0)];
   const double hi = t[std::min(best + 1, kScanPoints - 1)];
   const auto objective = [&](double t1) { return value(at(t1)); };
