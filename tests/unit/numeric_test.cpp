@@ -126,5 +126,45 @@ TEST(GoldenSection, StopsAtARelativeBracketWidth) {
   EXPECT_EQ(golden_section_minimize(f, 5.0, 20.0, 30).x, m.x);
 }
 
+TEST(Brent, FindsSmoothMinimaInFewerEvaluationsThanGoldenSection) {
+  int evaluations = 0;
+  const auto f = [&](double x) {
+    ++evaluations;
+    return std::cos(x) + 0.1 * (x - 3.0) * (x - 3.0);
+  };
+  const Minimum m = brent_minimize_to(f, 2.0, 4.5, 1e-8);
+  const int brent = evaluations;
+  evaluations = 0;
+  const Minimum g = golden_section_minimize_to(f, 2.0, 4.5, 1e-8);
+  EXPECT_NEAR(m.x, g.x, 1e-7);
+  EXPECT_LE(m.value, g.value + 1e-14);
+  EXPECT_LT(brent * 2, evaluations) << brent << " vs " << evaluations;
+  // A kink and a wall of +∞: golden steps still close in on the minimum.
+  const auto kink = [](double x) {
+    return x < 0.5 ? std::numeric_limits<double>::infinity() : std::abs(x - 0.7);
+  };
+  EXPECT_NEAR(brent_minimize_to(kink, 0.4, 1.0, 1e-9).x, 0.7, 1e-8);
+  const auto wall = [](double x) { return x < 0.5 ? std::numeric_limits<double>::infinity() : x; };
+  EXPECT_NEAR(brent_minimize_to(wall, 0.4, 1.0, 1e-9).x, 0.5, 1e-8);
+}
+
+TEST(RegulaFalsi, KeepsTheFeasibleEndOfTheBracket) {
+  // A slack falling through zero at x = 2 (feasible below), and one rising through it.
+  const auto falling = [](double x) { return 1.0 - x * x / 4.0; };
+  const Crossing below = regula_falsi_feasible(falling, 0.0, falling(0.0), 3.0, falling(3.0), 1e-12, 0.0);
+  EXPECT_GT(below.value, 0.0);
+  EXPECT_LE(below.x, 2.0);
+  EXPECT_NEAR(below.x, 2.0, 1e-11);
+  const auto rising = [](double x) { return std::log(x); };
+  const Crossing above = regula_falsi_feasible(rising, 0.5, rising(0.5), 4.0, rising(4.0), 1e-12, 0.0);
+  EXPECT_GT(above.value, 0.0);
+  EXPECT_NEAR(above.x, 1.0, 1e-11);
+  // It stops once the feasible end's value is small enough, and bisects past −∞.
+  const auto fenced = [](double x) { return x > 2.5 ? -std::numeric_limits<double>::infinity() : 2.0 - x; };
+  const Crossing c = regula_falsi_feasible(fenced, 0.0, 2.0, 3.0, fenced(3.0), 1e-15, 1e-6);
+  EXPECT_GT(c.value, 0.0);
+  EXPECT_LE(c.value, 1e-6);
+}
+
 }  // namespace
 }  // namespace crane::numeric

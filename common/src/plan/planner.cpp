@@ -99,7 +99,8 @@ class Evaluator {
   };
 
   /// `stop_over_speed`: return once stage 1 is over the speed limit (Metrics::over_speed).
-  Metrics measure(double tf1, double k0, std::optional<double> tf3, bool precise, bool stop_over_speed = false) const {
+  Metrics measure(double tf1, double k0, std::optional<double> tf3, bool precise,
+                  bool stop_over_speed = false) const {
     ++evaluations_;
     Metrics m;
     Candidate& c = m.c;
@@ -240,22 +241,7 @@ class Finisher {
       s_hi = slack(k_hi);
     }
     if (s_hi > 0.0) return k_hi;
-    int side = 0;
-    for (int it = 0; it < 100 && k_hi - k_lo > 1e-12 * k_hi && s_lo > 1e-12; ++it) {
-      double k = std::isfinite(s_hi) ? k_hi - s_hi * (k_hi - k_lo) / (s_hi - s_lo) : 0.5 * (k_lo + k_hi);
-      if (!(k > k_lo && k < k_hi)) k = 0.5 * (k_lo + k_hi);
-      const double s = slack(k);
-      if (s > 0.0) {
-        k_lo = k; s_lo = s;
-        if (side == -1) s_hi *= 0.5;
-        side = -1;
-      } else {
-        k_hi = k; s_hi = s;
-        if (side == 1) s_lo *= 0.5;
-        side = 1;
-      }
-    }
-    return k_lo;
+    return numeric::regula_falsi_feasible(slack, k_lo, s_lo, k_hi, s_hi, 1e-12, 1e-12).x;
   }
 
   const Evaluator& eval_;
@@ -319,7 +305,9 @@ struct Stage3Hint {
 /// The crossing is bracketed, then narrowed by regula falsi (Illinois) on θ3 − θ1 where both
 /// ends are feasible and by bisection where one end is not (the sign condition or the hoist).
 Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3Hint& hint) {
-  const auto ok = [](const Candidate& c) { return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad(); };
+  const auto ok = [](const Candidate& c) {
+    return c.feasible && c.decel.peak_swing_rad() <= c.accel.peak_swing_rad();
+  };
   const auto excess = [](const Candidate& c) { return c.decel.peak_swing_rad() - c.accel.peak_swing_rad(); };
   const auto in_box = [&](double t) { return std::clamp(t, box.t_lo, box.t_hi); };
   // Bracket: 1e-3 either side of where the last search ended, widened eightfold as needed.
@@ -409,22 +397,7 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3
   }
   double wall = s_lo > 0.0 ? lo : hi;
   if (!(s_lo > 0.0) && s_hi > 0.0) {
-    int side = 0;
-    for (int it = 0; it < 100 && hi - lo > 1e-7 * hi && s_hi > 1e-9; ++it) {
-      double t = std::isfinite(s_lo) ? hi - s_hi * (hi - lo) / (s_hi - s_lo) : 0.5 * (lo + hi);
-      if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
-      const double st = wall_slack(t);
-      if (st > 0.0) {
-        hi = t; s_hi = st;
-        if (side == 1) s_lo *= 0.5;
-        side = 1;
-      } else {
-        lo = t; s_lo = st;
-        if (side == -1) s_hi *= 0.5;
-        side = -1;
-      }
-    }
-    wall = hi;
+    wall = numeric::regula_falsi_feasible(wall_slack, lo, s_lo, hi, s_hi, 1e-7, 1e-9).x;
   }
   hint.wall_s = wall;
   const auto objective = [&](double t3) {
@@ -447,25 +420,9 @@ Candidate stage3_for(Finisher& finisher, double t1, const SearchBox& box, Stage3
 /// that slack. Returns hi when the slack does not change sign.
 double sign_switch(Finisher& finisher, double lo, double hi, double rel_tol) {
   const auto slack = [&](double t) { return finisher.sign_slack_at_motion_bound(t, std::nullopt); };
-  double s_lo = slack(lo), s_hi = slack(hi);
+  const double s_lo = slack(lo), s_hi = slack(hi);
   if (!(s_hi > 0.0) || s_lo > 0.0) return hi;
-  int side = 0;
-  for (int it = 0; it < 100 && hi - lo > rel_tol * hi; ++it) {
-    double t = std::isfinite(s_lo) ? hi - s_hi * (hi - lo) / (s_hi - s_lo) : 0.5 * (lo + hi);
-    if (!(t > lo && t < hi)) t = 0.5 * (lo + hi);
-    const double s = slack(t);
-    if (s > 0.0) {
-      hi = t; s_hi = s;
-      if (side == 1) s_lo *= 0.5;
-      side = 1;
-      if (s <= 1e-9) break;  // on the crossing: the slack is relative
-    } else {
-      lo = t; s_lo = s;
-      if (side == -1) s_hi *= 0.5;
-      side = -1;
-    }
-  }
-  return hi;
+  return numeric::regula_falsi_feasible(slack, lo, s_lo, hi, s_hi, rel_tol, 1e-9).x;  // relative slack
 }
 
 /// What a search found: the best candidate and F before any finishing step.
@@ -618,7 +575,8 @@ std::optional<Found> search_boundary(const Evaluator& eval, const Task& task, co
     if (a >= 0) {
       const double t_wall = sign_switch(finisher, t[a], t[a + 1], kTolerance);
       found.best = at(t_wall);
-      if (found.best.feasible && (found.best.objective <= f[best]) && is_local_minimum(t_wall, found.best.objective)) {
+      if (found.best.feasible && found.best.objective <= f[best] &&
+          is_local_minimum(t_wall, found.best.objective)) {
         found.unfinished_objective = found.best.objective;
         return found;
       }

@@ -18,6 +18,9 @@
 // needs far fewer evaluations where f is smooth near its minimum and falls back to golden
 // steps where it is not (a kink, a wall of +∞): the planner's boundary search.
 //
+// Root search: regula falsi (Illinois) on a bracket, keeping its feasible end (the planner's
+// largest k0 a limit allows, the durations where a bound on k0 changes hands).
+//
 // Header-only templates: the integrands are lambdas that the compiler inlines.
 
 #include <algorithm>
@@ -133,6 +136,42 @@ Minimum golden_section_minimize_to(F&& f, double lo, double hi, double rel_tol) 
   return golden_section_minimize_until(f, lo, hi, [rel_tol](double l, double h, int) {
     return !(h - l > rel_tol * std::max(std::abs(l), std::abs(h)));
   });
+}
+
+/// A point found by a bracketing root search: the bracket's end where the function is > 0.
+struct Crossing {
+  double x = 0.0;
+  double value = 0.0;
+};
+
+/// Regula falsi with the Illinois modification on a bracket whose ends straddle a crossing of f
+/// from > 0 to ≤ 0: f(a) = fa, f(b) = fb, exactly one of them > 0 (a slack: the feasible end).
+/// Narrows the bracket until it is at most rel_tol · max(|a|, |b|) wide or the feasible end's
+/// value is at most value_tol, and returns that end, so the result is always feasible. A
+/// non-finite value (an end where f is −∞) takes a bisection step instead. At most 100 steps.
+template <typename F>
+Crossing regula_falsi_feasible(F&& f, double a, double fa, double b, double fb, double rel_tol,
+                               double value_tol) {
+  const bool a_feasible = fa > 0.0;
+  double wa = fa, wb = fb;  // the values interpolated: halved when the other end stays put
+  int side = 0;             // which end moved last: −1 a, +1 b
+  for (int it = 0; it < 100; ++it) {
+    const double f_feasible = a_feasible ? fa : fb;
+    if (!(std::abs(b - a) > rel_tol * std::max(std::abs(a), std::abs(b))) || f_feasible <= value_tol) break;
+    double x = std::isfinite(wa) && std::isfinite(wb) ? b - wb * (b - a) / (wb - wa) : 0.5 * (a + b);
+    if (!(x > std::min(a, b) && x < std::max(a, b))) x = 0.5 * (a + b);
+    const double fx = f(x);
+    if ((fx > 0.0) == a_feasible) {
+      a = x; fa = wa = fx;
+      if (side == -1) wb *= 0.5;
+      side = -1;
+    } else {
+      b = x; fb = wb = fx;
+      if (side == 1) wa *= 0.5;
+      side = 1;
+    }
+  }
+  return a_feasible ? Crossing{a, fa} : Crossing{b, fb};
 }
 
 /// Brent's minimisation of f on [lo, hi] (Brent 1973, "localmin"): golden-section steps, and
