@@ -14,6 +14,7 @@
 #include "crane/control/closed_loop.h"
 #include "crane/plan/baselines.h"
 #include "crane/plan/constraints.h"
+#include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
 #include "crane/util/text.h"
 #include "plot.h"
@@ -28,6 +29,9 @@ struct PreparedJob {
   crane::plan::Task task;
   crane::plan::CraneLimits limits;
   crane::plan::PlannerSettings settings;
+  /// A crane with a bridge: the move in the plane (task is then its trolley's part) and the runway.
+  std::optional<crane::plan::PlanarTask> planar;
+  std::optional<crane::plan::RunwayLimits> runway;
 };
 
 void print(const json& j) { std::cout << j.dump(2) << std::endl; }
@@ -75,6 +79,27 @@ crane::Expected<PreparedJob> prepare(const JobFlags& flags) {
                                                 !flags.config_file.empty())) {
     return *error;
   }
+  const auto& bridge = job.config.crane.bridge;
+  if (!bridge) {
+    for (const auto& [flag, value] : {std::pair{"--from-y", flags.from_y_m}, std::pair{"--to-y", flags.to_y_m}}) {
+      if (value && *value != 0.0) {
+        return crane::Error{"no_bridge", std::string(flag) + " " + crane::text::number(*value) + ": crane '" +
+                                             job.config.crane.id + "' has no bridge"};
+      }
+    }
+    return job;
+  }
+  crane::plan::PlanarTask planar;
+  planar.start_x_m = job.task.start_m;
+  planar.target_x_m = job.task.target_m;
+  planar.start_y_m = flags.from_y_m.value_or(bridge->park_position_m);
+  planar.target_y_m = flags.to_y_m.value_or(planar.start_y_m);
+  planar.cable_start_m = job.task.cable_start_m;
+  planar.cable_travel_m = job.task.cable_travel_m;
+  planar.cable_end_m = job.task.cable_end_m;
+  planar.pendulum_offset_m = job.task.pendulum_offset_m;
+  job.planar = planar;
+  job.runway = bridge->runway;
   return job;
 }
 
@@ -106,6 +131,16 @@ json plan_json(const PreparedJob& job, const crane::plan::Plan& plan,
            {"cable_end_m", job.task.cable_end_m},
            {"vmax_mps", job.limits.trolley_speed_max_mps},
            {"alpha", job.settings.alpha}}}};
+  if (job.planar) {
+    const crane::plan::PathFrame path = crane::plan::PathFrame::between(
+        job.planar->start_x_m, job.planar->start_y_m, job.planar->target_x_m, job.planar->target_y_m);
+    auto& task = j["task"];
+    task["from_y_m"] = job.planar->start_y_m;
+    task["to_y_m"] = job.planar->target_y_m;
+    task["bridge_vmax_mps"] = job.runway->bridge_speed_max_mps;
+    task["path_length_m"] = trajectory.task().target_m - trajectory.task().start_m;
+    task["heading_deg"] = std::atan2(path.sin_psi, path.cos_psi) * 180.0 / std::numbers::pi;
+  }
   if (!job.task.symmetric() && job.task.distance_m() > 0.0) {
     j["stage3"] = {{"duration_s", plan.decel.duration_s},
                    {"k3", plan.decel.k},
@@ -117,15 +152,33 @@ json plan_json(const PreparedJob& job, const crane::plan::Plan& plan,
 struct Planned {
   crane::plan::Plan plan;
   double plan_time_ms;
+  /// A crane with a bridge: the plan along the path (plan is its Plan), and the path.
+  std::optional<crane::plan::PathPlan> path;
+  /// The trajectory the controller is given: along the path, or the trolley's own.
+  crane::plan::Trajectory trajectory(const crane::plan::Task& task) const {
+    return path ? path->trajectory() : crane::plan::make_trajectory(task, plan);
+  }
+  std::optional<crane::plan::PathFrame> frame() const {
+    return path ? std::optional(path->frame()) : std::nullopt;
+  }
 };
 
 crane::Expected<Planned> timed_plan(const PreparedJob& job) {
   const auto start = std::chrono::steady_clock::now();
+  const auto elapsed_ms = [&] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (job.planar) {
+    auto path = crane::plan::plan_path(*job.planar, job.limits, *job.runway, job.settings);
+    const double ms = elapsed_ms();
+    if (!path) return path.error();
+    crane::plan::Plan plan = path->plan();
+    return Planned{std::move(plan), ms, std::move(path).value()};
+  }
   auto plan = crane::plan::plan_move(job.task, job.limits, job.settings);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const double ms = elapsed_ms();
   if (!plan) return plan.error();
-  return Planned{std::move(plan).value(), ms};
+  return Planned{std::move(plan).value(), ms, std::nullopt};
 }
 
 }  // namespace
@@ -137,6 +190,10 @@ void add_job_flags(CLI::App& cmd, JobFlags& flags) {
       ->check(CLI::ExistingFile);
   cmd.add_option("--from", flags.from_m, "Start trolley position x0 [m] (default: park position)");
   cmd.add_option("--to", flags.to_m, "Target trolley position xtot [m]")->required();
+  cmd.add_option("--from-y", flags.from_y_m,
+                 "Start bridge position y0 on the runway [m] (a crane with a bridge; default: its park position)");
+  cmd.add_option("--to-y", flags.to_y_m,
+                 "Target bridge position y1 [m] (a crane with a bridge; default: y0, a move of the trolley alone)");
   cmd.add_option("--cable-start", flags.cable_start_m, "Cable length at pick-up L0 [m]");
   cmd.add_option("--cable-travel", flags.cable_travel_m, "Cable length while travelling Lf [m]");
   cmd.add_option("--cable-end", flags.cable_end_m, "Cable length at set-down Le [m] (default: L0, the paper's mirror)");
@@ -150,15 +207,23 @@ int run_plan(const PlanOptions& options) {
   if (!job) return report_error(job.error(), prepare_error_code(job.error()));
   auto planned = timed_plan(*job);
   if (!planned) return report_error(planned.error(), kJobRejected);
-  const auto trajectory = crane::plan::make_trajectory(job->task, planned->plan);
+  const auto trajectory = planned->trajectory(job->task);
   if (!options.csv_file.empty()) {
     std::ofstream csv(options.csv_file);
     if (!csv) return report_error({"io", "cannot write " + options.csv_file}, kUsageError);
-    csv << "t,x,xd,xdd,L,Ld,theta,thetad\n";
+    // A crane with a bridge: theta is θx, and the bridge's columns follow.
+    csv << (planned->path ? "t,x,xd,xdd,L,Ld,theta,thetad,y,yd,ydd,theta_y,theta_yd\n" : "t,x,xd,xdd,L,Ld,theta,thetad\n");
     const double dt = 1.0 / options.csv_rate_hz;
     const long n = static_cast<long>(trajectory.duration_s() / dt);
     for (long i = 0; i <= n + 1; ++i) {
-      const auto s = trajectory.at(std::min(i * dt, trajectory.duration_s()));
+      const double t = std::min(i * dt, trajectory.duration_s());
+      if (planned->path) {
+        const auto s = planned->path->at(t);
+        csv << csv_row({s.time_s, s.x_m, s.xd_mps, s.xdd_mps2, s.cable_m, s.cabled_mps, s.theta_x_rad,
+                        s.theta_xd_radps, s.y_m, s.yd_mps, s.ydd_mps2, s.theta_y_rad, s.theta_yd_radps});
+        continue;
+      }
+      const auto s = trajectory.at(t);
       csv << csv_row(
           {s.time_s, s.x_m, s.xd_mps, s.xdd_mps2, s.cable_m, s.cabled_mps, s.theta_rad, s.thetad_radps});
     }
@@ -239,6 +304,7 @@ struct ClosedLoopJob {
   crane::control::ControllerCoreSettings controller;
   crane::control::ClosedLoopSettings loop;
   crane::sim::CraneParams crane;
+  std::optional<crane::sim::BridgeParams> bridge;  ///< the true bridge (a crane with one)
 };
 
 /// Prepares `simulate` and `compare`; on an error prints it and sets `exit_code`.
@@ -263,11 +329,13 @@ std::optional<ClosedLoopJob> prepare_closed_loop(const JobFlags& flags, const Tr
     exit_code = report_error(controller ? loop.error() : controller.error(), kUsageError);
     return std::nullopt;
   }
-  auto trajectory = crane::plan::make_trajectory(job->task, planned->plan);
+  auto trajectory = planned->trajectory(job->task);
   controller->settle_s = loop->settle_s;
   const crane::sim::CraneParams crane = crane::config::true_crane(job->config, crane_flags.model_error);
+  const auto bridge = crane::config::true_bridge(job->config.crane, crane_flags.model_error);
+  if (controller->bridge) controller->bridge->runway = *job->runway;
   return ClosedLoopJob{std::move(job).value(), std::move(planned).value(), std::move(trajectory),
-                       std::move(controller).value(), std::move(loop).value(), crane};
+                       std::move(controller).value(), std::move(loop).value(), crane, bridge};
 }
 
 /// Draws `figure` to `plot_file` (when given) and prints `j`; a figure that cannot be drawn is
@@ -281,6 +349,78 @@ int print_with_plot(json& j, const cranectl::plot::Figure& figure, const std::st
   }
   print(j);
   return kOk;
+}
+
+/// `simulate` on a crane with a bridge: the move in the plane through the planar closed loop.
+int simulate_in_plane(const SimulateOptions& options, ClosedLoopJob& prepared) {
+  const PreparedJob& job = prepared.job;
+  const crane::plan::PathFrame path = *prepared.planned.frame();
+  std::ofstream csv;
+  if (!options.csv_file.empty()) {
+    csv.open(options.csv_file);
+    if (!csv) return report_error({"io", "cannot write " + options.csv_file}, kUsageError);
+    csv << "t,x_ref,x,xd_ref,xd,theta_ref,theta,L,force,y_ref,y,yd_ref,yd,theta_y_ref,theta_y,bridge_force\n";
+  }
+  cranectl::plot::Figure figure;
+  figure.title = "cranectl simulate: (" + crane::text::number(job.planar->start_x_m) + ", " +
+                 crane::text::number(job.planar->start_y_m) + ") -> (" + crane::text::number(job.planar->target_x_m) +
+                 ", " + crane::text::number(job.planar->target_y_m) + ") m, controller " +
+                 crane::control::to_string(prepared.controller.pd.mode);
+  const auto pair = [] { return std::vector<cranectl::plot::Series>{{"planned", {}, {}, true}, {"measured", {}, {}, false}}; };
+  figure.panels = {{"trolley position x [m]", pair()}, {"bridge position y [m]", pair()},
+                   {"swing theta_x [deg]", pair()},    {"swing theta_y [deg]", pair()},
+                   {"cable length [m]", {{"hoist set-point", {}, {}, true}, {"measured", {}, {}, false}}}};
+  const auto add = [&](int panel, int series, double t, double v) {
+    figure.panels[panel].series[series].time_s.push_back(t);
+    figure.panels[panel].series[series].value.push_back(v);
+  };
+  PlotRecorder sampler(prepared.loop.control_rate_hz);
+  const auto result = crane::control::run_planar_closed_loop(
+      prepared.trajectory, path, prepared.controller, prepared.crane, *prepared.bridge, prepared.loop,
+      [&](const crane::control::PlanarClosedLoopRecord& r) {
+        if (csv.is_open()) {
+          csv << csv_row({r.time_s, r.ref.x_m, r.state.x_m, r.ref.xd_mps, r.state.xd_mps, r.ref.theta_x_rad,
+                          r.state.theta_x_rad, r.state.cable_m, r.force_n, r.ref.y_m, r.state.y_m, r.ref.yd_mps,
+                          r.state.yd_mps, r.ref.theta_y_rad, r.state.theta_y_rad, r.bridge_force_n});
+        }
+        if (options.plot_file.empty() || !sampler.take()) return;
+        add(0, 0, r.time_s, r.ref.x_m);
+        add(0, 1, r.time_s, r.state.x_m);
+        add(1, 0, r.time_s, r.ref.y_m);
+        add(1, 1, r.time_s, r.state.y_m);
+        add(2, 0, r.time_s, r.ref.theta_x_rad * kDeg);
+        add(2, 1, r.time_s, r.state.theta_x_rad * kDeg);
+        add(3, 0, r.time_s, r.ref.theta_y_rad * kDeg);
+        add(3, 1, r.time_s, r.state.theta_y_rad * kDeg);
+        add(4, 0, r.time_s, r.cable_ref_m);
+        add(4, 1, r.time_s, r.state.cable_m);
+      });
+  json j = plan_json(job, prepared.planned.plan, prepared.trajectory, prepared.planned.plan_time_ms);
+  j["controller"] = crane::control::to_string(prepared.controller.pd.mode);
+  j["true_crane"] = true_crane_json(options.crane);
+  j["settle_s"] = prepared.loop.settle_s;
+  // The total swing φ = acos(cos θx·cos θy), and the position error as a distance in the plane.
+  j["max_swing_deg"] = result.max_swing_deg;
+  j["residual_swing_deg"] = result.residual_swing_deg;
+  j["final_position_error_mm"] = result.final_position_error_mm;
+  j["max_speed_mps"] = result.max_trolley_speed_mps;
+  j["max_bridge_speed_mps"] = result.max_bridge_speed_mps;
+  j["max_force_n"] = result.max_trolley_force_n;
+  j["max_bridge_force_n"] = result.max_bridge_force_n;
+  j["final_position_m"] = result.final_crane.x_m;
+  j["final_bridge_position_m"] = result.final_crane.y_m;
+  j["controller_state"] = crane::control::to_string(result.final_state);
+  if (!result.refusal.empty()) {
+    j["refused"] = result.refusal;
+    print(j);
+    return kJobFailed;
+  }
+  if (result.stop_time_s) {
+    j["stop"] = options.estop_at_s ? "emergency" : "cancel";
+    j["stop_at_s"] = options.estop_at_s ? *options.estop_at_s : *options.cancel_at_s;
+    j["stop_time_s"] = std::isfinite(*result.stop_time_s) ? json(*result.stop_time_s) : json(nullptr);
+  }
+  return print_with_plot(j, figure, options.plot_file);
 }
 
 }  // namespace
@@ -316,6 +456,13 @@ int run_simulate(const SimulateOptions& options) {
   crane::control::ClosedLoopSettings& loop = prepared->loop;
   loop.cancel_at_s = options.cancel_at_s;
   loop.estop_at_s = options.estop_at_s;
+  if (planned.path) {
+    if (options.crane.sensor_noise_rad > 0.0 || options.crane.telemetry_delay_s > 0.0) {
+      return report_error({"usage", "--sensor-noise and --telemetry-delay: not modelled for a crane with a bridge yet"},
+                          kUsageError);
+    }
+    return simulate_in_plane(options, *prepared);
+  }
   const crane::sim::CraneParams& crane = prepared->crane;
 
   std::ofstream csv;
@@ -396,7 +543,12 @@ int run_compare(const CompareOptions& options) {
   // Each method is checked against the crane's limits and the result reported; a method that
   // breaks one (a trapezoid swings more than the crane allows) still runs, offline, with the
   // swing limit lifted, so that the table shows what it would do.
-  const crane::plan::CraneLimits crane_limits = controller.limits;
+  // A crane with a bridge: every method moves along the same straight path (the shapers shape
+  // the path's trapezoid, so each axis's by the same factor), checked in the path's coordinate.
+  const std::optional<crane::plan::PathFrame> path = planned.frame();
+  const crane::plan::CraneLimits crane_limits =
+      path ? path->limits_along(controller.limits, *job.runway) : controller.limits;
+  const crane::plan::Task& along = direct.task();
   controller.limits.swing_limit_rad = std::numbers::pi / 2.0 - 1e-6;
 
   // The trapezoid accelerates as hard as the direct plan does at its peak.
@@ -406,17 +558,17 @@ int run_compare(const CompareOptions& options) {
     crane::plan::Trajectory trajectory;
   };
   std::vector<Method> methods{{"direct-swing", direct}};
-  if (job.task.travels()) {
+  if (along.travels()) {
     for (const auto baseline : {crane::plan::Baseline::kTrapezoid, crane::plan::Baseline::kZv,
                                 crane::plan::Baseline::kZvd, crane::plan::Baseline::kEi}) {
       crane::plan::BaselineSpec spec;
       spec.method = baseline;
-      spec.vmax_mps = job.limits.trolley_speed_max_mps;
+      spec.vmax_mps = planned.path ? planned.path->speed_limit_mps() : job.limits.trolley_speed_max_mps;
       spec.accel_mps2 = peak_accel;
       // Tuned to the pendulum the model predicts while travelling.
       spec.pendulum_length_m = crane::sim::pendulum(plant.model, {job.task.cable_travel_m, 0.0, 0.0}).length_m;
       spec.gravity_mps2 = plant.simulator.crane.gravity_mps2;
-      auto built = crane::plan::baseline_trajectory(job.task, direct, spec);
+      auto built = crane::plan::baseline_trajectory(along, direct, spec);
       if (!built) return report_error(built.error(), kJobRejected);
       methods.push_back({crane::plan::to_string(baseline), std::move(built).value()});
     }
@@ -431,14 +583,33 @@ int run_compare(const CompareOptions& options) {
   for (const Method& method : methods) {
     cranectl::plot::Series swing{method.name, {}, {}, false}, speed{method.name, {}, {}, false};
     PlotRecorder sampler(loop.control_rate_hz);
-    const auto result = crane::control::run_closed_loop(
-        method.trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
-          if (options.plot_file.empty() || !sampler.take()) return;
-          swing.time_s.push_back(r.time_s);
-          swing.value.push_back(r.state.theta_rad * kDeg);
-          speed.time_s.push_back(r.time_s);
-          speed.value.push_back(r.state.xd_mps);
-        });
+    crane::control::ClosedLoopResult result;
+    if (path) {
+      // The total swing and the speed along the path.
+      const auto planar = crane::control::run_planar_closed_loop(
+          method.trajectory, *path, controller, crane, *prepared->bridge, loop,
+          [&](const crane::control::PlanarClosedLoopRecord& r) {
+            if (options.plot_file.empty() || !sampler.take()) return;
+            swing.time_s.push_back(r.time_s);
+            swing.value.push_back(crane::sim::total_swing(r.state.theta_x_rad, r.state.theta_y_rad) * kDeg);
+            speed.time_s.push_back(r.time_s);
+            speed.value.push_back(r.state.xd_mps * path->cos_psi + r.state.yd_mps * path->sin_psi);
+          });
+      result.max_swing_deg = planar.max_swing_deg;
+      result.residual_swing_deg = planar.residual_swing_deg;
+      result.final_position_error_mm = planar.final_position_error_mm;
+      result.max_speed_mps = planar.max_trolley_speed_mps;
+      result.refusal = planar.refusal;
+    } else {
+      result = crane::control::run_closed_loop(
+          method.trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
+            if (options.plot_file.empty() || !sampler.take()) return;
+            swing.time_s.push_back(r.time_s);
+            swing.value.push_back(r.state.theta_rad * kDeg);
+            speed.time_s.push_back(r.time_s);
+            speed.value.push_back(r.state.xd_mps);
+          });
+    }
     if (!result.refusal.empty()) {
       return report_error({"refused", method.name + ": the controller refused the reference: " + result.refusal},
                           kJobFailed);

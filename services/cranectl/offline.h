@@ -16,6 +16,8 @@ namespace cranectl {
 struct JobFlags {
   std::string config_file;               ///< empty: built-in defaults
   std::optional<double> from_m, to_m;    ///< x0, xtot
+  /// y0, y1 on a crane with a bridge (default: the bridge's park position, and no bridge travel).
+  std::optional<double> from_y_m, to_y_m;
   std::optional<double> cable_start_m, cable_travel_m, cable_end_m;
   std::optional<double> vmax_mps, alpha;
   std::optional<long long> seed;

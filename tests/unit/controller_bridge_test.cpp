@@ -549,7 +549,10 @@ TEST(ControllerBridge, WithoutABridgeTheOneAxisClosedLoopIsBitForBitAsBefore) {
   };
   const plan::CraneLimits limits = lab_rail();
   const plan::Task task{0.1, 0.9, 0.6, 0.4, 0.6};
-  auto planned = plan::plan_move(task, limits, plan::PlannerSettings{});
+  // The figures were recorded with the PSO (the planner's search then); the loop is what is compared.
+  plan::PlannerSettings pso;
+  pso.method = plan::PlannerMethod::kPso;
+  auto planned = plan::plan_move(task, limits, pso);
   ASSERT_TRUE(planned.ok());
   const plan::Trajectory trj = plan::make_trajectory(task, planned.value());
   ControllerCoreSettings core = bridge_controller();

@@ -150,7 +150,8 @@ namespace crane::control {
 PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, const plan::PathFrame& path,
                                               const ControllerCoreSettings& controller,
                                               const sim::CraneParams& crane, const sim::BridgeParams& bridge,
-                                              const ClosedLoopSettings& settings) {
+                                              const ClosedLoopSettings& settings,
+                                              const std::function<void(const PlanarClosedLoopRecord&)>& log) {
   const plan::PlanarSample start = path.map(along.at(0.0));
   const plan::PlanarSample target = path.map(along.at(along.duration_s()));
   sim::CraneState3D initial;
@@ -158,7 +159,16 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
   initial.y_m = start.y_m;
   initial.cable_m = start.cable_m;
   initial.theta_x_rad = settings.initial_swing_rad;
-  sim::CraneSimulator3D sim(crane, bridge, initial);
+  // The crane obeys as the deployed simulator makes a crane with a bridge obey (sim::CraneDrive:
+  // brake on both axes, command age, end stops on the rail and the runway, the hoist's range).
+  const plan::RunwayLimits runway = controller.bridge ? controller.bridge->runway : plan::RunwayLimits{};
+  sim::CraneDrive drive(crane, bridge, initial,
+                        sim::drive_settings(crane, bridge, controller.limits, runway, settings.end_stop_overtravel_m,
+                                            settings.end_stop_overtravel_m, settings.command_timeout_s,
+                                            settings.sim_step_s));
+  std::optional<sim::ReceivedCommand> accepted;
+  sim::DriveStep drive_step;
+  drive_step.braked = true;  // the crane starts braked
   ControllerCoreSettings core_settings = controller;
   core_settings.rate_hz = settings.control_rate_hz;
   ControllerCore core(core_settings);
@@ -171,7 +181,6 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
   result.duration_s = end;
   std::optional<double> stop_command_s, rest_s;
   double run_until = end + settings.settle_s;
-  bool braked = true;  // the crane starts braked
   const long max_ticks = std::lround(std::ceil((end + 2.0 * settings.settle_s + 120.0) / period));
   for (long i = 0; i < max_ticks; ++i) {
     const double t = i * period;
@@ -183,9 +192,9 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
       core.cancel("");
       stop_command_s = t;
     }
-    const sim::CraneState3D& state = sim.state();
+    const sim::CraneState3D state = drive.state3d();
     Measurement m;
-    m.crane_time_s = sim.time_s();
+    m.crane_time_s = drive.time_s();
     m.x_m = state.x_m;
     m.xd_mps = state.xd_mps;
     m.y_m = state.y_m;
@@ -196,7 +205,9 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
     m.thetad_radps = state.theta_xd_radps;
     m.theta_y_rad = state.theta_y_rad;
     m.theta_yd_radps = state.theta_yd_radps;
-    m.braked = braked;
+    m.braked = drive_step.braked;
+    m.end_stop = drive_step.end_stop;
+    m.end_stop_y = drive_step.end_stop_y;
     m.received_s = t;
     const StepOutput out = core.step(t, m);
     for (const Status& s : out.reports) {
@@ -210,19 +221,16 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
     }
     if (!result.refusal.empty()) break;
     const Command command = out.command.value_or(Command{0.0, state.cable_m, 0.0, 0.0, true});
-    braked = command.brake;
-    double fx = command.force_n, fy = command.bridge_force_n;
-    sim::HoistSetpoint hoist{command.cable_m, command.cabled_mps, command.cabledd_mps2};
-    if (braked) {
-      // The holding brake, simply: the force that stops each axis within this period, the hoist held.
-      fx = -crane.trolley_mass_kg * state.xd_mps / period;
-      fy = -bridge.mass_kg * state.yd_mps / period;
-      hoist = {command.cable_m, 0.0, 0.0};
-    }
-    result.max_trolley_force_n = std::max(result.max_trolley_force_n, std::abs(fx));
-    result.max_bridge_force_n = std::max(result.max_bridge_force_n, std::abs(fy));
-    sim.advance(fx, fy, hoist, period, settings.sim_step_s);
-    const sim::CraneState3D& next = sim.state();
+    if (log) log({t, path.map(along.at(t)), state, command.force_n, command.bridge_force_n, command.cable_m});
+    const sim::DriveCommand drive_command{command.force_n,
+                                          {command.cable_m, command.cabled_mps, command.cabledd_mps2},
+                                          command.brake,
+                                          command.bridge_force_n};
+    if (!drive.problem(drive_command)) accepted = sim::ReceivedCommand{drive_command, drive.time_s(), t};
+    drive_step = drive.advance(accepted, period, t);
+    result.max_trolley_force_n = std::max(result.max_trolley_force_n, std::abs(drive_step.applied_force_n));
+    result.max_bridge_force_n = std::max(result.max_bridge_force_n, std::abs(drive_step.applied_bridge_force_n));
+    const sim::CraneState3D next = drive.state3d();
     const double swing_deg = sim::total_swing(next.theta_x_rad, next.theta_y_rad) * kDeg;
     result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
     result.max_trolley_speed_mps = std::max(result.max_trolley_speed_mps, std::abs(next.xd_mps));
@@ -230,9 +238,9 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
     const bool after = stop_command_s ? rest_s.has_value() : t + period >= end;
     if (after) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
   }
-  result.final_crane = sim.state();
+  result.final_crane = drive.state3d();
   result.final_position_error_mm =
-      std::hypot(sim.state().x_m - target.x_m, sim.state().y_m - target.y_m) * 1e3;
+      std::hypot(result.final_crane.x_m - target.x_m, result.final_crane.y_m - target.y_m) * 1e3;
   if (stop_command_s) {
     result.stop_time_s = rest_s ? *rest_s - *stop_command_s : std::numeric_limits<double>::quiet_NaN();
   }

@@ -97,21 +97,28 @@ struct PlanarClosedLoopResult {
   sim::CraneState3D final_crane;           ///< the crane's state at the end of the run
 };
 
+/// One logged control tick of a planar closed loop.
+struct PlanarClosedLoopRecord {
+  double time_s;
+  plan::PlanarSample ref;  ///< the move's planned reference at time_s (not a stop's)
+  sim::CraneState3D state;
+  double force_n, bridge_force_n;  ///< commanded
+  double cable_ref_m;              ///< the hoist set-point of this tick
+};
+
 /// The deployed controller core on a simulated crane with a bridge (controller.bridge must be
 /// set): the plan `along` on the straight path `path` (a MoveOrder with a path), the crane
-/// `crane` (trolley and payload) and `bridge` (the runway axis) integrated by
-/// sim::CraneSimulator3D, which each control period gets the command's trolley and bridge force
-/// and hoist set-point. The crane starts at rest at the plan's start (initial_swing_rad as θx).
-/// Of `settings` it uses the control rate, the integrator step, settle_s, cancel_at_s,
-/// estop_at_s and initial_swing_rad; the telemetry is fresh and exact (no delay, no noise), the
-/// crane has no end stops and obeys every command.
-/// The holding brake (a command with brake set, or none yet) is modelled simply, standing in for
-/// a drive with a bridge (sim::CraneDrive has none yet): each axis gets the force that stops it
-/// within one control period, −M·v / period with M the axis's own mass (M_x, M_y), and the
-/// hoist holds the command's cable; the payload swings on under it.
+/// `crane` (trolley and payload) and `bridge` (the runway axis) driven by sim::CraneDrive as the
+/// simulator service drives it (brake on both axes, command age, rail and runway end stops
+/// `end_stop_overtravel_m` beyond the ends of controller.limits' rail and controller.bridge's
+/// runway, the hoist's range), each command arriving at once. The crane starts at rest at the
+/// plan's start (initial_swing_rad as θx). Of `settings` it uses the control rate, the integrator
+/// step, settle_s, cancel_at_s, estop_at_s, initial_swing_rad, command_timeout_s and
+/// end_stop_overtravel_m; the telemetry is fresh and exact (no delay, no noise).
 PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, const plan::PathFrame& path,
                                               const ControllerCoreSettings& controller,
                                               const sim::CraneParams& crane, const sim::BridgeParams& bridge,
-                                              const ClosedLoopSettings& settings);
+                                              const ClosedLoopSettings& settings,
+                                              const std::function<void(const PlanarClosedLoopRecord&)>& log = {});
 
 }  // namespace crane::control
