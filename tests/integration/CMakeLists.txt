@@ -9,7 +9,7 @@ target_compile_definitions(crane_it_fixture PUBLIC
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 
 # Integration tests: the real service executables as child processes, real DDS over loopback.
-add_executable(crane_integration_tests system_test.cpp stop_test.cpp)
+add_executable(crane_integration_tests system_test.cpp stop_test.cpp bridge_test.cpp)
 target_link_libraries(crane_integration_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 # The tests start these executables.
 add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator cranectl)
@@ -51,6 +51,14 @@ crane_add_dds_cases(integration crane_integration_tests 53 400 "integration;dds"
   CraneSystemTest.EmergencyStopFromCranectlDuringACancelsStopRampBrakesEveryTime
   CraneSystemTest.EmergencyStopOfAPausedControllerIsNotConfirmedAndLatchesOnResume
   CraneSystemTest.AHeartbeatListingTheCraneAloneBrakesAndLatchesIt)
+
+# A crane with a bridge (lab-crane-3d-it.yaml): a diagonal job, targets beyond the runway, a cancel
+# and an emergency stop during a diagonal move. Domains 56-59.
+crane_add_dds_cases(integration crane_integration_tests 56 120 "integration;dds"
+  BridgeSystemTest.DiagonalJobRunsThroughTheStackSwingFree
+  BridgeSystemTest.BridgeTargetsBeyondTheRunwayAreRejectedWithTheReason
+  BridgeSystemTest.CancelDuringADiagonalMoveStopsSwingFreeOnBothAxes
+  BridgeSystemTest.EmergencyStopDuringADiagonalMoveBrakesBothAxes)
 
 # README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
 # paper's experiment, clean shutdown. Passes only when the job succeeds.

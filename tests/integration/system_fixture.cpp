@@ -172,7 +172,8 @@ bool eventually(const std::function<bool()>& condition, double timeout_s) {
 void CraneSystemTest::SetUp() {
   ASSERT_NE(std::getenv("CRANE_DOMAIN_ID"), nullptr)
       << "run through ctest: each test gets its own CRANE_DOMAIN_ID";
-  auto config = config::load_plant_config(config_path());
+  if (plant_file_.empty()) plant_file_ = config_path();
+  auto config = config::load_plant_config(plant_file_);
   ASSERT_TRUE(config.ok()) << config.error().message;
   config_ = *config;
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
@@ -181,7 +182,7 @@ void CraneSystemTest::SetUp() {
   remove_job_stores(log_dir_);
   for (const char* name : {"simulator", "controller", "planner", "dispatcher"}) {
     const auto special = service_config_.find(name);
-    const std::string file = special == service_config_.end() ? config_path() : special->second;
+    const std::string file = special == service_config_.end() ? plant_file_ : special->second;
     services_.push_back(std::make_unique<ServiceProcess>(
         name, executable(name), std::vector<std::string>{"--config", file}, log_dir_ + "/" + name + ".log"));
   }

@@ -70,6 +70,8 @@ class CraneSystemTest : public ::testing::Test {
   std::string log_dir() const { return log_dir_; }
 
   config::PlantConfig config_;
+  /// The plant file of the test (set before SetUp; default config_path()).
+  std::string plant_file_;
   /// Plant file per service, when a test gives one service a different plant (set before SetUp).
   std::map<std::string, std::string> service_config_;
   std::vector<std::unique_ptr<ServiceProcess>> services_;

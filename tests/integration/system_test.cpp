@@ -179,6 +179,9 @@ TEST_F(CraneSystemTest, InvalidJobsAreRejectedWithoutDisturbingTheRunningJob) {
   auto heavy = job("overload", 0.3);
   heavy.payload_mass_kg(config_.crane.payload_max_kg * 2.0);  // twice the rated load
   cases.push_back({"overload", heavy, "overload"});
+  auto sideways = job("no-bridge", 0.3);
+  sideways.target_bridge_position_m(0.5);  // this crane has no bridge (interface version 6)
+  cases.push_back({"no-bridge", sideways, "no_bridge"});
   for (const auto& c : cases) ASSERT_TRUE(mes_->submit(c.request));
   for (const auto& c : cases) {
     const auto s = mes_->wait_final(c.id, 10.0);
