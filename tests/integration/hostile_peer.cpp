@@ -324,7 +324,7 @@ struct Options {
 std::string huge(const std::string& prefix, char fill = 'x') { return prefix + std::string(kHugeBytes, fill); }
 
 RawSample job_request(const std::string& id, const std::string& crane, double target, double vmax,
-                      std::int32_t priority, const std::string& what) {
+                      std::int32_t priority, const std::string& what, double target_y = 0.0) {
   return Builder()
       .str(id)
       .str(crane)
@@ -335,7 +335,8 @@ RawSample job_request(const std::string& id, const std::string& crane, double ta
       .f64(5.0)     // alpha_s_per_rad
       .i32(priority)
       .str("crane_hostile_peer")
-      .f64(0.0)  // payload_mass_kg: the plant model's
+      .f64(0.0)       // payload_mass_kg: the plant model's
+      .f64(target_y)  // target_bridge_position_m (interface version 6)
       .done(id, what);
 }
 
@@ -362,6 +363,9 @@ RawSample plan_request(const std::string& id, const std::string& crane, double s
       .f64(5.0)  // alpha
       .i32(1)    // attempt
       .f64(1.025)  // payload_mass_kg
+      .f64(0.0)    // start_bridge_position_m
+      .f64(0.0)    // target_bridge_position_m
+      .f64(0.0)    // bridge_speed_max_mps: no bridge
       .done(id, what);
 }
 
@@ -390,14 +394,17 @@ RawSample plan(const PlanFields& p, const std::string& what) {
   b.u32(static_cast<std::uint32_t>(p.samples));
   const double dt = p.samples > 1 ? p.duration / static_cast<double>(p.samples - 1) : 0.0;
   for (std::size_t i = 0; i < p.samples; ++i) {
-    // time, x, xd, xdd, theta, thetad, cable, cabled, cabledd
+    // time, x, xd, xdd, theta, thetad, cable, cabled, cabledd, then y, yd, ydd, theta_y, its rate
     b.f64(dt * static_cast<double>(i)).f64(p.start).f64(0).f64(0).f64(0).f64(0).f64(p.cable).f64(0).f64(0);
+    b.f64(0).f64(0).f64(0).f64(0).f64(0);
   }
   b.f64(1.025);  // payload_mass_kg
+  b.boolean(false).f64(0.0).f64(0.0).f64(0.0);  // along_path, start/target bridge position, bridge Vmax
   return b.done(p.job_id, what);
 }
 
-RawSample telemetry(const std::string& crane, std::uint64_t n, double x, double swing, const std::string& what) {
+RawSample telemetry(const std::string& crane, std::uint64_t n, double x, double swing, const std::string& what,
+                    double bridge = 0.0) {
   return Builder()
       .str(crane)
       .u64(kPeerCounterBase + n)  // sample_number
@@ -412,10 +419,17 @@ RawSample telemetry(const std::string& crane, std::uint64_t n, double x, double 
       .f64(0.0)                                    // applied_force_n
       .boolean(false)                              // braked
       .i32(0)                                      // end_stop
+      .f64(bridge)                                 // bridge_position_m (interface version 6)
+      .f64(0.0)                                    // bridge_speed_mps
+      .f64(0.0)                                    // swing_y_rad
+      .f64(0.0)                                    // swing_y_rate_radps
+      .f64(0.0)                                    // bridge_force_n
+      .i32(0)                                      // bridge_end_stop
       .done(crane, what);
 }
 
-RawSample actuator(const std::string& crane, std::uint64_t n, double force, const std::string& what) {
+RawSample actuator(const std::string& crane, std::uint64_t n, double force, const std::string& what,
+                    double bridge_force = 0.0) {
   return Builder()
       .str(crane)
       .u64(kPeerCounterBase + n)  // command_number
@@ -425,6 +439,7 @@ RawSample actuator(const std::string& crane, std::uint64_t n, double force, cons
       .f64(0.0)    // hoist_cable_speed_mps
       .f64(0.0)    // hoist_cable_accel_mps2
       .boolean(false)
+      .f64(bridge_force)  // bridge_force_n (interface version 6)
       .done(crane, what);
 }
 
@@ -459,6 +474,7 @@ RawSample controller_status(const ControllerFields& c, const std::string& what) 
       .str("")
       .str("")
       .str("")
+      .f64(x)  // last_job_end_bridge_position_m (interface version 6)
       .done(c.crane, what);
 }
 
@@ -542,6 +558,10 @@ const std::vector<Case>& cases() {
        [](const Options& o, int) {
          return std::vector{job_request("hostile-nan-target", o.crane, kNaN, 0.3, 0, "NaN target")};
        }},
+      {"job_request_nan_bridge_target", "job_request", "job 'hostile-nan-bridge', bridge target NaN", 0, 0,
+       [](const Options& o, int) {
+         return std::vector{job_request("hostile-nan-bridge", o.crane, 0.5, 0.3, 0, "NaN bridge target", kNaN)};
+       }},
       {"job_request_inf_speed", "job_request", "job 'hostile-inf-speed', max speed +inf", 0, 0,
        [](const Options& o, int) {
          return std::vector{job_request("hostile-inf-speed", o.crane, 0.5, kInf, 0, "infinite speed limit")};
@@ -615,10 +635,21 @@ const std::vector<Case>& cases() {
        [](const Options& o, int round) {
          return std::vector{actuator(o.crane, static_cast<std::uint64_t>(round) + 1, 1e9, "1e9 N force")};
        }},
+      {"actuator_nan_bridge_force", "actuator_command", "commands with a NaN bridge force, 200 Hz for 0.5 s", 200,
+       0.5,
+       [](const Options& o, int round) {
+         return std::vector{
+             actuator(o.crane, static_cast<std::uint64_t>(round) + 1, 0.0, "NaN bridge force", kNaN)};
+       }},
       // crane/telemetry -> controller, MES; crane/telemetry_monitor -> dispatcher
       {"telemetry_nan", "telemetry", "telemetry with NaN position and swing, 500 Hz for 0.5 s", 500, 0.5,
        [](const Options& o, int round) {
          return std::vector{telemetry(o.crane, static_cast<std::uint64_t>(round) + 1, kNaN, kNaN, "NaN position, swing")};
+       }},
+      {"telemetry_nan_bridge", "telemetry", "telemetry with a NaN bridge position, 500 Hz for 0.5 s", 500, 0.5,
+       [](const Options& o, int round) {
+         return std::vector{
+             telemetry(o.crane, static_cast<std::uint64_t>(round) + 1, 0.0, 0.0, "NaN bridge position", kNaN)};
        }},
       {"telemetry_monitor_nan", "telemetry_monitor", "monitor telemetry with NaN position and swing, 50 Hz for 0.5 s",
        50, 0.5,

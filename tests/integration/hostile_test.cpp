@@ -439,6 +439,7 @@ TEST_F(HostileTest, JobRequestsAreRejectedOrDropped) {
       {"job_request_huge_id", nullptr, nullptr},
       {"job_request_control_chars_id", nullptr, nullptr},
       {"job_request_nan_target", "hostile-nan-target", "bad_field"},
+      {"job_request_nan_bridge_target", "hostile-nan-bridge", "bad_field"},
       {"job_request_inf_speed", "hostile-inf-speed", "bad_field"},
       {"job_request_huge_priority", "hostile-huge-priority", "bad_field"},
   };
@@ -602,9 +603,9 @@ TEST_F(HostileTest, FakeSupervisorsPlanBeyondTheRailIsRefusedByTheController) {
 // ------------------------------------------------------------------------ crane/actuator_command
 
 // To the simulator, at 200 Hz for 0.5 s each, between the controller's own commands: a NaN
-// trolley force, then 1e9 N. Ignored: the idle crane stays put, its telemetry stays finite.
+// trolley force, then 1e9 N, then a NaN bridge force. Ignored: the idle crane stays put, its telemetry stays finite.
 TEST_F(HostileTest, OutOfRangeActuatorCommandsDoNotMoveTheCrane) {
-  for (const char* c : {"actuator_nan_force", "actuator_huge_force"}) {
+  for (const char* c : {"actuator_nan_force", "actuator_huge_force", "actuator_nan_bridge_force"}) {
     const PeerRun run = run_peer({c});
     expect_peer_done(run, c);
     expect_services_alive(c);
@@ -627,8 +628,8 @@ TEST_F(HostileTest, OutOfRangeActuatorCommandsDoNotMoveTheCrane) {
 // dispatcher's tolerance), the MES never sees the samples, the next job runs.
 TEST_F(HostileTest, NonFiniteTelemetryDoesNotDisturbTheMove) {
   start_carrier("carrier");
-  const PeerRun run = run_peer({"telemetry_nan", "telemetry_monitor_nan"});
-  expect_peer_done(run, "telemetry_nan, telemetry_monitor_nan");
+  const PeerRun run = run_peer({"telemetry_nan", "telemetry_monitor_nan", "telemetry_nan_bridge"});
+  expect_peer_done(run, "telemetry_nan, telemetry_monitor_nan, telemetry_nan_bridge");
   expect_still_running("carrier", "telemetry_nan");
   expect_services_alive("telemetry_nan");
   const auto latest = mes_->latest_telemetry(config_.crane.id);
@@ -727,9 +728,10 @@ class HostileCrashLoopTest : public HostileTest {
 TEST_F(HostileCrashLoopTest, RestartedDispatcherReadsTheHeldHostileRequestsAndStaysUp) {
   const std::vector<std::pair<std::string, std::string>> echoed{{"hostile-utf8-crane", "bad_crane_id"},
                                                                 {"hostile-nan-target", "bad_field"},
+                                                                {"hostile-nan-bridge", "bad_field"},
                                                                 {"hostile-inf-speed", "bad_field"},
                                                                 {"hostile-huge-priority", "bad_field"}};
-  constexpr std::size_t kHostileRequests = 7;  // every job_request_* case of the peer
+  constexpr std::size_t kHostileRequests = 8;  // every job_request_* case of the peer
   const std::string peer_log = log_dir() + "/peer.hold.log";
   peer_ = std::make_unique<ServiceProcess>(
       "hostile-peer", peer_executable(),
