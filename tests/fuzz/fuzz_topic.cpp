@@ -113,6 +113,15 @@ const config::PlantConfig& plant() {
     FUZZ_CHECK(finite(trajectory.at(point.time_s())), "trajectory at " + std::to_string(point.time_s()));
   }
   (void)plan::check_trajectory(trajectory, plant().cranes.front().limits, plan::CheckSettings{50, 1e-9});
+  // Along a path (a crane with a bridge): the path and its points in the plane.
+  if (const auto path = crane::dds::path_of(p)) {
+    for (int i = 0; i <= 16; ++i) {
+      const auto q = path->map(trajectory.at(duration * i / 16.0));
+      FUZZ_CHECK(std::isfinite(q.x_m) && std::isfinite(q.y_m) && std::isfinite(q.theta_x_rad) &&
+                     std::isfinite(q.theta_y_rad),
+                 "path point at " + std::to_string(duration * i / 16.0));
+    }
+  }
 }
 
 [[maybe_unused]] void exercise(const crane_dds::Telemetry& t) {

@@ -14,7 +14,9 @@ namespace crane::fuzz {
 
 /// Two cranes: the lab crane (rail [0, 1] m, cable [0.2, 0.8] m, Vmax 0.3 m/s) and a crane with
 /// no rail or cable limits and a Vmax of 1000 m/s, so that hostile-but-valid requests reach the
-/// planner unhindered by the crane's own limits. The PSO is kept small so each input runs fast.
+/// planner unhindered by the crane's own limits; and the lab crane on a bridge (runway [0, 1.5] m,
+/// 0.2 m/s), whose plans are along a path in the plane. The PSO is kept small so each input runs
+/// fast.
 inline config::PlantConfig plant() {
   static const char* const kYaml = R"(
 cranes:
@@ -31,6 +33,16 @@ cranes:
     trolley_speed_max_mps: 1000
     hoist_speed_max_mps: 1000
     park_cable_m: 0.4
+  - id: bridge-crane
+    rail_min_m: 0.0
+    rail_max_m: 1.0
+    cable_min_m: 0.2
+    cable_max_m: 0.8
+    trolley_speed_max_mps: 0.3
+    hoist_speed_max_mps: 0.3
+    swing_limit_rad: 0.2
+    park_cable_m: 0.4
+    bridge: {runway_min_m: 0.0, runway_max_m: 1.5, speed_max_mps: 0.2, mass_kg: 20.0}
 )";
   auto config = config::parse_plant_config(kYaml, "fuzz-plant.yaml");
   if (!config.ok()) return config::default_config();
@@ -72,6 +84,31 @@ inline crane_dds::PlanRequest plan_request(const std::string& crane, double star
   return r;
 }
 
+/// A plan request of the crane with a bridge, from (x0, y0) to (x1, y1).
+inline crane_dds::PlanRequest bridge_plan_request(double x0, double y0, double x1, double y1) {
+  crane_dds::PlanRequest r = plan_request("bridge-crane", x0, x1, 0.4, 0.4, 0.4);
+  r.start_bridge_position_m(y0);
+  r.target_bridge_position_m(y1);
+  r.bridge_speed_max_mps(0.2);
+  return r;
+}
+
+/// A feasible plan of the crane with a bridge along the path (0.1, 0.1) -> (x1, y1).
+inline crane_dds::Plan bridge_plan(double x1, double y1) {
+  const auto c = plant();
+  const auto* crane = c.find_crane("bridge-crane");
+  plan::PlanarTask task{0.1, 0.1, x1, y1, 0.4, 0.4, 0.4, 0.0};
+  crane_dds::Plan out;
+  out.job_id("job-2");
+  out.crane_id("bridge-crane");
+  out.max_speed_mps(0.3);
+  out.alpha_s_per_rad(5.0);
+  out.payload_mass_kg(1.025);
+  const auto planned = plan::plan_path(task, crane->limits, crane->bridge->runway, c.planner);
+  if (planned.ok()) dds::fill_path_plan(out, planned.value(), task, 0.2, 0.01);
+  return out;
+}
+
 /// A feasible plan of the lab crane, as the planner node would send it.
 inline crane_dds::Plan plan(double target_m, double cable_end_m) {
   const auto c = plant();
@@ -105,6 +142,18 @@ inline crane_dds::Telemetry telemetry(double x_m, int end_stop) {
   t.applied_force_n(5.0);
   t.braked(end_stop != 0);
   t.end_stop(end_stop);
+  return t;
+}
+
+inline crane_dds::Telemetry bridge_telemetry(double y_m, int end_stop_y) {
+  crane_dds::Telemetry t = telemetry(0.4, 0);
+  t.crane_id("bridge-crane");
+  t.bridge_position_m(y_m);
+  t.bridge_speed_mps(0.1);
+  t.swing_y_rad(-0.01);
+  t.swing_y_rate_radps(0.02);
+  t.bridge_force_n(12.0);
+  t.bridge_end_stop(end_stop_y);
   return t;
 }
 

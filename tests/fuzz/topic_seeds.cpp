@@ -77,6 +77,10 @@ int main(int argc, char** argv) {
   write<JobRequestPubSubType>(d, "job", fuzz::job_request("job-1", 0.6));
   write<JobRequestPubSubType>(d, "utf8", fuzz::job_request("auftrag-\xc3\xa4\xc3\xb6\xc3\xbc", 0.1));
   write_big_endian(d, "big-endian", fuzz::job_request("job-be", 0.9));
+  auto diagonal = fuzz::job_request("job-y", 0.9);
+  diagonal.crane_id("bridge-crane");
+  diagonal.target_bridge_position_m(1.3);
+  write<JobRequestPubSubType>(d, "bridge", diagonal);
 
   d = topic_dir(root, "JobStatus");
   write<JobStatusPubSubType>(d, "succeeded", fuzz::job_status());
@@ -101,17 +105,22 @@ int main(int argc, char** argv) {
   write<PlanRequestPubSubType>(d, "subnormal-travel",
                                fuzz::plan_request("open-crane", 0.0, 1.6e-314, 1.8e-307, 7.8e-62, 3.0));
   write_big_endian(d, "big-endian", fuzz::plan_request("lab-crane", 0.0, 0.6, 0.4, 0.4, 0.4));
+  write<PlanRequestPubSubType>(d, "bridge-diagonal", fuzz::bridge_plan_request(0.1, 0.1, 0.9, 1.3));
+  write<PlanRequestPubSubType>(d, "bridge-only", fuzz::bridge_plan_request(0.5, 0.1, 0.5, 1.4));
 
   d = topic_dir(root, "Plan");
   write<PlanPubSubType>(d, "symmetric", fuzz::plan(0.6, 0.4));
   write<PlanPubSubType>(d, "lowering", fuzz::plan(0.3, 0.6));
   write<PlanPubSubType>(d, "hoist-only", fuzz::plan(0.0, 0.6));
   write_big_endian(d, "big-endian", fuzz::plan(0.6, 0.4));
+  write<PlanPubSubType>(d, "along-path", fuzz::bridge_plan(0.9, 1.3));
 
   d = topic_dir(root, "Telemetry");
   write<TelemetryPubSubType>(d, "moving", fuzz::telemetry(0.4, 0));
   write<TelemetryPubSubType>(d, "end-stop", fuzz::telemetry(1.02, 1));
   write_big_endian(d, "big-endian", fuzz::telemetry(0.4, 0));
+  write<TelemetryPubSubType>(d, "bridge", fuzz::bridge_telemetry(0.7, 0));
+  write<TelemetryPubSubType>(d, "runway-end-stop", fuzz::bridge_telemetry(1.52, 1));
 
   d = topic_dir(root, "ActuatorCommand");
   write<ActuatorCommandPubSubType>(d, "drive", fuzz::actuator_command(12.0, false));
