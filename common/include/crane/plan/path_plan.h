@@ -1,10 +1,11 @@
 #pragma once
-// A move in the plane of a crane with a bridge, planned along a straight path (the second part of
-// the bridge-axis work, not yet used by the services). The trolley travels from (x0, y0) to
-// (x1, y1) as s(t) along the line at heading ψ: x = x0 + s·cos ψ, y = y0 + s·sin ψ. With the
-// payload swinging by φ in the path's vertical plane, the exact 3-D model (sim/crane_dynamics_3d.h)
-// reduces to the one-axis one along the path: cos φ·s̈ + L·φ̈ + 2L̇·φ̇ + g·sin φ = 0, the
-// out-of-plane swing stays zero, hoisting included. So the path is planned with the one-axis
+// A move in the plane of a crane with a bridge, planned along a straight path (the planner service
+// for a plan request that names the bridge's speed limit, and cranectl plan, simulate and compare
+// on a plant with a bridge). The trolley travels from (x0, y0) to (x1, y1) as s(t) along the line
+// at heading ψ: x = x0 + s·cos ψ, y = y0 + s·sin ψ. With the payload swinging by φ in the path's
+// vertical plane, the exact 3-D model (sim/crane_dynamics_3d.h) reduces to the one-axis one along
+// the path: cos φ·s̈ + L·φ̈ + 2L̇·φ̇ + g·sin φ = 0, the out-of-plane swing stays zero, hoisting
+// included. So the path is planned with the one-axis
 // method (plan_move) on a task of length D = |(x1 − x0, y1 − y0)|, under
 //   - the path's speed limit V = min(Vx / |cos ψ|, Vy / |sin ψ|): each axis keeps its own;
 //   - the swing limit on φ, which is the total swing acos(cos θx·cos θy);

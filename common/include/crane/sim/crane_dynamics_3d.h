@@ -1,7 +1,8 @@
 #pragma once
-// Crane dynamics with a bridge (the first part of the bridge-axis work, not yet used by the
-// services): a bridge travelling along the runway (y) carries the trolley (x) and the hoist; the
-// payload hangs on the cable as a spherical pendulum, its direction (Lee 1998 angles, z up)
+// Crane dynamics with a bridge (what sim::CraneDrive runs for a crane with a bridge, in the
+// simulator service and cranectl simulate): a bridge travelling along the runway (y) carries the
+// trolley (x) and the hoist; the payload hangs on the cable as a spherical pendulum, its direction
+// (Lee 1998 angles, z up)
 //
 //   n = (sin θx·cos θy,  sin θy,  −cos θx·cos θy),   total swing φ = acos(cos θx·cos θy).
 //
@@ -62,7 +63,8 @@ struct CraneState3D {
   double xdd_mps2 = 0.0, ydd_mps2 = 0.0;  ///< the axes' accelerations at the state (outputs)
 };
 
-/// The total swing from the vertical, φ = acos(cos θx·cos θy) [rad] (accurate for small swings too).
+/// The total swing from the vertical, φ = acos(cos θx·cos θy) [rad], computed as
+/// atan2(hypot(sin θx·cos θy, sin θy), cos θx·cos θy) so that it is accurate for small swings too.
 double total_swing(double theta_x_rad, double theta_y_rad);
 
 /// (θ̈x, θ̈y) from (E1)/(E2) for prescribed axis accelerations and pendulum `pendulum`.
