@@ -77,7 +77,10 @@ controller:
 planner:
   alpha: 5                       # weight of |θ|max in F = Δt + α·|θ|max [s/rad]
   alpha_max: 1000                # largest α a job may ask for (default 1000)
-  finish: true                   # land on the active constraint after PSO
+  method: boundary               # boundary: scan and refine the reduced problem on the constraint
+                                 # boundary (default, ~0.2 ms a plan); pso: the paper's PSO, then
+                                 # the finishing step (the boundary search falls back to it)
+  finish: true                   # land on the active constraint after PSO (method pso)
   workers: 0                     # plans computed at once by the planner service (0: one per core)
   # tf1_min_s / tf1_max_s / k0_max: PSO search box; derived from the job when left out
   pso:

@@ -458,8 +458,10 @@ int run_simulate(const SimulateOptions& options) {
   loop.estop_at_s = options.estop_at_s;
   if (planned.path) {
     if (options.crane.sensor_noise_rad > 0.0 || options.crane.telemetry_delay_s > 0.0) {
-      return report_error({"usage", "--sensor-noise and --telemetry-delay: not modelled for a crane with a bridge yet"},
-                          kUsageError);
+      return report_error(
+          {"usage", "--sensor-noise and --telemetry-delay: the simulation of a crane with a bridge has no sensor "
+                    "noise or telemetry delay"},
+          kUsageError);
     }
     return simulate_in_plane(options, *prepared);
   }
@@ -584,6 +586,7 @@ int run_compare(const CompareOptions& options) {
     cranectl::plot::Series swing{method.name, {}, {}, false}, speed{method.name, {}, {}, false};
     PlotRecorder sampler(loop.control_rate_hz);
     crane::control::ClosedLoopResult result;
+    std::optional<double> max_bridge_speed;
     if (path) {
       // The total swing and the speed along the path.
       const auto planar = crane::control::run_planar_closed_loop(
@@ -600,6 +603,7 @@ int run_compare(const CompareOptions& options) {
       result.final_position_error_mm = planar.final_position_error_mm;
       result.max_speed_mps = planar.max_trolley_speed_mps;
       result.refusal = planar.refusal;
+      max_bridge_speed = planar.max_bridge_speed_mps;
     } else {
       result = crane::control::run_closed_loop(
           method.trajectory, controller, crane, loop, [&](const crane::control::ClosedLoopRecord& r) {
@@ -620,6 +624,7 @@ int run_compare(const CompareOptions& options) {
              {"residual_swing_deg", result.residual_swing_deg},
              {"final_position_error_mm", result.final_position_error_mm},
              {"max_speed_mps", result.max_speed_mps}};
+    if (max_bridge_speed) row["max_bridge_speed_mps"] = *max_bridge_speed;
     const auto violations = crane::plan::check_trajectory(method.trajectory, crane_limits);
     row["within_crane_limits"] = violations.empty();
     if (!violations.empty()) row["limit_violation"] = violations.front().name + ": " + violations.front().message;

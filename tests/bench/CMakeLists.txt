@@ -33,6 +33,14 @@ if(TARGET crane_it_fixture)
     TIMEOUT 240
     RUN_SERIAL TRUE
     LABELS "integration;dds")
+  # The same five cranes, each on a bridge, each with a diagonal job (the 3-D crane model).
+  add_test(NAME integration.ScaleFiveBridgeCranesHostedInOneProcess
+    COMMAND crane_scale_bench --cranes 5 --control-hz 500 --telemetry-hz 250 --bridge --check)
+  set_tests_properties(integration.ScaleFiveBridgeCranesHostedInOneProcess PROPERTIES
+    ENVIRONMENT "CRANE_DOMAIN_ID=67;SKIP_DEFAULT_XML_FILE=1"
+    TIMEOUT 240
+    RUN_SERIAL TRUE
+    LABELS "integration;dds")
 
   # DDS benchmark (not a CTest test): submit → executing and telemetry latency, open and secured.
   # Build and run `crane_dds_bench`, or `cmake --build . -t run_dds_bench`.

@@ -13,11 +13,14 @@
 //   * the largest telemetry gap during a move (the dispatcher's monitor stream, per job outcome)
 //     and the most late ticks any controller reported;
 //   * CPU per crane of each process (utime + stime over the run / wall time / N).
+// With --bridge every crane runs on a bridge (runway 0-1.5 m, 0.2 m/s, 20 kg, as
+// configs/lab-crane-3d.yaml) and its job is the diagonal (0, 0) -> (0.6, 0.8) m, on the 3-D
+// crane model; the residual swing is then the total swing.
 // `--sweep N1,N2,...` runs each N in turn and reports the largest that holds: every job
 // succeeds, residual swing below kSwingTargetDeg, tick lateness p99 below one control period
 // (under 1 % of the ticks more than a period late).
 //   crane_scale_bench [--cranes N | --sweep N,N,...] [--control-hz HZ] [--telemetry-hz HZ]
-//                     [--monitor-hz HZ] [--check]
+//                     [--monitor-hz HZ] [--bridge] [--check]
 // With --check (the CTest run) the exit code is 1 unless every job succeeds with residual swing
 // below kCheckSwingDeg (lenient, and without the lateness bound: CI runs other tests alongside). Services run on $CRANE_DOMAIN_ID (default
 // 47), logs in <build>/tests/bench/logs/scale-<N>/.
@@ -57,6 +60,7 @@ struct Options {
   double telemetry_hz = 500.0;
   double monitor_hz = 50.0;
   bool check = false;
+  bool bridge = false;  ///< cranes with a bridge, diagonal jobs
 };
 
 struct Result {
@@ -207,6 +211,7 @@ Result run(int n, const Options& o) {
     j.job_id("scale-" + crane_id(i));
     j.crane_id(crane_id(i));
     j.target_position_m(0.6);
+    if (o.bridge) j.target_bridge_position_m(0.8);
     j.cable_travel_m(0.4);
     j.cable_drop_m(0.4);
     j.max_speed_mps(0.3);
@@ -253,8 +258,8 @@ bool holds(const Result& r, double swing_deg, double period_s, bool lateness = t
 
 void report(const Result& r, const Options& o) {
   const double period_s = 1.0 / o.control_hz;
-  std::cout << "\n" << r.cranes << " cranes, control " << o.control_hz << " Hz, telemetry " << o.telemetry_hz
-            << " Hz (monitor " << o.monitor_hz << " Hz)\n";
+  std::cout << "\n" << r.cranes << (o.bridge ? " cranes with a bridge (diagonal jobs)" : " cranes") << ", control "
+            << o.control_hz << " Hz, telemetry " << o.telemetry_hz << " Hz (monitor " << o.monitor_hz << " Hz)\n";
   if (!r.reached) {
     std::cout << "  services not reachable\n";
     return;
@@ -291,7 +296,7 @@ int main(int argc, char** argv) {
   if (!options) {
     std::cerr << "crane_scale_bench: " << error
               << "\nusage: crane_scale_bench [--cranes N | --sweep N,N,...] [--control-hz HZ] [--telemetry-hz HZ] "
-                 "[--monitor-hz HZ] [--check]\n";
+                 "[--monitor-hz HZ] [--bridge] [--check]\n";
     return ExitCode::kUsageError;
   }
   if (std::getenv("CRANE_DOMAIN_ID") == nullptr) setenv("CRANE_DOMAIN_ID", "47", 1);
@@ -351,6 +356,10 @@ std::optional<Options> parse_options(int argc, char** argv, std::string& error) 
       o.check = true;
       continue;
     }
+    if (a == "--bridge") {
+      o.bridge = true;
+      continue;
+    }
     if (i + 1 >= argc) {
       error = a + " needs a value";
       return std::nullopt;
@@ -391,6 +400,7 @@ std::optional<std::string> write_plant(const std::string& dir, int n, const Opti
            << "\n    rail_min_m: 0.0\n    rail_max_m: 1.0\n    cable_min_m: 0.2\n    cable_max_m: 0.8\n"
               "    trolley_speed_max_mps: 0.3\n    hoist_speed_max_mps: 0.3\n    swing_limit_rad: 0.2\n"
               "    park_position_m: 0.0\n    park_cable_m: 0.4\n    payload_max_kg: 2.0\n";
+    if (o.bridge) cranes << "    bridge: {runway_min_m: 0.0, runway_max_m: 1.5, speed_max_mps: 0.2, mass_kg: 20.0}\n";
   }
   text.replace(begin, end - begin, cranes.str());
   const std::vector<std::pair<std::string, std::string>> edits{

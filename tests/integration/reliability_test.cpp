@@ -350,7 +350,8 @@ TEST_F(ReliabilityTest, PlannerKilledWhilePlanningFailsJobQueuedJobWaits) {
   const std::string normal = plant("plant.yaml", "lab-crane-it.yaml", {{"settle_s: 2.0", "settle_s: 0.5"}});
   const std::string slow = plant("slow-planner.yaml", "lab-crane-it.yaml",
                                  {{"settle_s: 2.0", "settle_s: 0.5"},
-                                  {"planner:\n  alpha: 5", "planner:\n  alpha: 5\n  pso:\n    swarm_size: 4000\n    iterations: 500"}});
+                                  {"planner:\n  alpha: 5",
+                                   "planner:\n  alpha: 5\n  method: pso\n  pso:\n    swarm_size: 4000\n    iterations: 500"}});
   start("simulator", "simulator", normal);
   start("controller", "controller", normal);
   start("planner", "planner", slow);

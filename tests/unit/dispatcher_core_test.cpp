@@ -105,11 +105,14 @@ class Harness {
     }
   }
 
-  void telemetry(const std::string& crane, double speed = 0.0) {
+  /// A telemetry sample of `crane`: the trolley at its position moving at `speed`, the bridge (a
+  /// crane with one) at `bridge_speed`.
+  void telemetry(const std::string& crane, double speed = 0.0, double bridge_speed = 0.0) {
     TelemetrySummary t;
     t.crane_id = crane;
     t.trolley_position_m = positions_[crane];
     t.trolley_speed_mps = speed;
+    t.bridge_speed_mps = bridge_speed;
     t.cable_length_m = 0.4;
     speeds_[crane] = speed;
     run(core_.on_telemetry(t, now_));
@@ -889,6 +892,20 @@ TEST(DispatcherCore, AResetTheControllerAlreadyTookIsAcceptedWhileItsIdleHoldMov
   h.stop(StopKind::kReset, "a");
   h.telemetry("a", 0.047);
   EXPECT_TRUE(h.core().emergency_stopped("a"));
+}
+
+// A reset is refused while either axis moves: the bridge braking with the trolley still counts.
+TEST(DispatcherCore, AResetIsRefusedWhileTheBridgeStillMoves) {
+  Harness h;
+  h.stop(StopKind::kEmergency, "a");
+  h.telemetry("a", 0.0, 0.05);
+  h.advance(0.02, "all");
+  h.stop(StopKind::kReset, "a");
+  EXPECT_TRUE(h.core().emergency_stopped("a")) << "the bridge still moves";
+  h.advance(0.02, "all");
+  h.telemetry("a", 0.0, 0.0);
+  h.stop(StopKind::kReset, "a");
+  EXPECT_FALSE(h.core().emergency_stopped("a")) << "both axes at rest";
 }
 
 TEST(DispatcherCore, AResetIsJudgedOnTheFirstTelemetryAfterIt) {

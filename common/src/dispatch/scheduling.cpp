@@ -102,6 +102,7 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
              "crane not at rest within " + num(kRestWaitS) + " s (speed " + num(t.trolley_speed_mps) +
                  (lane.crane().bridge ? " m/s, bridge speed " + num(t.bridge_speed_mps) : std::string()) +
                  " m/s, swing " + num(t.swing_rad) + " rad, swing rate " + num(t.swing_rate_radps) + " rad/s" +
+                 (lane.crane().bridge ? ", swing across " + num(t.swing_y_rad) + " rad" : std::string()) +
                  (controller_at_rest ? ")" : "; its controller's hold still moves the trolley)"),
              now, out);
     }

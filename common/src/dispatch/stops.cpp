@@ -169,17 +169,21 @@ void DispatcherCore::judge_reset(Lane& lane, const StopCommand& s, Now now, Effe
   // reached the dispatcher: the trolley now moves under its idle hold, damping the swing.
   const bool released_by_controller = lane.latch->controller_latched && lane.controller_fresh(now.mono_s) &&
                                       lane.controller().state != ControllerState::kEmergencyStop;
-  const double speed = lane.latest()->trolley_speed_mps;
+  // The faster axis: the trolley, or on a crane with a bridge the bridge (0 on one without).
+  const double trolley_speed = lane.latest()->trolley_speed_mps, bridge_speed = lane.latest()->bridge_speed_mps;
+  const bool bridge_faster = std::abs(bridge_speed) > std::abs(trolley_speed);
+  const double speed = bridge_faster ? bridge_speed : trolley_speed;
+  const std::string axis = bridge_faster ? "the bridge" : "the trolley";
   const bool moving = std::abs(speed) >= config_.dispatcher.rest_speed_mps;
   if (moving && !released_by_controller) {
     log(id, Severity::kWarn,
-        "reset of crane '" + id + "' refused: the trolley moves at " + num(speed) + " m/s; latch kept", out);
+        "reset of crane '" + id + "' refused: " + axis + " moves at " + num(speed) + " m/s; latch kept", out);
     return;
   }
   if (moving) {
     log(id, Severity::kWarn,
-        "reset of crane '" + id + "': its controller released its emergency stop at rest; the trolley now moves at " +
-            num(speed) + " m/s under the controller's idle hold",
+        "reset of crane '" + id + "': its controller released its emergency stop at rest; " + axis +
+            " now moves at " + num(speed) + " m/s under the controller's idle hold",
         out);
   }
   lane.latch.reset();

@@ -159,7 +159,7 @@ int cmd_submit(const SubmitOptions& o) {
   const config::CraneConfig* crane = config.find_crane(r.crane_id().to_string());
   const bool bridge = crane != nullptr && crane->bridge.has_value();
   double current_cable = crane ? crane->park_cable_m : config.crane.park_cable_m;
-  double current_bridge = bridge ? crane->bridge->park_position_m : 0.0;
+  std::optional<double> current_bridge;
   if (!o.cable_travel_m || !o.cable_drop_m || (bridge && !o.target_y_m)) {
     if (client.wait_for_telemetry(2.0)) {
       if (auto t = client.latest_telemetry(r.crane_id().to_string())) {
@@ -168,7 +168,14 @@ int cmd_submit(const SubmitOptions& o) {
       }
     }
   }
-  r.target_bridge_position_m(o.target_y_m.value_or(bridge ? current_bridge : 0.0));
+  // Where the bridge stands is a guess without its telemetry: a job meant for the trolley alone
+  // would drive the bridge to its park position. Asked for instead.
+  if (bridge && !o.target_y_m && !current_bridge) {
+    err << "cranectl: no telemetry from crane '" << r.crane_id().to_string()
+        << "' says where its bridge stands: give the bridge's target with --to-y\n";
+    return kUsageError;
+  }
+  r.target_bridge_position_m(o.target_y_m.value_or(bridge ? *current_bridge : 0.0));
   r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
   r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
   r.max_speed_mps(o.vmax_mps.value_or(0.0));
