@@ -618,6 +618,90 @@ TEST(DispatcherCore, LostComponentsFailTheRunningJobAndQueuedJobsWait) {
   EXPECT_FALSE(h.core().emergency_stopped("b"));
 }
 
+/// The reliability test's bay-2 in the core: the simulator of the crane dies at the start of
+/// "run" (its controller, alive, reports FAULT once the telemetry is 0.25 s stale and abandons
+/// the move), then DDS liveliness says the simulator is lost. Returns with "next" queued.
+void lose_simulator_at_the_start_of_a_move(Harness& h) {
+  h.submit(request("run", 0.8));
+  h.submit(request("next", 0.2));
+  h.execute("run");
+  h.advance(0.24, "telemetry:a");  // the controller still reports tracking
+  ControllerReport fault = h.last_report("a");
+  fault.state = ControllerState::kFault;
+  fault.job_id = "";
+  fault.last_job_id = "run";
+  fault.last_job_end = MoveEnd::kAbandoned;
+  fault.trolley_at_rest = false;
+  h.report(fault);
+  h.advance(0.02, "telemetry:a");  // (the next tick ends the job: the report names no job)
+  ASSERT_EQ(h.status("run").state, JobState::kFailed);
+  ASSERT_EQ(h.status("run").reason_code, "simulator_lost");
+  ASSERT_EQ(h.core().phase("next"), Phase::kQueued);
+  h.advance(0.8, "telemetry:a");
+  h.run(h.core().on_component_lost("a", Component::kSimulator, h.now()));
+  ASSERT_EQ(h.core().phase("next"), Phase::kQueued);
+}
+
+TEST(DispatcherCore, AQueuedJobWaitsForALostSimulatorWhateverItsControllerReports) {
+  Harness h;
+  lose_simulator_at_the_start_of_a_move(h);
+  const auto requests = h.plan_requests().size();
+  // Whatever the controller of the crane says, even a report that names the queued job done,
+  // the telemetry is what is missing: the job waits, it is never planned, run or judged.
+  for (ControllerState state : {ControllerState::kIdle, ControllerState::kDone, ControllerState::kStopped}) {
+    for (const std::string job : {"", "next"}) {
+      ControllerReport r = h.last_report("a");
+      r.state = state;
+      r.job_id = job;
+      r.last_job_id = job.empty() ? "run" : job;
+      r.last_job_end = MoveEnd::kCompleted;
+      r.trolley_at_rest = true;
+      h.report(r);
+      h.advance(0.5, "telemetry:a");
+      EXPECT_EQ(h.core().phase("next"), Phase::kQueued) << to_string(state) << " '" << job << "'";
+    }
+  }
+  h.advance(5.0, "telemetry:a");
+  EXPECT_EQ(h.core().phase("next"), Phase::kQueued);
+  EXPECT_EQ(h.status("next").state, JobState::kQueued);
+  EXPECT_EQ(h.plan_requests().size(), requests);
+  for (const JobStatus& s : h.published_of("next")) EXPECT_EQ(s.state, JobState::kQueued);
+}
+
+TEST(DispatcherCore, ALateSampleOfADeadSimulatorDoesNotStartTheQueuedJob) {
+  // A sample the dead simulator wrote before it died, delivered after its loss, is stamped on
+  // arrival. Taken as the simulator back, it let the next job be planned and handed over to the
+  // crane whose simulator is dead, and end FAILED ("tolerance", "no_telemetry" or
+  // "simulator_lost") instead of waiting QUEUED. After a loss the stream is back once its
+  // samples keep arriving (Lane::kResumeS), as those of a restarted simulator do.
+  for (const double done_after_s : {0.0, 0.05, 0.2, 0.6}) {
+    Harness h;
+    lose_simulator_at_the_start_of_a_move(h);
+    const auto requests = h.plan_requests().size();
+    h.controller("a", ControllerState::kIdle);
+    h.telemetry("a");  // the late sample: at rest at 0 m
+    h.advance(0.04, "telemetry:a");
+    if (h.core().phase("next") == Phase::kPlanning) {
+      h.plan("next");
+      h.controller("a", ControllerState::kTracking, "next", false);
+    }
+    h.advance(done_after_s, "telemetry:a");
+    if (!is_final(*h.core().phase("next"))) h.controller("a", ControllerState::kDone, "next");
+    h.advance(1.0, "telemetry:a");
+    const JobStatus s = h.status("next");
+    EXPECT_EQ(s.state, JobState::kQueued) << done_after_s << ": " << s.reason_code << ": "
+                                          << s.reason_text;
+    EXPECT_EQ(h.plan_requests().size(), requests) << done_after_s;
+    for (const JobStatus& p : h.published_of("next")) {
+      EXPECT_NE(p.state, JobState::kSucceeded) << done_after_s;
+    }
+    // The restarted simulator: its stream starts the job, which runs as any other.
+    h.controller("a", ControllerState::kIdle);
+    h.advance(0.1);
+    EXPECT_EQ(h.core().phase("next"), Phase::kPlanning) << done_after_s;
+  }
+}
+
 TEST(DispatcherCore, PlannerLostWhilePlanningFails) {
   Harness h;
   h.submit(request("j"));

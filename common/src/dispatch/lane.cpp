@@ -42,6 +42,10 @@ std::vector<std::string> Lane::queued() const {
 
 bool Lane::note_telemetry(const TelemetrySummary& t, double now_s, double timeout_s) {
   const bool back = !latest_ || simulator_lost_ || now_s - latest_s_ > timeout_s;
+  // After a loss (liveliness, or silence) the stream resumes with this sample: fresh once its
+  // samples have kept arriving for kResumeS (a late sample of the dead simulator does not).
+  const bool flowing = latest_ && !simulator_lost_ && now_s - latest_s_ <= silent_after_s_;
+  if (latest_ && !flowing) resumed_s_ = now_s;
   simulator_lost_ = false;
   latest_ = t;
   latest_s_ = std::max(latest_s_, now_s);
@@ -69,7 +73,8 @@ bool Lane::lose(Component component) {
 }
 
 bool Lane::telemetry_fresh(double now_s) const {
-  return latest_ && !simulator_lost_ && now_s - latest_s_ <= silent_after_s_;
+  return latest_ && !simulator_lost_ && now_s - latest_s_ <= silent_after_s_ &&
+         latest_s_ - resumed_s_ >= kResumeS;
 }
 
 bool Lane::controller_fresh(double now_s) const {

@@ -58,6 +58,12 @@ class Lane {
   std::string waiting_for;
 
   // ---- health
+  /// After a loss (liveliness lost, or silent for silent_after_s) the telemetry is fresh again
+  /// once samples have kept arriving this long: samples are stamped on arrival, and a sample the
+  /// dead simulator wrote before it died, delivered late, must not bring it back. (Three periods
+  /// of the 50 Hz monitor stream; the first sample ever counts at once.)
+  static constexpr double kResumeS = 0.06;
+
   /// A telemetry sample (finite) arrived; true when the stream comes back (first sample, or
   /// after a loss or a silence of `timeout_s`).
   bool note_telemetry(const TelemetrySummary& t, double now_s, double timeout_s);
@@ -66,7 +72,8 @@ class Lane {
   /// Liveliness lost; true when this is news.
   bool lose(Component component);
   /// "simulator" or "controller" when that component is missing (never heard, liveliness lost,
-  /// silent for silent_after_s, or the controller in fault), "" when both are up.
+  /// silent for silent_after_s, resumed less than kResumeS ago, or the controller in fault),
+  /// "" when both are up.
   std::string missing_component(double now_s) const;
   /// A lost host or link: telemetry and controller both quiet at once (a dead simulator leaves
   /// the controller reporting, a dead controller leaves the telemetry flowing).
@@ -110,6 +117,7 @@ class Lane {
   ControllerReport controller_;
   std::optional<TelemetrySummary> latest_;
   double latest_s_ = 0.0;
+  double resumed_s_ = -1e300;  ///< monotonic, the first sample after the last loss
   std::uint64_t non_finite_samples_ = 0;
 };
 
