@@ -351,6 +351,26 @@ int print_with_plot(json& j, const cranectl::plot::Figure& figure, const std::st
   return kOk;
 }
 
+/// The end of `simulate`'s report: the controller's state, a refusal (exit kJobFailed), or the
+/// stop's figures (stop_time_s: from the command until the controller reported the crane at
+/// rest; residual_swing_deg is then measured after that rest, over the settle window), the plot.
+int finish_simulate(json& j, crane::control::Reported state, const std::string& refusal,
+                    const std::optional<double>& stop_time_s, const SimulateOptions& options,
+                    const cranectl::plot::Figure& figure) {
+  j["controller_state"] = crane::control::to_string(state);
+  if (!refusal.empty()) {
+    j["refused"] = refusal;
+    print(j);
+    return kJobFailed;
+  }
+  if (stop_time_s) {
+    j["stop"] = options.estop_at_s ? "emergency" : "cancel";
+    j["stop_at_s"] = options.estop_at_s ? *options.estop_at_s : *options.cancel_at_s;
+    j["stop_time_s"] = std::isfinite(*stop_time_s) ? json(*stop_time_s) : json(nullptr);
+  }
+  return print_with_plot(j, figure, options.plot_file);
+}
+
 /// `simulate` on a crane with a bridge: the move in the plane through the planar closed loop.
 int simulate_in_plane(const SimulateOptions& options, ClosedLoopJob& prepared) {
   const PreparedJob& job = prepared.job;
@@ -409,18 +429,7 @@ int simulate_in_plane(const SimulateOptions& options, ClosedLoopJob& prepared) {
   j["max_bridge_force_n"] = result.max_bridge_force_n;
   j["final_position_m"] = result.final_crane.x_m;
   j["final_bridge_position_m"] = result.final_crane.y_m;
-  j["controller_state"] = crane::control::to_string(result.final_state);
-  if (!result.refusal.empty()) {
-    j["refused"] = result.refusal;
-    print(j);
-    return kJobFailed;
-  }
-  if (result.stop_time_s) {
-    j["stop"] = options.estop_at_s ? "emergency" : "cancel";
-    j["stop_at_s"] = options.estop_at_s ? *options.estop_at_s : *options.cancel_at_s;
-    j["stop_time_s"] = std::isfinite(*result.stop_time_s) ? json(*result.stop_time_s) : json(nullptr);
-  }
-  return print_with_plot(j, figure, options.plot_file);
+  return finish_simulate(j, result.final_state, result.refusal, result.stop_time_s, options, figure);
 }
 
 }  // namespace
@@ -514,20 +523,7 @@ int run_simulate(const SimulateOptions& options) {
   j["rms_tracking_error_mm"] = result.rms_tracking_error_mm;
   j["max_force_n"] = result.max_force_n;
   j["final_position_m"] = result.final_position_m;
-  j["controller_state"] = crane::control::to_string(result.final_state);
-  if (!result.refusal.empty()) {
-    j["refused"] = result.refusal;
-    print(j);
-    return kJobFailed;
-  }
-  if (result.stop_time_s) {
-    // stop_time_s: from the command until the controller reported the trolley at rest;
-    // residual_swing_deg is then measured after that rest, over the settle window.
-    j["stop"] = options.estop_at_s ? "emergency" : "cancel";
-    j["stop_at_s"] = options.estop_at_s ? *options.estop_at_s : *options.cancel_at_s;
-    j["stop_time_s"] = std::isfinite(*result.stop_time_s) ? json(*result.stop_time_s) : json(nullptr);
-  }
-  return print_with_plot(j, figure, options.plot_file);
+  return finish_simulate(j, result.final_state, result.refusal, result.stop_time_s, options, figure);
 }
 
 int run_compare(const CompareOptions& options) {

@@ -354,8 +354,9 @@ class HostileTest : public CraneSystemTest {
   }
 
   /// Starts a 0 -> 0.9 m job and waits until it executes.
-  void start_carrier(const std::string& id) {
-    ASSERT_TRUE(mes_->submit(job(id, 0.9)));
+  /// A job that runs while the peer writes: 0 -> 0.9 m at `vmax_mps` (a slower one runs longer).
+  void start_carrier(const std::string& id, double vmax_mps = 0.3) {
+    ASSERT_TRUE(mes_->submit(job(id, 0.9, 0.4, vmax_mps)));
     const auto s = mes_->wait_status(id, [](const JobStatus& st) { return executing(st) || is_final(st); }, 20.0);
     ASSERT_TRUE(s && executing(*s)) << "the carrier job did not start: "
                                     << (s ? dds::to_string(s->state()) : std::string("no status"));
@@ -524,7 +525,9 @@ TEST_F(HostileTest, PlanRequestsAreDroppedByThePlanner) {
 // over a minute to send under the sanitizers). Dropped: the job runs on and succeeds, as does
 // the next.
 TEST_F(HostileTest, OversizedPlanDoesNotDisturbTheRunningJob) {
-  start_carrier("carrier");
+  // A plan of 8192 points of 14 numbers is 0.9 MB; under a sanitizer the peer takes some 7 s to
+  // write it out to readers that refuse it, so the carrier moves slowly (about 9 s).
+  start_carrier("carrier", 0.12);
   const PeerRun run = run_peer({"plan_huge_samples"}, {"--job-id", "carrier"});
   // Not acknowledged (exit 3) is acceptable: a reader may discard a sample that large unread.
   EXPECT_TRUE(run.code == 0 || run.code == 3) << "crane_hostile_peer exited " << run.code << ":\n" << run.output;

@@ -29,30 +29,6 @@ bool reaches(const client::CraneClient& c, const std::string& job_id, crane_dds:
   return s && s->state() == state;
 }
 
-/// Every telemetry sample the MES sees, with its wall-clock stamp.
-class TelemetryLog {
- public:
-  explicit TelemetryLog(client::CraneClient& c) : client_(c) {
-    c.on_telemetry([this](const crane_dds::Telemetry& t) {
-      std::lock_guard lock(mutex_);
-      samples_.push_back(t);
-    });
-  }
-  ~TelemetryLog() { client_.on_telemetry({}); }
-  std::vector<crane_dds::Telemetry> between(std::int64_t from_ns, std::int64_t to_ns) const {
-    std::lock_guard lock(mutex_);
-    std::vector<crane_dds::Telemetry> out;
-    for (const auto& t : samples_) {
-      if (t.stamp_ns() >= from_ns && t.stamp_ns() <= to_ns) out.push_back(t);
-    }
-    return out;
-  }
-
- private:
-  client::CraneClient& client_;
-  mutable std::mutex mutex_;
-  std::vector<crane_dds::Telemetry> samples_;
-};
 
 double max_gap_s(const std::vector<crane_dds::Telemetry>& samples) {
   double gap = 0.0;
