@@ -33,7 +33,7 @@ inline bool at_rest(const TelemetrySummary& t, double gravity_mps2, const config
   const double omega = std::sqrt(gravity_mps2 / std::max(t.cable_length_m, 1e-3));
   const double amplitude_x = std::hypot(t.swing_rad, t.swing_rate_radps / omega);
   const double amplitude_y = std::hypot(t.swing_y_rad, t.swing_y_rate_radps / omega);
-  const double amplitude = amplitude_y == 0.0 ? amplitude_x : std::hypot(amplitude_x, amplitude_y);
+  const double amplitude = std::hypot(amplitude_x, amplitude_y);  // amplitude_x itself when θy = 0
   return std::abs(t.trolley_speed_mps) < d.rest_speed_mps && std::abs(t.bridge_speed_mps) < d.rest_speed_mps &&
          std::abs(t.cable_speed_mps) < d.rest_speed_mps && amplitude < d.rest_swing_rad;
 }
