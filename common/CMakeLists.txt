@@ -11,6 +11,8 @@ add_library(crane_common
   src/plan/planner.cpp
   src/plan/path_plan.cpp
   src/plan/baselines.cpp
+  src/plan/floor.cpp
+  src/plan/route.cpp
   src/sim/crane_dynamics.cpp
   src/sim/crane_dynamics_3d.cpp
   src/sim/crane_drive.cpp
@@ -22,7 +24,7 @@ add_library(crane_common
   src/dispatch/dispatcher_core.cpp src/dispatch/intake.cpp src/dispatch/scheduling.cpp
   src/dispatch/execution.cpp src/dispatch/health.cpp src/dispatch/stops.cpp src/dispatch/endings.cpp
   src/dispatch/restore.cpp src/dispatch/lane.cpp src/dispatch/phase.cpp src/dispatch/resolve.cpp
-  src/dispatch/effect_queue.cpp src/dispatch/store_records.cpp
+  src/dispatch/effect_queue.cpp src/dispatch/store_records.cpp src/dispatch/orders.cpp
   src/util/text.cpp
 )
 target_include_directories(crane_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -70,24 +70,25 @@ say() { echo "make-plant-certs: $*"; }
 
 # What each role publishes and subscribes (the services' writers and readers).
 declare -A publish subscribe
-publish[dispatcher]="crane/job_status crane/plan_request crane/execute crane/dispatcher_status crane/stop_command"
-subscribe[dispatcher]="crane/job_request crane/stop_command crane/reset_command crane/plan crane/planner_status crane/controller_status crane/telemetry_monitor"
+publish[dispatcher]="crane/job_status crane/plan_request crane/execute crane/dispatcher_status crane/stop_command crane/load_handling"
+subscribe[dispatcher]="crane/job_request crane/stop_command crane/reset_command crane/plan crane/planner_status crane/controller_status crane/telemetry_monitor crane/load_handling"
 publish[planner]="crane/plan crane/planner_status"
 subscribe[planner]="crane/plan_request"
 publish[controller]="crane/actuator_command crane/controller_status"
 subscribe[controller]="crane/execute crane/stop_command crane/reset_command crane/telemetry crane/dispatcher_status"
 publish[simulator]="crane/telemetry crane/telemetry_monitor"
-subscribe[simulator]="crane/actuator_command"
+subscribe[simulator]="crane/actuator_command crane/load_handling"
 # The MES (an automated system) submits, cancels and emergency-stops, but never releases a latch:
-# only a person, as the operator, resets (crane/reset_command).
-publish[mes]="crane/job_request crane/stop_command"
+# only a person, as the operator, resets (crane/reset_command). The MES and an operator confirm
+# a transport order's load attached or released (crane/load_handling).
+publish[mes]="crane/job_request crane/stop_command crane/load_handling"
 subscribe[mes]="crane/job_status crane/telemetry crane/telemetry_monitor crane/controller_status crane/dispatcher_status"
-publish[operator]="crane/stop_command crane/reset_command"
+publish[operator]="crane/stop_command crane/reset_command crane/load_handling"
 subscribe[operator]="crane/job_status crane/telemetry crane/telemetry_monitor crane/controller_status crane/dispatcher_status"
 roles="dispatcher planner controller simulator mes operator"
 topics="crane/job_request crane/job_status crane/stop_command crane/reset_command crane/plan_request crane/plan crane/execute
         crane/controller_status crane/planner_status crane/dispatcher_status crane/telemetry crane/telemetry_monitor
-        crane/actuator_command"
+        crane/actuator_command crane/load_handling"
 
 # Who gets each role's key (--owner, checked before anything is issued).
 declare -A key_owner

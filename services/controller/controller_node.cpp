@@ -182,14 +182,28 @@ void ControlledCrane::check_waiting_plan() {
                                waiting_plan_->writer == supervisor;
   const crane_dds::Plan& p = waiting_plan_->plan;
   if (from_supervisor) {
-    // The plan's ramps are in the model's pendulum lengths (the planner's plant file): a planner
-    // with another model fails the core's check of the cable profile.
-    plan::Task task = dds::task_of(p);
-    task.pendulum_offset_m = config_.model.pendulum_offset_m;
+    // The plan's ramps are in the pendulum lengths it names (the hook's alone on an order's empty
+    // travel, the model's with a load): the core checks the cable profile in cable lengths.
     // A plan along a path (a crane with a bridge) names its path; the core refuses one that does
-    // not fit the crane (a path for a one-axis crane, or none for a crane with a bridge).
-    core_.execute(control::MoveOrder{p.job_id().to_string(), plan::make_trajectory(task, dds::core_plan(p)),
-                                     p.payload_mass_kg(), dds::path_of(p)});
+    // not fit the crane (a path for a one-axis crane, or none for a crane with a bridge). A route
+    // is its legs, each rebuilt from its own ramps the same way.
+    std::vector<control::MoveLeg> legs;
+    if (p.legs().empty()) {
+      plan::Task task = dds::task_of(p);
+      task.pendulum_offset_m = p.pendulum_offset_m();
+      legs.push_back(control::MoveLeg{plan::make_trajectory(task, dds::core_plan(p)), dds::path_of(p), 0.0});
+    } else {
+      for (const auto& leg : p.legs()) {
+        plan::Task task = dds::task_of(leg, p.along_path());
+        task.pendulum_offset_m = p.pendulum_offset_m();
+        legs.push_back(control::MoveLeg{plan::make_trajectory(task, dds::core_plan(leg)),
+                                        dds::path_of(leg, p.along_path()), leg.start_time_s()});
+      }
+    }
+    control::MoveOrder order{p.job_id().to_string(), std::move(legs), p.payload_mass_kg()};
+    order.pendulum_offset_m = p.pendulum_offset_m();
+    order.load_height_m = p.load_height_m();
+    core_.execute(std::move(order));
     waiting_plan_.reset();
   } else if (now > waiting_plan_->deadline_s) {
     // Not our live dispatcher's: a stranger on the bus, or a dispatcher we no longer hear.

@@ -15,15 +15,27 @@ std::function<int()> add_dds_commands(CLI::App& app) {
     WatchOptions watch;
     CancelOptions cancel;
     ResetOptions reset;
+    LoadOptions load;
     std::optional<double> target_m;
+    std::string load_action;
   };
   auto flags = std::make_shared<Flags>();
 
   auto* submit = app.add_subcommand("submit", "Submit a job to the dispatcher over DDS");
   submit->add_option("--config", flags->submit.config_file, "Plant YAML file")->check(CLI::ExistingFile);
   submit->add_option("--identity", flags->submit.identity, "Security identity on a secured bus (default: mes)");
-  submit->add_option("--to", flags->target_m, "Target trolley position [m] (the move starts where the crane is)")
-      ->required();
+  auto* to = submit->add_option("--to", flags->target_m,
+                                "Target trolley position [m] (the move starts where the crane is)");
+  auto* from_location = submit->add_option("--from-location", flags->submit.from_location,
+                                           "A transport order: pick the load at this location of the plant file");
+  auto* to_location = submit->add_option("--to-location", flags->submit.to_location,
+                                         "A transport order: set it down at this location");
+  from_location->needs(to_location);
+  to_location->needs(from_location);
+  to->excludes(from_location);
+  to->excludes(to_location);
+  submit->add_option("--load-height", flags->submit.load_height_m,
+                     "From the hook to the load's lowest point [m] (default: the crane's load_height_m)");
   submit->add_option("--to-y", flags->submit.target_y_m,
                      "Target bridge position on the runway [m] (a crane with a bridge; default: where it stands)");
   submit->add_option("--cable-travel", flags->submit.cable_travel_m,
@@ -72,10 +84,29 @@ std::function<int()> add_dds_commands(CLI::App& app) {
   reset->add_option("--submitter,--person", flags->reset.submitter, "The person who resets (default: $USER)");
   reset->add_option("--wait", flags->reset.wait_s, "Wait this long for the reset to take effect [s]");
 
+  auto* load = app.add_subcommand("load", "Confirm that a transport order's load is attached to the hook, or released");
+  load->add_option("action", flags->load_action, "attached or released")
+      ->required()
+      ->check(CLI::IsMember({"attached", "released"}));
+  load->add_option("--config", flags->load.config_file, "Plant YAML file")->check(CLI::ExistingFile);
+  load->add_option("--identity", flags->load.identity, "Security identity on a secured bus (default: operator)");
+  load->add_option("--job", flags->load.job_id, "The order's job id")->required();
+  load->add_option("--crane", flags->load.crane_id, "Crane of the order (default: the plant's crane)");
+  load->add_option("--who", flags->load.who, "Who saw it happen (default: $USER)");
+  load->add_option("--wait", flags->load.wait_s, "Wait this long for the order to take it [s]");
+
   return [=]() -> int {
     if (*reset) return cmd_reset(flags->reset);
+    if (*load) {
+      flags->load.attached = flags->load_action == "attached";
+      return cmd_load(flags->load);
+    }
     if (*submit) {
-      flags->submit.target_m = *flags->target_m;
+      if (!flags->target_m && flags->submit.to_location.empty()) {
+        std::cerr << "submit: give a target (--to), or a transport order (--from-location and --to-location)\n";
+        return kUsageError;
+      }
+      if (flags->target_m) flags->submit.target_m = *flags->target_m;
       return cmd_submit(flags->submit);
     }
     if (*status) return cmd_status(flags->status);

@@ -1,6 +1,7 @@
 #include "dispatcher_convert.h"
 
 #include "crane/dds/convert.h"
+#include "crane/util/interface_bounds.h"
 
 #include <memory>
 
@@ -19,6 +20,25 @@ dispatch::JobRequest from_idl(const crane_dds::JobRequest& r) {
   out.submitter = r.submitter().to_string();
   out.payload_mass_kg = r.payload_mass_kg();
   out.target_bridge_position_m = r.target_bridge_position_m();
+  out.from_location = r.from_location().to_string();
+  out.to_location = r.to_location().to_string();
+  out.load_height_m = r.load_height_m();
+  return out;
+}
+
+std::optional<dispatch::LoadHandling> from_idl(const crane_dds::LoadHandling& c) {
+  if (c.action() != crane_dds::LOAD_ATTACHED && c.action() != crane_dds::LOAD_RELEASED) return std::nullopt;
+  return dispatch::LoadHandling{c.crane_id().to_string(), c.job_id().to_string(), c.action() == crane_dds::LOAD_ATTACHED,
+                                c.who().to_string(), c.issued_ns()};
+}
+
+crane_dds::LoadHandling to_idl(const dispatch::LoadHandling& c) {
+  crane_dds::LoadHandling out;
+  out.crane_id(c.crane_id);
+  out.job_id(c.job_id);
+  out.action(c.attached ? crane_dds::LOAD_ATTACHED : crane_dds::LOAD_RELEASED);
+  out.who(c.who);
+  out.issued_ns(c.issued_ns);
   return out;
 }
 
@@ -44,6 +64,41 @@ crane_dds::JobState job_state_of(dispatch::JobState state) {
     case dispatch::JobState::kCancelled: return crane_dds::JOB_CANCELLED;
   }
   return crane_dds::JOB_FAILED;  // not an enumerator: never claim more than failed
+}
+
+crane_dds::OrderStep order_step_of(dispatch::OrderStep step) {
+  switch (step) {
+    case dispatch::OrderStep::kNone: return crane_dds::STEP_NONE;
+    case dispatch::OrderStep::kToPick: return crane_dds::STEP_TO_PICK;
+    case dispatch::OrderStep::kAttach: return crane_dds::STEP_ATTACH;
+    case dispatch::OrderStep::kCarry: return crane_dds::STEP_CARRY;
+    case dispatch::OrderStep::kRelease: return crane_dds::STEP_RELEASE;
+    case dispatch::OrderStep::kDone: return crane_dds::STEP_DONE;
+  }
+  return crane_dds::STEP_NONE;
+}
+
+void fill(crane_dds::PlanSummary& p, const dispatch::PlanSummary& s) {
+  p.valid(s.valid);
+  p.duration_s(s.duration_s);
+  p.peak_swing_rad(s.peak_swing_rad);
+  p.cruise_speed_mps(s.cruise_speed_mps);
+  p.objective(s.objective);
+  p.tf1_s(s.tf1_s);
+  p.tf2_s(s.tf2_s);
+}
+
+void fill(crane_dds::MoveOutcome& o, const dispatch::MoveOutcome& s) {
+  o.valid(s.valid);
+  o.final_position_m(s.final_position_m);
+  o.final_position_error_m(s.final_position_error_m);
+  o.max_swing_rad(s.max_swing_rad);
+  o.residual_swing_rad(s.residual_swing_rad);
+  o.max_speed_mps(s.max_speed_mps);
+  o.telemetry_samples(s.telemetry_samples);
+  o.telemetry_gap_max_s(s.telemetry_gap_max_s);
+  o.final_bridge_position_m(s.final_bridge_position_m);
+  o.max_bridge_speed_mps(s.max_bridge_speed_mps);
 }
 
 }  // namespace
@@ -129,25 +184,21 @@ crane_dds::JobStatus to_idl(const dispatch::JobStatus& s) {
   out.target_position_m(s.target_position_m);
   out.start_bridge_position_m(s.start_bridge_position_m);
   out.target_bridge_position_m(s.target_bridge_position_m);
-  auto& p = out.plan();
-  p.valid(s.plan.valid);
-  p.duration_s(s.plan.duration_s);
-  p.peak_swing_rad(s.plan.peak_swing_rad);
-  p.cruise_speed_mps(s.plan.cruise_speed_mps);
-  p.objective(s.plan.objective);
-  p.tf1_s(s.plan.tf1_s);
-  p.tf2_s(s.plan.tf2_s);
-  auto& o = out.outcome();
-  o.valid(s.outcome.valid);
-  o.final_position_m(s.outcome.final_position_m);
-  o.final_position_error_m(s.outcome.final_position_error_m);
-  o.max_swing_rad(s.outcome.max_swing_rad);
-  o.residual_swing_rad(s.outcome.residual_swing_rad);
-  o.max_speed_mps(s.outcome.max_speed_mps);
-  o.telemetry_samples(s.outcome.telemetry_samples);
-  o.telemetry_gap_max_s(s.outcome.telemetry_gap_max_s);
-  o.final_bridge_position_m(s.outcome.final_bridge_position_m);
-  o.max_bridge_speed_mps(s.outcome.max_bridge_speed_mps);
+  fill(out.plan(), s.plan);
+  fill(out.outcome(), s.outcome);
+  out.from_location(s.from_location);
+  out.to_location(s.to_location);
+  out.step(order_step_of(s.step));
+  out.load_on_hook(s.load_on_hook);
+  for (const dispatch::StepReport& step : s.steps) {
+    if (out.steps().size() >= bounds::kOrderSteps) break;
+    crane_dds::StepReport report;
+    report.step(order_step_of(step.step));
+    report.finished_ns(step.finished_ns);
+    fill(report.plan(), step.plan);
+    fill(report.outcome(), step.outcome);
+    out.steps().push_back(report);
+  }
   return out;
 }
 
@@ -167,6 +218,8 @@ crane_dds::PlanRequest to_idl(const dispatch::PlanRequest& r) {
   out.start_bridge_position_m(r.start_bridge_position_m);
   out.target_bridge_position_m(r.target_bridge_position_m);
   out.bridge_speed_max_mps(r.bridge_speed_max_mps);
+  out.load_height_m(r.load_height_m);
+  out.pendulum_offset_m(r.pendulum_offset_m);
   return out;
 }
 

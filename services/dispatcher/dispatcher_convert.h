@@ -11,6 +11,9 @@ namespace crane::services {
 
 dispatch::JobRequest from_idl(const crane_dds::JobRequest& r);
 std::optional<dispatch::StopCommand> from_idl(const crane_dds::StopCommand& s);
+/// A load confirmation; an action outside the IDL's enum: nullopt.
+std::optional<dispatch::LoadHandling> from_idl(const crane_dds::LoadHandling& c);
+crane_dds::LoadHandling to_idl(const dispatch::LoadHandling& c);
 /// A reset (its own topic) as the core's StopKind::kReset; the submitter says who asked.
 dispatch::StopCommand from_idl(const crane_dds::ResetCommand& r);
 /// The payload is the IDL plan itself (std::shared_ptr<const crane_dds::Plan>), handed back in

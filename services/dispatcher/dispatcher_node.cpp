@@ -41,6 +41,8 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
   beat_.dispatcher_id(dds::process_id());
   stop_writer_ =
       std::make_unique<dds::Writer<crane_dds::StopCommandPubSubType>>(*participant_, dds::kStopCommandTopic);
+  load_writer_ =
+      std::make_unique<dds::Writer<crane_dds::LoadHandlingPubSubType>>(*participant_, dds::kLoadHandlingTopic);
   open_store();
 
   using Handle = WriterHandle;
@@ -66,6 +68,14 @@ DispatcherNode::DispatcherNode(asio::io_context& io, const config::PlantConfig& 
   resets_ = std::make_unique<dds::Reader<crane_dds::ResetCommandPubSubType>>(
       *participant_, dds::kResetCommandTopic, [this](const crane_dds::ResetCommand& r) {
         post([this, reset = from_idl(r), at = now()] { return core_.on_stop(reset, at); });
+      });
+  // A transport order's confirmations: a load attached or released (the MES, an operator, or
+  // this dispatcher's own after a simulated plant's dwell).
+  loads_ = std::make_unique<dds::Reader<crane_dds::LoadHandlingPubSubType>>(
+      *participant_, dds::kLoadHandlingTopic, [this](const crane_dds::LoadHandling& c) {
+        if (auto load = from_idl(c)) {
+          post([this, load = *load, at = now()] { return core_.on_load_handling(load, at); });
+        }
       });
   // The component topics: liveliness tells within dds::kComponentLivelinessS that a writer's
   // process is gone (the writers offer that lease). Samples are stamped on arrival: a backlog on
@@ -121,6 +131,7 @@ DispatcherNode::~DispatcherNode() {
   telemetry_.reset();
   controller_.reset();
   plans_.reset();
+  loads_.reset();
   resets_.reset();
   stops_.reset();
   requests_.reset();
@@ -161,6 +172,8 @@ void DispatcherNode::apply(const dispatch::Effect& effect) {
           execute_->write_once(**plan);
         } else if constexpr (std::is_same_v<A, dispatch::SendStop>) {
           stop_writer_->write(to_idl(a.command));
+        } else if constexpr (std::is_same_v<A, dispatch::SendLoadHandling>) {
+          load_writer_->write(to_idl(a.confirmation));
         } else if constexpr (std::is_same_v<A, dispatch::Log>) {
           dds::LogLine(dds::level_of(a.severity)).crane(effect.lane) << a.line;
         }

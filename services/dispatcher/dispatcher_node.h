@@ -68,6 +68,7 @@ class DispatcherNode : public dds::Node {
   std::unique_ptr<dds::Writer<crane_dds::PlanRequestPubSubType>> plan_requests_;
   std::unique_ptr<dds::Writer<crane_dds::PlanPubSubType>> execute_;
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stop_writer_;
+  std::unique_ptr<dds::Writer<crane_dds::LoadHandlingPubSubType>> load_writer_;
   std::unique_ptr<dds::Writer<crane_dds::DispatcherStatusPubSubType>> heartbeat_;
   crane_dds::DispatcherStatus beat_;
   double last_beat_s_ = 0.0;  // monotonic
@@ -91,6 +92,7 @@ class DispatcherNode : public dds::Node {
   std::unique_ptr<dds::Reader<crane_dds::JobRequestPubSubType>> requests_;
   std::unique_ptr<dds::Reader<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Reader<crane_dds::ResetCommandPubSubType>> resets_;
+  std::unique_ptr<dds::Reader<crane_dds::LoadHandlingPubSubType>> loads_;
   std::unique_ptr<dds::Reader<crane_dds::PlanPubSubType>> plans_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_;

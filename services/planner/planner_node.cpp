@@ -149,7 +149,7 @@ void plan_in_plane(crane_dds::Plan& out, const crane_dds::PlanRequest& request, 
   }
   runway.bridge_speed_max_mps = request.bridge_speed_max_mps();
   plan::PlanarTask task = dds::planar_task_of(request);
-  task.pendulum_offset_m = config.model.pendulum_offset_m;
+  task.pendulum_offset_m = request.pendulum_offset_m();
   out.start_bridge_position_m(task.start_y_m);
   out.target_bridge_position_m(task.target_y_m);
   out.bridge_speed_max_mps(runway.bridge_speed_max_mps);
@@ -158,6 +158,39 @@ void plan_in_plane(crane_dds::Plan& out, const crane_dds::PlanRequest& request, 
     dds::fill_path_plan(out, *result, task, runway.bridge_speed_max_mps, PlannerNode::kSamplePeriodS);
   } else {
     refuse(out, result.error());
+  }
+}
+
+/// The answer on a plant with a floor (blocked regions), or for a request that leaves the travel
+/// cable to the planner (a transport order's move): a route over and around the regions.
+void plan_over_floor(crane_dds::Plan& out, const crane_dds::PlanRequest& request, const config::CraneConfig& crane,
+                     const plan::CraneLimits& limits, const plan::PlannerSettings& settings,
+                     const config::PlantConfig& config) {
+  std::optional<plan::RunwayLimits> runway;
+  if (crane.bridge) {
+    runway = crane.bridge->runway;
+    if (request.bridge_speed_max_mps() > runway->bridge_speed_max_mps) {
+      refuse(out, Error{"bad_speed_limit", "bridge speed limit " + text::number(request.bridge_speed_max_mps()) +
+                                               " m/s is above the plant's " +
+                                               text::number(runway->bridge_speed_max_mps) + " m/s"});
+      return;
+    }
+    runway->bridge_speed_max_mps = request.bridge_speed_max_mps();
+  }
+  plan::RouteTask task;
+  task.start_x_m = request.start_position_m();
+  task.start_y_m = request.start_bridge_position_m();
+  task.start_cable_m = request.cable_start_m();
+  task.target_x_m = request.target_position_m();
+  task.target_y_m = request.target_bridge_position_m();
+  task.target_cable_m = request.cable_end_m();
+  task.travel_cable_m = request.cable_travel_m();
+  task.load_height_m = request.load_height_m();
+  task.pendulum_offset_m = request.pendulum_offset_m();
+  if (const auto route = plan::plan_route(task, config::floor_of(config, crane), limits, runway, settings, config.route)) {
+    dds::fill_route_plan(out, *route, runway ? runway->bridge_speed_max_mps : 0.0, PlannerNode::kSamplePeriodS);
+  } else {
+    refuse(out, route.error());
   }
 }
 
@@ -170,7 +203,9 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
   out.job_id(request.job_id().to_string());  // validated: at most 63 bytes, clean
   out.crane_id(request.crane_id().to_string());
   plan::Task task = dds::task_of(request);
-  task.pendulum_offset_m = config.model.pendulum_offset_m;  // the swing is designed for the model's pendulum
+  // The swing is designed for the pendulum the dispatcher names: the model's with a load, the
+  // hook's alone on an order's empty travel.
+  task.pendulum_offset_m = request.pendulum_offset_m();
   // Travel below a nanometre is no travel (plan::Task::travels): the plan is hoist-only, and its
   // target is stated as the start position.
   if (!task.travels()) task.target_m = task.start_m;
@@ -182,6 +217,8 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
   out.max_speed_mps(request.max_speed_mps());
   out.alpha_s_per_rad(request.alpha_s_per_rad());
   out.payload_mass_kg(request.payload_mass_kg());
+  out.load_height_m(request.load_height_m());
+  out.pendulum_offset_m(request.pendulum_offset_m());
 
   // The request comes off the bus: its numbers passed dds::validate() (finite, plausible), but
   // only this plant's crane limits say whether they are this crane's. The dispatcher resolved Vmax
@@ -205,6 +242,8 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
                                                        "', which has no bridge in the planner's plant"
                                                  : "no bridge speed limit for crane '" + crane->id +
                                                        "', which has a bridge in the planner's plant"});
+    } else if (request.cable_travel_m() == 0.0 || !config::floor_of(config, *crane).empty()) {
+      plan_over_floor(out, request, *crane, limits, settings, config);
     } else if (bridge_move) {
       plan_in_plane(out, request, *crane, limits, settings, config);
     } else if (const auto result = plan::plan_move(task, limits, settings)) {

@@ -42,6 +42,11 @@ SimulatorNode::SimulatorNode(asio::io_context& io, const config::PlantConfig& co
         if (it != by_id_.end()) it->second->on_command(c);
       },
       dds::EndpointTiming{config.simulator.command_timeout_s, 0.0});
+  loads_ = std::make_unique<dds::Reader<crane_dds::LoadHandlingPubSubType>>(
+      *participant_, dds::kLoadHandlingTopic, [this](const crane_dds::LoadHandling& c) {
+        const auto it = by_id_.find(std::string_view(c.crane_id().c_str()));
+        if (it != by_id_.end()) it->second->on_load_handling(c);
+      });
 }
 
 namespace {
@@ -90,9 +95,15 @@ SimulatedCrane::SimulatedCrane(asio::io_context& io, const config::PlantConfig& 
       period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
           std::chrono::duration<double>(1.0 / config.simulator.telemetry_rate_hz))),
       drive_(make_drive(config)),
+      io_(io),
       monitor_every_(config.simulator.monitor_every()),
       telemetry_samples_(dds::metrics().counter("crane_telemetry_samples_total",
                                                 "Telemetry samples published.", {{"crane", config.crane.id}})) {
+  if (!config.floor.locations.empty()) {
+    // A hall with places to pick from: the crane starts with its hook empty; a transport order's
+    // attach hangs the load on it.
+    drive_.set_payload(config.crane.hook.mass_kg, config.crane.hook.pendulum_offset_m);
+  }
   last_tick_s_ = dds::mono_s();
   next_tick_ = dds::grid_tick(std::chrono::steady_clock::now(), period_) - period_;  // schedule() adds one
   schedule();
@@ -115,6 +126,22 @@ void SimulatedCrane::on_command(const crane_dds::ActuatorCommand& command) {
   }
   std::lock_guard lock(command_mutex_);
   command_ = sim::ReceivedCommand{drive_command, crane_time_s_, dds::mono_s()};
+}
+
+void SimulatedCrane::on_load_handling(const crane_dds::LoadHandling& c) {
+  const bool attached = c.action() == crane_dds::LOAD_ATTACHED;
+  const std::string job = text::printable(c.job_id().to_string(), 64), who = text::printable(c.who().to_string(), 64);
+  // The drive belongs to the timer's thread: the change is made there, between two ticks.
+  asio::post(io_, [this, attached, job, who] {
+    const sim::CraneParams& truth = config_.simulator.crane;
+    const config::HookConfig& hook = config_.crane.hook;
+    drive_.set_payload(attached ? truth.payload_mass_kg : hook.mass_kg,
+                       attached ? truth.pendulum_offset_m : hook.pendulum_offset_m);
+    dds::LogLine().crane(config_.crane.id).job(job)
+        << "load " << (attached ? "attached" : "released") << " (job '" << job << "', by "
+        << (who.empty() ? std::string("nobody named") : who) << "): the hook carries "
+        << (attached ? truth.payload_mass_kg : hook.mass_kg) << " kg";
+  });
 }
 
 void SimulatedCrane::schedule() {

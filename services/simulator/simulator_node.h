@@ -62,6 +62,10 @@ class SimulatedCrane {
                  TelemetryWriter& monitor);
   /// A command for this crane (called on a DDS thread; the sample has passed dds::validate()).
   void on_command(const crane_dds::ActuatorCommand& command);
+  /// A load attached to or released from this crane's hook (crane/load_handling; a DDS thread):
+  /// from the next tick the simulated hook carries the load (the plant's `simulator:` payload
+  /// and pendulum offset) or the hook alone (crane.hook).
+  void on_load_handling(const crane_dds::LoadHandling& confirmation);
 
  private:
   void schedule();
@@ -74,6 +78,7 @@ class SimulatedCrane {
   std::chrono::steady_clock::time_point next_tick_;
   std::chrono::steady_clock::duration period_;
   sim::CraneDrive drive_;  // advanced on the timer; its settings (read by on_command) are fixed
+  asio::io_context& io_;   // the timer's: load changes are posted to it
   std::mutex command_mutex_;
   // The newest accepted command, received_s on dds::mono_s(); guarded by command_mutex_ (written
   // on a DDS thread).
@@ -92,7 +97,10 @@ class SimulatorNode : public dds::Node {
   static Expected<std::unique_ptr<dds::Node>> create(asio::io_context& io, const config::PlantConfig& config);
   SimulatorNode(asio::io_context& io, const config::PlantConfig& config,
                 std::unique_ptr<dds::Participant> participant);
-  ~SimulatorNode() override { commands_.reset(); }  // no callback into a half-destroyed node
+  ~SimulatorNode() override {  // no callback into a half-destroyed node
+    loads_.reset();
+    commands_.reset();
+  }
 
  private:
   std::unique_ptr<dds::Participant> participant_;
@@ -101,6 +109,7 @@ class SimulatorNode : public dds::Node {
   std::vector<std::unique_ptr<SimulatedCrane>> cranes_;
   std::map<std::string, SimulatedCrane*, std::less<>> by_id_;  // fixed once constructed
   std::unique_ptr<dds::Reader<crane_dds::ActuatorCommandPubSubType>> commands_;
+  std::unique_ptr<dds::Reader<crane_dds::LoadHandlingPubSubType>> loads_;
 };
 
 }  // namespace crane::services

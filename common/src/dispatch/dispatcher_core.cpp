@@ -28,6 +28,18 @@ const char* to_string(JobState s) {
   return "?";
 }
 
+const char* to_string(OrderStep s) {
+  switch (s) {
+    case OrderStep::kNone: return "none";
+    case OrderStep::kToPick: return "to_pick";
+    case OrderStep::kAttach: return "attach";
+    case OrderStep::kCarry: return "carry";
+    case OrderStep::kRelease: return "release";
+    case OrderStep::kDone: return "done";
+  }
+  return "?";
+}
+
 // ------------------------------------------------------------------------------ set-up
 
 DispatcherCore::DispatcherCore(const config::PlantConfig& config, bool store) : config_(config), store_(store) {

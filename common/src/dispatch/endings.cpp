@@ -28,7 +28,8 @@ void DispatcherCore::finish(Lane* lane, Job& job, Phase phase, const std::string
   set_phase(job, phase, now.mono_s, out);
   JobStatus& st = job.status;
   st.reason_code = text::fit(code, kIdBytes);
-  st.reason_text = text::fit(text, kTextBytes);
+  // An order that did not succeed says where its load is (a stopped order holds it).
+  st.reason_text = text::fit(phase == Phase::kSucceeded ? text : text + load_note(lane, job), kTextBytes);
   job.stop.reset();  // (after the copies: `code` and `text` may be its strings)
   st.finished_ns = now.wall_ns;
   st.queue_position = 0;
@@ -71,12 +72,12 @@ void DispatcherCore::fill_outcome(const Lane& lane, Job& job) const {
   o.final_bridge_position_m = y;
   // The distance in the plane; a crane without a bridge reports y = 0 and names no target y.
   o.final_position_error_m =
-      latest ? std::hypot(x - job.request.target_position_m, y - job.request.target_bridge_position_m) : 0.0;
+      latest ? std::hypot(x - job.target_x_m, y - job.target_y_m) : 0.0;
   // The controller saw every sample the crane sent it (also while the dispatcher was out of
   // contact): its figures for this move count too.
   double max_swing = m.max_swing, residual_swing = m.residual_swing;
   const ControllerReport& c = lane.controller();
-  if (c.job_id == job.request.job_id || c.last_job_id == job.request.job_id) {
+  if (c.job_id == job.move_id || c.last_job_id == job.move_id) {
     max_swing = std::max(max_swing, c.max_swing_rad);
     residual_swing = std::max(residual_swing, c.residual_swing_rad);
   }

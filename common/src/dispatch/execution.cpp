@@ -40,7 +40,7 @@ Effects DispatcherCore::on_controller_report(const ControllerReport& report, Now
 
 void DispatcherCore::follow_report(Lane& lane, Job& job, Now now, Effects& out) {
   const ControllerReport& r = lane.controller();
-  const std::string& id = job.request.job_id;
+  const std::string& id = job.move_id;
   if (job.phase == Phase::kOutOfContact) {
     job.last_controller_s = now.mono_s;  // reconcile_contact() reads the newest report
     return;
@@ -142,6 +142,8 @@ void DispatcherCore::conclude(Lane& lane, Job& job, MoveEnd end, Now now, Effect
                prefix + "final position error " + num(o.final_position_error_m) + " m exceeds " + num(tolerance) +
                    " m",
                now, out);
+      } else if (job.resolved.order) {
+        order_move_done(lane, job, now, out);
       } else {
         finish(&lane, job, Phase::kSucceeded, "",
                lost_for ? prefix + "the controller completed the move (policy 'finish')" : std::string(), now, out);
@@ -206,7 +208,7 @@ void DispatcherCore::advance_moving(Lane& lane, Job& job, Now now, Effects& out)
   if (job.phase == Phase::kStopping) {
     const ControllerReport& r = lane.controller();
     if (emergency_unconfirmed(lane, job) && t - job.stop->at_s > kEstopConfirmS && !controller_busy(r.state) &&
-        r.trolley_at_rest && (r.last_job_id == job.request.job_id || !job.controller_seen)) {
+        r.trolley_at_rest && (r.last_job_id == job.move_id || !job.controller_seen)) {
       // The move ended (its own stop ramp, or it never started), but the controller never
       // confirmed the emergency stop: the status says so, and the crane stays latched here.
       fill_outcome(lane, job);
@@ -228,7 +230,7 @@ void DispatcherCore::advance_moving(Lane& lane, Job& job, Now now, Effects& out)
       return;
     }
     if (!job.controller_seen && !emergency_unconfirmed(lane, job) && t - job.stop->at_s > kNeverStartedS &&
-        r.job_id != job.request.job_id && r.last_job_id != job.request.job_id && r.trolley_at_rest &&
+        r.job_id != job.move_id && r.last_job_id != job.move_id && r.trolley_at_rest &&
         controller_free(r.state)) {
       // The stop overtook the hand-over and the controller never ran the move.
       fill_outcome(lane, job);

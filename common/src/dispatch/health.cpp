@@ -101,7 +101,7 @@ bool DispatcherCore::check_components(Lane& lane, Job& job, Now now, Effects& ou
 
 void DispatcherCore::reconcile_contact(Lane& lane, Job& job, Now now, Effects& out) {
   const double t = now.mono_s;
-  const std::string& id = job.request.job_id;
+  const std::string& id = job.move_id;
   if (job.contact_back_s == 0.0) {
     job.contact_back_s = t;
     log(lane.id(), Severity::kInfo,

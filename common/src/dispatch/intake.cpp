@@ -51,7 +51,12 @@ DispatcherCore::Job& DispatcherCore::new_job(const JobRequest& request, std::int
   job.status.crane_id = request.crane_id;
   job.status.target_position_m = echo(request.target_position_m);
   job.status.target_bridge_position_m = echo(request.target_bridge_position_m);
+  job.status.from_location = request.from_location;
+  job.status.to_location = request.to_location;
   job.status.submitted_ns = submitted_ns;
+  job.move_id = request.job_id;
+  job.target_x_m = job.status.target_position_m;
+  job.target_y_m = job.status.target_bridge_position_m;
   job.status.state = public_state(job.phase);
   return jobs_.insert_or_assign(request.job_id, std::move(job)).first->second;
 }
@@ -106,6 +111,8 @@ DispatcherCore::Job& DispatcherCore::take_final(const StoredJob& stored) {
   job.status.crane_id = echoed.crane_id;
   job.status.target_position_m = echoed.target_position_m;
   job.status.target_bridge_position_m = echoed.target_bridge_position_m;
+  job.status.from_location = echoed.from_location;
+  job.status.to_location = echoed.to_location;
   job.phase = phase_of(job.status.state);  // where a stored job enters the phase graph
   job.status.state = public_state(job.phase);
   return job;
@@ -210,6 +217,12 @@ std::optional<Error> DispatcherCore::validate(const Lane& lane, Job& job) const 
   auto resolved = resolve(r, lane.crane(), config_);
   if (!resolved) return resolved.error();
   job.resolved = resolved.value();
+  if (job.resolved.order) {
+    // An order's targets are its drop location's; its moves start wherever the crane then is.
+    job.status.target_position_m = job.resolved.order->to.x_m;
+    job.status.target_bridge_position_m = job.resolved.order->to.y_m;
+    return check_order_route(lane, job);
+  }
   // Rail and cable checks of the core, from where the crane is now (or is parked).
   const config::CraneConfig& crane = lane.crane();
   const auto& latest = lane.latest();

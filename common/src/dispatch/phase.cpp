@@ -16,14 +16,15 @@ struct Edges {
 };
 
 /// The phase graph (crane/dispatch/phase.h). A final phase has no row.
-constexpr std::array<Edges, 7> kTransitions = {{
+constexpr std::array<Edges, 8> kTransitions = {{
     {P::kQueued, {P::kAwaitingRest, P::kRejected, P::kCancelled, P::kFailed}},
     {P::kAwaitingRest, {P::kPlanning, P::kRejected, P::kFailed, P::kCancelled}},
     {P::kPlanning, {P::kHandingOver, P::kAwaitingRest, P::kRejected, P::kFailed, P::kCancelled}},
     {P::kHandingOver, {P::kExecuting, P::kFailed, P::kCancelled}},
-    {P::kExecuting, {P::kStopping, P::kOutOfContact, P::kSucceeded, P::kFailed, P::kCancelled}},
+    {P::kExecuting, {P::kStopping, P::kOutOfContact, P::kSucceeded, P::kFailed, P::kCancelled, P::kAwaitingLoad}},
     {P::kStopping, {P::kOutOfContact, P::kCancelled, P::kFailed}},
-    {P::kOutOfContact, {P::kExecuting, P::kStopping, P::kSucceeded, P::kFailed, P::kCancelled}},
+    {P::kOutOfContact, {P::kExecuting, P::kStopping, P::kSucceeded, P::kFailed, P::kCancelled, P::kAwaitingLoad}},
+    {P::kAwaitingLoad, {P::kAwaitingRest, P::kSucceeded, P::kFailed, P::kCancelled}},
 }};
 
 }  // namespace
@@ -48,6 +49,7 @@ const char* to_string(Phase p) {
     case P::kExecuting: return "executing";
     case P::kStopping: return "stopping";
     case P::kOutOfContact: return "out_of_contact";
+    case P::kAwaitingLoad: return "awaiting_load";
     case P::kSucceeded: return "succeeded";
     case P::kFailed: return "failed";
     case P::kRejected: return "rejected";
@@ -64,7 +66,8 @@ JobState public_state(Phase p) {
     case P::kHandingOver: return JobState::kPlanning;
     case P::kExecuting:
     case P::kStopping:
-    case P::kOutOfContact: return JobState::kExecuting;
+    case P::kOutOfContact:
+    case P::kAwaitingLoad: return JobState::kExecuting;
     case P::kSucceeded: return JobState::kSucceeded;
     case P::kFailed: return JobState::kFailed;
     case P::kRejected: return JobState::kRejected;

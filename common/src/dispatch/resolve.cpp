@@ -18,6 +18,39 @@ double onto_range(double value, double lo, double hi, double slack_m) {
 
 }  // namespace
 
+/// The places of an order and its two pendulums (resolve()'s table).
+static Expected<ResolvedOrder> resolve_order(const JobRequest& r, const config::CraneConfig& crane,
+                                             const config::PlantConfig& plant, double load_height_m) {
+  if (r.from_location.empty() || r.to_location.empty()) {
+    return Error{"bad_order", std::string("an order names both locations: ") +
+                                  (r.from_location.empty() ? "from_location" : "to_location") + " is empty"};
+  }
+  if (r.job_id.size() > kOrderIdBytes) {
+    return Error{"bad_job_id", "an order's job id is at most " + std::to_string(kOrderIdBytes) +
+                                   " bytes (its moves are named '<id>/to_pick' and '<id>/carry'), got " +
+                                   std::to_string(r.job_id.size())};
+  }
+  ResolvedOrder order;
+  for (const auto& [name, place] : {std::pair{&r.from_location, &order.from}, std::pair{&r.to_location, &order.to}}) {
+    const config::Location* location = plant.floor.find(*name);
+    if (location == nullptr) {
+      std::string known;
+      for (const auto& l : plant.floor.locations) known += (known.empty() ? "'" : ", '") + l.name + "'";
+      return Error{"unknown_location", "location '" + *name + "' is not a place of this plant (known: " +
+                                           (known.empty() ? std::string("none") : known) + ")"};
+    }
+    if (auto why = config::unreachable(*location, crane)) {
+      return Error{"unreachable_location", "crane '" + crane.id + "' cannot reach location '" + *name + "': " + *why};
+    }
+    *place = *location;
+  }
+  order.load_height_m = load_height_m;
+  order.hook_height_m = crane.hook.height_m;
+  order.hook_mass_kg = crane.hook.mass_kg;
+  order.hook_pendulum_offset_m = crane.hook.pendulum_offset_m;
+  return order;
+}
+
 Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& crane,
                               const config::PlantConfig& plant) {
   const std::pair<const char*, double> numbers[] = {{"target_position_m", r.target_position_m},
@@ -26,7 +59,8 @@ Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& cr
                                                     {"max_speed_mps", r.max_speed_mps},
                                                     {"alpha_s_per_rad", r.alpha_s_per_rad},
                                                     {"payload_mass_kg", r.payload_mass_kg},
-                                                    {"target_bridge_position_m", r.target_bridge_position_m}};
+                                                    {"target_bridge_position_m", r.target_bridge_position_m},
+                                                    {"load_height_m", r.load_height_m}};
   for (const auto& [name, value] : numbers) {
     if (!std::isfinite(value)) {
       return Error{"not_finite", std::string(name) + " must be a finite number, got " + text::number(value)};
@@ -50,6 +84,18 @@ Expected<ResolvedJob> resolve(const JobRequest& r, const config::CraneConfig& cr
                                  text::number(r.payload_mass_kg)};
   }
   job.payload_mass_kg = r.payload_mass_kg > 0.0 ? r.payload_mass_kg : plant.model.payload_mass_kg;
+  if (r.load_height_m < 0.0) {
+    return Error{"bad_field", "load_height_m must be >= 0 (0 = the crane's crane.load_height_m), got " +
+                                  text::number(r.load_height_m)};
+  }
+  job.load_height_m = r.load_height_m > 0.0 ? r.load_height_m : crane.load_height_m;
+  if (r.is_order()) {
+    auto order = resolve_order(r, crane, plant, job.load_height_m);
+    if (!order) return order.error();
+    job.order = order.value();
+    if (crane.bridge) job.runway = crane.bridge->runway;
+    return job;
+  }
   if (!crane.bridge) {
     if (r.target_bridge_position_m != 0.0) {
       return Error{"no_bridge", "crane '" + crane.id + "' has no bridge: target_bridge_position_m must be 0, got " +

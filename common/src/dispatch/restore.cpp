@@ -34,7 +34,10 @@ Effects DispatcherCore::restore(const StoredState& stored, Now now) {
       }
       finish(lane, job, Phase::kFailed, "dispatcher_restarted",
              lane == nullptr ? "crane '" + job.request.crane_id + "' is no longer in the plant"
-                             : "the dispatcher restarted while the job was executing; it is not run again",
+                             : job.request.is_order()
+                                 ? "the dispatcher restarted while the transport order was under way; it is not "
+                                   "run again, and whether the load is on the hook is unknown: look at the crane"
+                                 : "the dispatcher restarted while the job was executing; it is not run again",
              now, out);
       continue;
     }

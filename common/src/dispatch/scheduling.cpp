@@ -66,6 +66,9 @@ void DispatcherCore::advance(Lane& lane, Job& job, Now now, Effects& out) {
     case Phase::kOutOfContact:
       reconcile_contact(lane, job, now, out);
       break;
+    case Phase::kAwaitingLoad:
+      advance_awaiting_load(lane, job, now, out);
+      break;
     case Phase::kQueued:
     case Phase::kSucceeded:
     case Phase::kFailed:
@@ -116,10 +119,21 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
     }
     return;
   }
-  // The crane may have moved since the job was accepted: the task as it is now.
-  const plan::Task task = task_from(job.request, t.trolley_position_m, t.cable_length_m, job.resolved.limits,
-                                    config_.dispatcher.limit_slack_m);
-  if (auto error = plan::validate_task(task, job.resolved.limits)) {
+  // The crane may have moved since the job was accepted: the task as it is now (an order's
+  // first move starts its first step).
+  if (job.resolved.order && job.status.step == OrderStep::kNone) job.status.step = OrderStep::kToPick;
+  const MoveTarget target = move_target(job);
+  job.move_id = target.move_id;
+  job.target_x_m = target.x_m;
+  job.target_y_m = target.y_m;
+  plan::Task task = task_from(job.request, t.trolley_position_m, t.cable_length_m, job.resolved.limits,
+                              config_.dispatcher.limit_slack_m);
+  task.target_m = target.x_m;
+  task.cable_travel_m = target.cable_travel_m;
+  task.cable_end_m = target.cable_end_m;
+  plan::Task checked = task;  // an order's travel cable is the planner's choice
+  if (checked.cable_travel_m == 0.0) checked.cable_travel_m = checked.cable_end_m;
+  if (auto error = plan::validate_task(checked, job.resolved.limits)) {
     finish(&lane, job, Phase::kRejected, error->code, error->message, now, out);
     return;
   }
@@ -136,7 +150,7 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
     }
   }
   PlanRequest request;
-  request.job_id = job.request.job_id;
+  request.job_id = job.move_id;
   request.crane_id = lane.id();
   request.start_position_m = task.start_m;
   request.target_position_m = task.target_m;
@@ -145,10 +159,12 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
   request.cable_end_m = task.cable_end_m;
   request.max_speed_mps = job.resolved.max_speed_mps;
   request.alpha_s_per_rad = job.resolved.alpha_s_per_rad;
-  request.payload_mass_kg = job.resolved.payload_mass_kg;
+  request.payload_mass_kg = target.payload_mass_kg;
+  request.load_height_m = target.load_height_m;
+  request.pendulum_offset_m = target.pendulum_offset_m;
   if (job.resolved.runway) {
     request.start_bridge_position_m = start_y;
-    request.target_bridge_position_m = job.request.target_bridge_position_m;
+    request.target_bridge_position_m = target.y_m;
     request.bridge_speed_max_mps = job.resolved.runway->bridge_speed_max_mps;
   }
   request.attempt = ++job.plan_attempts;
@@ -161,9 +177,9 @@ void DispatcherCore::advance_awaiting_rest(Lane& lane, Job& job, Now now, Effect
 Effects DispatcherCore::on_plan(const Plan& plan, Now now) {
   Effects out;
   Lane* lane = lane_of(plan.crane_id);
-  if (lane == nullptr || lane->active.empty() || lane->active != plan.job_id) return out;
-  Job& job = jobs_.at(plan.job_id);
-  if (job.phase != Phase::kPlanning) return out;
+  if (lane == nullptr || lane->active.empty()) return out;
+  Job& job = jobs_.at(lane->active);
+  if (job.phase != Phase::kPlanning || job.move_id != plan.job_id) return out;
   if (!plan.feasible) {
     const std::string code = text::is_clean_text(plan.reason_code, kIdBytes, false) ? plan.reason_code : "infeasible";
     finish(lane, job, Phase::kRejected, code, safe(plan.reason_text), now, out);

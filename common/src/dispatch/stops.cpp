@@ -75,7 +75,8 @@ void DispatcherCore::stop_job(Lane& lane, Job& job, StopKind kind, const std::st
     case Phase::kAwaitingRest:
     case Phase::kPlanning:
     case Phase::kHandingOver:
-      // Nothing was handed over: the crane never moved for this job.
+    case Phase::kAwaitingLoad:
+      // Nothing was handed over (or an order's move is over): the crane does not move for this job.
       finish(&lane, job, Phase::kCancelled, code, text, now, out);
       return;
     case Phase::kExecuting:

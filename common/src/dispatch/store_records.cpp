@@ -74,6 +74,12 @@ json request_json(const JobRequest& r) {
           {"payload_kg", number(r.payload_mass_kg)}};
   // A crane with a bridge (interface version 6); a one-axis job's record is as before.
   if (r.target_bridge_position_m != 0.0) j["target_y_m"] = number(r.target_bridge_position_m);
+  // A transport order (interface version 7); a move of coordinates' record is as before.
+  if (r.is_order()) {
+    j["from_location"] = r.from_location;
+    j["to_location"] = r.to_location;
+  }
+  if (r.load_height_m != 0.0) j["load_height_m"] = number(r.load_height_m);
   return j;
 }
 
@@ -107,6 +113,9 @@ JobRequest request_of(const json& j) {
   // Records written before interface version 4 carry no payload: the plant model's.
   if (j.contains("payload_kg")) r.payload_mass_kg = number_of(j.at("payload_kg"));
   if (j.contains("target_y_m")) r.target_bridge_position_m = number_of(j.at("target_y_m"));
+  if (j.contains("from_location")) r.from_location = id_of(j.at("from_location"), false);
+  if (j.contains("to_location")) r.to_location = id_of(j.at("to_location"), false);
+  if (j.contains("load_height_m")) r.load_height_m = number_of(j.at("load_height_m"));
   return r;
 }
 
@@ -148,6 +157,14 @@ StoreRecord decode(const json& j) {
   st.start_position_m = number_of(j.at("start_m"));
   st.progress = number_of(j.at("progress"));
   if (j.contains("start_y_m")) st.start_bridge_position_m = number_of(j.at("start_y_m"));
+  if (j.contains("load_on_hook")) st.load_on_hook = j.at("load_on_hook").get<bool>();
+  if (j.contains("step")) {
+    const int step = integer_of<int>(j.at("step"));
+    if (step < 0 || step > static_cast<int>(OrderStep::kDone)) {
+      throw std::invalid_argument("final record with step " + std::to_string(step));
+    }
+    st.step = static_cast<OrderStep>(step);
+  }
   if (j.contains("plan")) {
     const json& a = j.at("plan");
     st.plan = {true,
@@ -198,6 +215,10 @@ Expected<std::string> encode_final(const JobRequest& request, const JobStatus& s
             {"start_m", number(st.start_position_m)},
             {"progress", number(st.progress)}};
   if (st.start_bridge_position_m != 0.0) j["start_y_m"] = number(st.start_bridge_position_m);
+  if (request.is_order()) {
+    j["step"] = static_cast<int>(st.step);
+    j["load_on_hook"] = st.load_on_hook;
+  }
   if (st.plan.valid) {
     const auto& p = st.plan;
     j["plan"] = json::array({number(p.duration_s), number(p.peak_swing_rad), number(p.cruise_speed_mps),

@@ -246,6 +246,36 @@ std::optional<crane_dds::JobStatus> CraneClient::cancel_confirmed(const std::str
   return status(job_id);
 }
 
+std::optional<crane_dds::JobStatus> CraneClient::confirm_load_confirmed(const std::string& crane_id,
+                                                                       const std::string& job_id, bool attached,
+                                                                       const std::string& who, double timeout_s) {
+  if (!loads_) {
+    try {
+      loads_ = std::make_unique<dds::Writer<crane_dds::LoadHandlingPubSubType>>(*participant_, dds::kLoadHandlingTopic);
+    } catch (const std::runtime_error&) {
+      return std::nullopt;  // this identity may not publish confirmations
+    }
+  }
+  crane_dds::LoadHandling c;
+  c.crane_id(crane_id);
+  c.job_id(job_id);
+  c.action(attached ? crane_dds::LOAD_ATTACHED : crane_dds::LOAD_RELEASED);
+  c.who(who);
+  const crane_dds::OrderStep waiting = attached ? crane_dds::STEP_ATTACH : crane_dds::STEP_RELEASE;
+  const auto done = [&] {
+    const auto it = history_.find(job_id);
+    if (it == history_.end() || it->second.empty()) return false;
+    const auto& newest = it->second.back();
+    return dds::is_final(newest.state()) || newest.step() > waiting;
+  };
+  const auto send = [&] {
+    c.issued_ns(dds::wall_ns());
+    return loads_->write(c);
+  };
+  if (!keep_until(send, done, 4 * kResendPeriodS, timeout_s)) return std::nullopt;
+  return status(job_id);
+}
+
 std::optional<Error> CraneClient::open_resets() {
   if (resets_) return std::nullopt;
   try {
@@ -433,6 +463,29 @@ nlohmann::json to_json(const crane_dds::JobStatus& s) {
                     {"max_bridge_speed_mps", o.max_bridge_speed_mps()}};
   } else {
     j["outcome"] = nullptr;
+  }
+  if (!s.from_location().empty() || !s.to_location().empty()) {
+    // A transport order (interface version 7).
+    static constexpr const char* kSteps[] = {"none", "to_pick", "attach", "carry", "release", "done"};
+    const auto step_name = [](crane_dds::OrderStep step) {
+      return step <= crane_dds::STEP_DONE ? kSteps[step] : "?";
+    };
+    j["from_location"] = s.from_location().to_string();
+    j["to_location"] = s.to_location().to_string();
+    j["step"] = step_name(s.step());
+    j["load_on_hook"] = s.load_on_hook();
+    nlohmann::json steps = nlohmann::json::array();
+    for (const auto& step : s.steps()) {
+      nlohmann::json one{{"step", step_name(step.step())}, {"finished_ns", step.finished_ns()}};
+      if (step.outcome().valid()) {
+        one["final_position_error_mm"] = step.outcome().final_position_error_m() * 1e3;
+        one["max_swing_deg"] = deg(step.outcome().max_swing_rad());
+        one["residual_swing_deg"] = deg(step.outcome().residual_swing_rad());
+        one["duration_s"] = step.plan().duration_s();
+      }
+      steps.push_back(one);
+    }
+    j["steps"] = steps;
   }
   return j;
 }

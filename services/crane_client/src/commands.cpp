@@ -153,36 +153,44 @@ int cmd_submit(const SubmitOptions& o) {
   crane_dds::JobRequest r;
   r.job_id(o.job_id.empty() ? generate_job_id() : o.job_id);
   r.crane_id(o.crane_id.empty() ? config.crane.id : o.crane_id);
-  r.target_position_m(o.target_m);
-  // Cable lengths default to the crane's current one (L0), as `cranectl plan` does; a bridge's
-  // target to where the bridge stands (a move of the trolley alone).
-  const config::CraneConfig* crane = config.find_crane(r.crane_id().to_string());
-  const bool bridge = crane != nullptr && crane->bridge.has_value();
-  double current_cable = crane ? crane->park_cable_m : config.crane.park_cable_m;
-  std::optional<double> current_bridge;
-  if (!o.cable_travel_m || !o.cable_drop_m || (bridge && !o.target_y_m)) {
-    if (client.wait_for_telemetry(2.0)) {
-      if (auto t = client.latest_telemetry(r.crane_id().to_string())) {
-        current_cable = t->cable_length_m();
-        current_bridge = t->bridge_position_m();
-      }
-    }
-  }
-  // Where the bridge stands is a guess without its telemetry: a job meant for the trolley alone
-  // would drive the bridge to its park position. Asked for instead.
-  if (bridge && !o.target_y_m && !current_bridge) {
-    err << "cranectl: no telemetry from crane '" << r.crane_id().to_string()
-        << "' says where its bridge stands: give the bridge's target with --to-y\n";
-    return kUsageError;
-  }
-  r.target_bridge_position_m(o.target_y_m.value_or(bridge ? *current_bridge : 0.0));
-  r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
-  r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
+  r.load_height_m(o.load_height_m.value_or(0.0));
   r.max_speed_mps(o.vmax_mps.value_or(0.0));
   r.alpha_s_per_rad(o.alpha.value_or(0.0));
   r.payload_mass_kg(o.payload_mass_kg.value_or(0.0));
   r.priority(o.priority);
   r.submitter(default_submitter(o.submitter));
+  const bool order = !o.from_location.empty() || !o.to_location.empty();
+  if (order) {
+    // A transport order: where it goes and how high follow from the plant's locations.
+    r.from_location(o.from_location);
+    r.to_location(o.to_location);
+  } else {
+    r.target_position_m(o.target_m);
+    // Cable lengths default to the crane's current one (L0), as `cranectl plan` does; a bridge's
+    // target to where the bridge stands (a move of the trolley alone).
+    const config::CraneConfig* crane = config.find_crane(r.crane_id().to_string());
+    const bool bridge = crane != nullptr && crane->bridge.has_value();
+    double current_cable = crane ? crane->park_cable_m : config.crane.park_cable_m;
+    std::optional<double> current_bridge;
+    if (!o.cable_travel_m || !o.cable_drop_m || (bridge && !o.target_y_m)) {
+      if (client.wait_for_telemetry(2.0)) {
+        if (auto t = client.latest_telemetry(r.crane_id().to_string())) {
+          current_cable = t->cable_length_m();
+          current_bridge = t->bridge_position_m();
+        }
+      }
+    }
+    // Where the bridge stands is a guess without its telemetry: a job meant for the trolley alone
+    // would drive the bridge to its park position. Asked for instead.
+    if (bridge && !o.target_y_m && !current_bridge) {
+      err << "cranectl: no telemetry from crane '" << r.crane_id().to_string()
+          << "' says where its bridge stands: give the bridge's target with --to-y\n";
+      return kUsageError;
+    }
+    r.target_bridge_position_m(o.target_y_m.value_or(bridge ? *current_bridge : 0.0));
+    r.cable_travel_m(o.cable_travel_m.value_or(current_cable));
+    r.cable_drop_m(o.cable_drop_m.value_or(current_cable));
+  }
   if (!client.submit(r)) {
     err << "cranectl: could not send the job request\n";
     return kNoSystem;
@@ -228,6 +236,30 @@ int cmd_submit(const SubmitOptions& o) {
   if (!tty) err << progress_line(*last, client.latest_telemetry(r.crane_id().to_string())) << "\n";
   out << to_json(*last).dump(2) << "\n";
   return exit_code_of(*last);
+}
+
+int cmd_load(const LoadOptions& o) {
+  std::ostream& out = out_of(o.out);
+  std::ostream& err = err_of(o.err);
+  Session session = open_session(o.config_file, o.identity, o.discovery_timeout_s, err);
+  if (session.exit_code != kOk) return session.exit_code;
+  CraneClient& client = *session.client;
+  const std::string crane = o.crane_id.empty() ? client.config().crane.id : o.crane_id;
+  const char* what = o.attached ? "attached" : "released";
+  const auto status = client.confirm_load_confirmed(crane, o.job_id, o.attached, default_submitter(o.who), o.wait_s);
+  if (!status) {
+    const auto known = client.status(o.job_id);
+    if (known) out << to_json(*known).dump(2) << "\n";
+    err << "cranectl: load " << what << " for job '" << o.job_id << "' on crane '" << crane << "' not taken within "
+        << o.wait_s << " s ("
+        << (known ? "the order waits for something else, or the dispatcher refused it"
+                  : "no status of the job: is the dispatcher there, and may identity '" + o.identity +
+                        "' confirm loads?")
+        << "; " << client.bus() << ")\n";
+    return known ? kJobFailed : kNoSystem;
+  }
+  out << to_json(*status).dump(2) << "\n";
+  return kOk;
 }
 
 int cmd_status(const StatusOptions& o) {

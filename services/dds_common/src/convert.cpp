@@ -278,6 +278,108 @@ plan::Plan core_plan(const crane_dds::Plan& p) {
   return plan;
 }
 
+plan::Task task_of(const crane_dds::RouteLeg& leg, bool along_path) {
+  plan::Task t;
+  if (along_path) {
+    t.start_m = 0.0;
+    t.target_m = std::hypot(leg.target_position_m() - leg.start_position_m(),
+                            leg.target_bridge_position_m() - leg.start_bridge_position_m());
+  } else {
+    t.start_m = leg.start_position_m();
+    t.target_m = leg.target_position_m();
+  }
+  t.cable_start_m = leg.cable_start_m();
+  t.cable_travel_m = leg.cable_travel_m();
+  t.cable_end_m = leg.cable_end_m();
+  return t;
+}
+
+std::optional<plan::PathFrame> path_of(const crane_dds::RouteLeg& leg, bool along_path) {
+  if (!along_path) return std::nullopt;
+  return plan::PathFrame::between(leg.start_position_m(), leg.start_bridge_position_m(), leg.target_position_m(),
+                                  leg.target_bridge_position_m());
+}
+
+plan::Plan core_plan(const crane_dds::RouteLeg& leg) {
+  plan::Plan plan;
+  plan.accel = from_idl(leg.accel());
+  plan.decel = from_idl(leg.decel());
+  plan.duration_s = leg.duration_s();
+  return plan;
+}
+
+crane_dds::RouteLeg to_idl(const plan::RouteLeg& leg) {
+  crane_dds::RouteLeg out;
+  out.start_position_m(leg.task.start_x_m);
+  out.start_bridge_position_m(leg.task.start_y_m);
+  out.target_position_m(leg.task.target_x_m);
+  out.target_bridge_position_m(leg.task.target_y_m);
+  out.cable_start_m(leg.task.cable_start_m);
+  out.cable_travel_m(leg.task.cable_travel_m);
+  out.cable_end_m(leg.task.cable_end_m);
+  out.accel(to_idl(leg.plan.accel));
+  out.decel(to_idl(leg.plan.decel));
+  out.start_time_s(leg.start_s);
+  out.duration_s(leg.duration_s());
+  return out;
+}
+
+void fill_route_plan(crane_dds::Plan& out, const plan::RoutePlan& route, double bridge_speed_max_mps, double period_s,
+                     int max_samples) {
+  const auto& legs = route.legs();
+  const plan::RouteLeg& first = legs.front();
+  const plan::RouteLeg& last = legs.back();
+  if (legs.size() == 1) {
+    if (bridge_speed_max_mps > 0.0) {
+      const plan::Task along = first.trajectory.task();
+      const double period = fill_parameters(out, along, first.plan, first.trajectory, period_s, max_samples);
+      out.along_path(true);
+      out.start_position_m(first.task.start_x_m);
+      out.target_position_m(first.task.target_x_m);
+      out.start_bridge_position_m(first.task.start_y_m);
+      out.target_bridge_position_m(first.task.target_y_m);
+      out.bridge_speed_max_mps(bridge_speed_max_mps);
+      fill_samples(out, first.duration_s(), period, [&](double t) { return to_idl(route.at(t)); });
+    } else {
+      fill_plan(out, first.trajectory.task(), first.plan, period_s, max_samples);
+    }
+    return;
+  }
+  out.feasible(true);
+  out.along_path(bridge_speed_max_mps > 0.0);
+  out.bridge_speed_max_mps(bridge_speed_max_mps);
+  out.start_position_m(first.task.start_x_m);
+  out.start_bridge_position_m(first.task.start_y_m);
+  out.target_position_m(last.task.target_x_m);
+  out.target_bridge_position_m(last.task.target_y_m);
+  out.cable_start_m(first.task.cable_start_m);
+  out.cable_travel_m(route.travel_cable_m());
+  out.cable_end_m(last.task.cable_end_m);
+  out.accel(to_idl(first.plan.accel));
+  out.decel(to_idl(last.plan.decel));
+  double objective = 0.0, peak = 0.0, cruise = 0.0;
+  int evaluations = 0;
+  for (const auto& leg : legs) {
+    objective += leg.plan.objective;
+    peak = std::max(peak, leg.plan.peak_swing_rad);
+    cruise = std::max(cruise, leg.plan.cruise_speed_mps);
+    evaluations += leg.plan.evaluations;
+    out.legs().push_back(to_idl(leg));
+  }
+  out.objective(objective);
+  out.duration_s(route.duration_s());
+  out.peak_swing_rad(peak);
+  out.cruise_speed_mps(cruise);
+  out.evaluations(evaluations);
+  out.tf1_s(first.start_s + first.trajectory.tf1_s());
+  out.tf2_s(last.start_s + last.trajectory.tf2_s());
+  const double duration = route.duration_s();
+  double period = period_s;
+  if (duration / period + 1 > max_samples) period = duration / (max_samples - 1);
+  out.sample_period_s(period);
+  fill_samples(out, duration, period, [&](double t) { return to_idl(route.at(t)); });
+}
+
 std::string who_asked(const crane_dds::ResetCommand& r) {
   const std::string person = text::printable(r.person().to_string(), crane::bounds::kIdBytes);
   const std::string identity = text::printable(r.identity().to_string(), crane::bounds::kIdBytes);

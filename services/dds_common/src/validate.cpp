@@ -201,6 +201,54 @@ void check_trajectory_of(Checker& c, const crane_dds::Plan& p) {
                 text::number(p.tf2_s(), 9) + ", " + text::number(p.duration_s(), 9) + " s");
 }
 
+/// The legs of a feasible route: each a swing-free move whose ramps point along it and define
+/// its stated duration, each starting where the ones before it left the trolley (legs that
+/// overlap superpose), none ending after the plan.
+void check_legs(Checker& c, const crane_dds::Plan& p) {
+  double x = p.start_position_m(), y = p.start_bridge_position_m();
+  for (std::size_t i = 0; i < p.legs().size() && !c.failed(); ++i) {
+    const auto& leg = p.legs()[i];
+    c.element("legs", i);
+    c.magnitude("start_position_m", leg.start_position_m(), kPositionM);
+    c.magnitude("start_bridge_position_m", leg.start_bridge_position_m(), kPositionM);
+    c.magnitude("target_position_m", leg.target_position_m(), kPositionM);
+    c.magnitude("target_bridge_position_m", leg.target_bridge_position_m(), kPositionM);
+    c.positive("cable_start_m", leg.cable_start_m(), kCableM);
+    c.positive("cable_travel_m", leg.cable_travel_m(), kCableM);
+    c.positive("cable_end_m", leg.cable_end_m(), kCableM);
+    check_ramp(c, "accel", leg.accel());
+    check_ramp(c, "decel", leg.decel());
+    c.number("start_time_s", leg.start_time_s(), 0.0, kDurationS);
+    c.number("duration_s", leg.duration_s(), 0.0, kDurationS);
+    if (c.failed()) break;
+    c.require(std::abs(leg.start_position_m() - x) <= 1e-6 && std::abs(leg.start_bridge_position_m() - y) <= 1e-6,
+              "start_position_m", "does not start where the legs before it end");
+    c.require(p.along_path() || leg.start_bridge_position_m() == 0.0 && leg.target_bridge_position_m() == 0.0,
+              "target_bridge_position_m", "a move of the bridge in a plan that is not along a path");
+    const bool moving = p.along_path() ? (leg.start_position_m() != leg.target_position_m() ||
+                                          leg.start_bridge_position_m() != leg.target_bridge_position_m())
+                                       : leg.start_position_m() != leg.target_position_m();
+    const double travel = !p.along_path() && leg.target_position_m() < leg.start_position_m() ? -1.0 : 1.0;
+    c.require(!moving || leg.accel().direction() == travel, "accel.direction", "does not point towards the target");
+    c.require(!moving || leg.decel().direction() == travel, "decel.direction", "does not point towards the target");
+    c.require(!moving || (leg.accel().duration_s() > 0.0 && leg.decel().duration_s() > 0.0), "accel.duration_s",
+              "0 for a leg that moves the trolley");
+    if (c.failed()) break;
+    const plan::Trajectory trajectory = plan::make_trajectory(task_of(leg, p.along_path()), core_plan(leg));
+    const double total = trajectory.duration_s();
+    c.require(std::isfinite(total) && agree(total, leg.duration_s()), "duration_s",
+              "the ramps define " + text::number(total, 9) + " s, the leg states " +
+                  text::number(leg.duration_s(), 9) + " s");
+    c.require(leg.start_time_s() + leg.duration_s() <= p.duration_s() * (1.0 + 1e-9) + 1e-9, "start_time_s",
+              "the leg ends after the plan");
+    x = leg.target_position_m();
+    y = leg.target_bridge_position_m();
+  }
+  c.end_element();
+  c.require(std::abs(x - p.target_position_m()) <= 1e-6 && std::abs(y - p.target_bridge_position_m()) <= 1e-6,
+            "target_position_m", "the legs do not end at the plan's target");
+}
+
 void check_point(Checker& c, const crane_dds::TrajectoryPoint& q) {
   c.number("time_s", q.time_s(), 0.0, kDurationS);
   c.magnitude("x_m", q.x_m(), kPositionM);
@@ -224,9 +272,22 @@ std::optional<Error> validate(const crane_dds::JobRequest& s) {
   Checker c("JobRequest");
   c.text("job_id", s.job_id(), false, "bad_job_id");
   c.text("crane_id", s.crane_id(), false, "bad_crane_id");
-  c.magnitude("target_position_m", s.target_position_m(), kPositionM);
-  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
-  c.positive("cable_drop_m", s.cable_drop_m(), kCableM);
+  c.text("from_location", s.from_location(), true);
+  c.text("to_location", s.to_location(), true);
+  const bool order = !s.from_location().empty() || !s.to_location().empty();
+  if (order) {
+    // An order names both places; where and how high it travels follows from them.
+    c.require(!s.from_location().empty() && !s.to_location().empty(), s.from_location().empty() ? "from_location" : "to_location",
+              "an order names both locations (from_location and to_location), or neither");
+    c.require(s.target_position_m() == 0.0 && s.target_bridge_position_m() == 0.0 && s.cable_travel_m() == 0.0 &&
+                  s.cable_drop_m() == 0.0,
+              "target_position_m", "an order takes its targets from its locations: target and cable fields must be 0");
+  } else {
+    c.magnitude("target_position_m", s.target_position_m(), kPositionM);
+    c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+    c.positive("cable_drop_m", s.cable_drop_m(), kCableM);
+  }
+  c.number("load_height_m", s.load_height_m(), 0.0, kCableM);  // 0 = the crane's load_height_m
   c.number("max_speed_mps", s.max_speed_mps(), 0.0, kSpeedMps);   // 0 = plant limit
   c.number("alpha_s_per_rad", s.alpha_s_per_rad(), 0.0, kAlpha);  // 0 = plant default
   c.integer("priority", s.priority(), -kPriority, kPriority);
@@ -288,6 +349,24 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
                   {"outcome.final_bridge_position_m", outcome.final_bridge_position_m()},
                   {"outcome.max_bridge_speed_mps", outcome.max_bridge_speed_mps()}});
   }
+  c.text("from_location", s.from_location(), true);
+  c.text("to_location", s.to_location(), true);
+  c.enumeration("step", s.step(), crane_dds::STEP_DONE);
+  c.integer("steps.size", static_cast<long long>(s.steps().size()), 0, kOrderSteps);
+  for (std::size_t i = 0; i < s.steps().size() && !c.failed(); ++i) {
+    const auto& step = s.steps()[i];
+    c.element("steps", i);
+    c.enumeration("step", step.step(), crane_dds::STEP_DONE);
+    c.stamp("finished_ns", step.finished_ns());
+    c.finite_all({{"plan.duration_s", step.plan().duration_s()},
+                  {"plan.peak_swing_rad", step.plan().peak_swing_rad()},
+                  {"outcome.final_position_m", step.outcome().final_position_m()},
+                  {"outcome.final_position_error_m", step.outcome().final_position_error_m()},
+                  {"outcome.max_swing_rad", step.outcome().max_swing_rad()},
+                  {"outcome.residual_swing_rad", step.outcome().residual_swing_rad()},
+                  {"outcome.final_bridge_position_m", step.outcome().final_bridge_position_m()}});
+  }
+  c.end_element();
   return c.result();
 }
 
@@ -318,7 +397,7 @@ std::optional<Error> validate(const crane_dds::PlanRequest& s) {
   c.magnitude("start_position_m", s.start_position_m(), kPositionM);
   c.magnitude("target_position_m", s.target_position_m(), kPositionM);
   c.positive("cable_start_m", s.cable_start_m(), kCableM);
-  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  c.number("cable_travel_m", s.cable_travel_m(), 0.0, kCableM);  // 0: the planner chooses (version 7)
   c.positive("cable_end_m", s.cable_end_m(), kCableM);
   c.positive("max_speed_mps", s.max_speed_mps(), kSpeedMps);   // resolved: never 0
   c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);  // resolved: never 0
@@ -330,6 +409,18 @@ std::optional<Error> validate(const crane_dds::PlanRequest& s) {
   c.require(s.bridge_speed_max_mps() > 0.0 ||
                 (s.start_bridge_position_m() == 0.0 && s.target_bridge_position_m() == 0.0),
             "target_bridge_position_m", "a move of the bridge for a crane without one (bridge_speed_max_mps 0)");
+  c.number("load_height_m", s.load_height_m(), 0.0, kCableM);
+  c.magnitude("pendulum_offset_m", s.pendulum_offset_m(), kCableM);
+  return c.result();
+}
+
+std::optional<Error> validate(const crane_dds::LoadHandling& s) {
+  Checker c("LoadHandling");
+  c.text("crane_id", s.crane_id(), false, "bad_crane_id");
+  c.text("job_id", s.job_id(), false, "bad_job_id");
+  c.enumeration("action", s.action(), crane_dds::LOAD_RELEASED);
+  c.text("who", s.who(), true);
+  c.stamp("issued_ns", s.issued_ns());
   return c.result();
 }
 
@@ -343,7 +434,12 @@ std::optional<Error> validate(const crane_dds::Plan& s) {
   c.magnitude("start_position_m", s.start_position_m(), kPositionM);
   c.magnitude("target_position_m", s.target_position_m(), kPositionM);
   c.positive("cable_start_m", s.cable_start_m(), kCableM);
-  c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  // 0 only in a refusal of a request that left the travel cable to the planner (version 7).
+  if (s.feasible()) {
+    c.positive("cable_travel_m", s.cable_travel_m(), kCableM);
+  } else {
+    c.number("cable_travel_m", s.cable_travel_m(), 0.0, kCableM);
+  }
   c.positive("cable_end_m", s.cable_end_m(), kCableM);
   c.positive("max_speed_mps", s.max_speed_mps(), kSpeedMps);
   c.positive("alpha_s_per_rad", s.alpha_s_per_rad(), kAlpha);
@@ -381,6 +477,13 @@ std::optional<Error> validate(const crane_dds::Plan& s) {
     c.number("tf1_s", s.tf1_s(), 0.0, kDurationS);
     c.number("tf2_s", s.tf2_s(), 0.0, kDurationS);
     c.positive("sample_period_s", s.sample_period_s(), kDurationS);
+  }
+  c.number("load_height_m", s.load_height_m(), 0.0, kCableM);
+  c.magnitude("pendulum_offset_m", s.pendulum_offset_m(), kCableM);
+  c.integer("legs.size", static_cast<long long>(s.legs().size()), 0, static_cast<long long>(kRouteLegs));
+  if (s.feasible() && !s.legs().empty()) {
+    check_legs(c, s);
+  } else if (s.feasible()) {
     // Along a path the ramps travel towards +s, the path's length from its start.
     const bool moving = s.along_path() ? (s.start_position_m() != s.target_position_m() ||
                                           s.start_bridge_position_m() != s.target_bridge_position_m())

@@ -142,6 +142,9 @@ class DispatcherCore {
   Effects on_telemetry(const TelemetrySummary& telemetry, Now now);
   Effects on_stop(const StopCommand& stop, Now now);
   Effects on_planner_heartbeat(const std::string& planner_id, Now now);
+  /// A load attached or released (crane/load_handling): taken for the order waiting for it on that
+  /// crane (its job id, the step's action), ignored (logged) otherwise.
+  Effects on_load_handling(const LoadHandling& confirmation, Now now);
   Effects on_component_lost(const std::string& crane_id, Component component, Now now);
   Effects tick(Now now, const Links& links);
   /// The adapter is about to hand over the plan of `job_id` (a HandOverPlan effect whose store
@@ -183,6 +186,18 @@ class DispatcherCore {
     std::optional<StopRequest> stop;
     double out_of_contact_s = 0.0;  ///< OutOfContact: when the loss was noticed
     double contact_back_s = 0.0;    ///< OutOfContact: when both streams came back (0: not yet)
+    /// The move of the job (or of the order's step) at the planner and the controller: the job
+    /// id, or "<job id>/to_pick", "<job id>/carry"; and where it ends (the outcome's target).
+    std::string move_id;
+    double target_x_m = 0.0, target_y_m = 0.0;
+  };
+  /// What the job's (or its order step's) move is planned for.
+  struct MoveTarget {
+    std::string move_id;
+    double x_m = 0.0, y_m = 0.0;
+    double cable_travel_m = 0.0;  ///< 0: the planner chooses (an order's move)
+    double cable_end_m = 0.0;
+    double payload_mass_kg = 0.0, load_height_m = 0.0, pendulum_offset_m = 0.0;
   };
 
   // intake (intake.cpp)
@@ -203,6 +218,17 @@ class DispatcherCore {
   void advance_awaiting_rest(Lane& lane, Job& job, Now now, Effects& out);
   void advance_handing_over(Lane& lane, Job& job, Now now, Effects& out);
   bool planner_reachable(double now_s) const;
+  // transport orders (orders.cpp)
+  MoveTarget move_target(const Job& job) const;
+  /// An order's move completed within tolerance: its step's report, then the wait for the load.
+  void order_move_done(Lane& lane, Job& job, Now now, Effects& out);
+  /// AwaitingLoad: the dwell of a simulated plant, the confirmation's timeout.
+  void advance_awaiting_load(Lane& lane, Job& job, Now now, Effects& out);
+  void take_load(Lane& lane, Job& job, const LoadHandling& confirmation, Now now, Effects& out);
+  /// An order's admission: the carry has a route over the floor (no_route otherwise).
+  std::optional<Error> check_order_route(const Lane& lane, const Job& job) const;
+  /// For an ended order: where the load is ("" when it is not on the hook).
+  std::string load_note(const Lane* lane, const Job& job) const;
   // execution (execution.cpp)
   void follow_report(Lane& lane, Job& job, Now now, Effects& out);
   void advance_moving(Lane& lane, Job& job, Now now, Effects& out);

@@ -41,6 +41,11 @@ struct HandOverPlan {
 struct SendStop {
   StopCommand command;
 };
+/// Confirm a load attached or released (crane/load_handling): a simulated plant's dwell is over
+/// (orders.load_handling: dwell), the dispatcher confirms in the plant's place.
+struct SendLoadHandling {
+  LoadHandling confirmation;
+};
 /// Append one record to the job store (durably; crane/dispatch/store_records.h).
 struct StoreAppend {
   std::string record;
@@ -56,8 +61,8 @@ struct Log {
   Severity severity = Severity::kInfo;
 };
 
-using Action = std::variant<PublishStatus, RetireStatus, SendPlanRequest, HandOverPlan, SendStop, StoreAppend,
-                            LookupJob, Log>;
+using Action = std::variant<PublishStatus, RetireStatus, SendPlanRequest, HandOverPlan, SendStop, SendLoadHandling,
+                            StoreAppend, LookupJob, Log>;
 
 struct Effect {
   std::string lane;  ///< crane id of a plant crane, or "" (requests for no crane of the plant)

@@ -16,6 +16,9 @@
 //   OutOfContact   controller and telemetry both silent during the move          EXECUTING
 //                  ("link_lost"): waits for contact, then the controller's report
 //                  says how the move ended
+//   AwaitingLoad   a transport order between its moves: at the pick location     EXECUTING
+//                  waiting for the load's attach confirmation, at the drop
+//                  location for its release (crane/load_handling, or the dwell)
 //   Succeeded / Failed / Rejected / Cancelled                                     final
 //
 // The transitions (kTransitions in phase.cpp; reason codes in common/include/crane/dispatch/
@@ -24,9 +27,11 @@
 //   AwaitingRest -> Planning | Rejected | Failed | Cancelled
 //   Planning     -> HandingOver | AwaitingRest (ask again) | Rejected | Failed | Cancelled
 //   HandingOver  -> Executing | Failed | Cancelled
-//   Executing    -> Stopping | OutOfContact | Succeeded | Failed | Cancelled
+//   Executing    -> Stopping | OutOfContact | Succeeded | Failed | Cancelled | AwaitingLoad (an
+//                   order's move done)
 //   Stopping     -> OutOfContact | Cancelled | Failed
-//   OutOfContact -> Executing | Stopping | Succeeded | Failed | Cancelled
+//   OutOfContact -> Executing | Stopping | Succeeded | Failed | Cancelled | AwaitingLoad
+//   AwaitingLoad -> AwaitingRest (attached: the carry) | Succeeded (released) | Failed | Cancelled
 // A final phase has no successor. A job enters the graph at Queued (a new request: Rejected
 // straight from there when it is refused) or, when the store restores it, at its stored phase.
 
@@ -42,6 +47,7 @@ enum class Phase {
   kExecuting,
   kStopping,
   kOutOfContact,
+  kAwaitingLoad,
   kSucceeded,
   kFailed,
   kRejected,

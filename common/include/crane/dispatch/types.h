@@ -38,7 +38,15 @@ struct JobRequest {
   std::string submitter;
   double payload_mass_kg = 0.0;  ///< 0 = the plant model's payload
   double target_bridge_position_m = 0.0;  ///< a crane with a bridge: its target on the runway
+  /// A transport order: both named (the plant's locations), the targets and cables then 0.
+  std::string from_location, to_location;
+  double load_height_m = 0.0;  ///< from the hook to the load's lowest point; 0 = crane.load_height_m
+  bool is_order() const { return !from_location.empty() || !to_location.empty(); }
 };
+
+/// The steps of a transport order, in the order they run (crane_dds::OrderStep).
+enum class OrderStep { kNone, kToPick, kAttach, kCarry, kRelease, kDone };
+const char* to_string(OrderStep step);
 
 struct PlanSummary {
   bool valid = false;
@@ -63,6 +71,14 @@ struct MoveOutcome {
   double max_bridge_speed_mps = 0.0;
 };
 
+/// One finished step of a transport order.
+struct StepReport {
+  OrderStep step = OrderStep::kNone;
+  std::int64_t finished_ns = 0;
+  PlanSummary plan;      ///< the step's move (valid for kToPick and kCarry)
+  MoveOutcome outcome;
+};
+
 struct JobStatus {
   std::string job_id;
   std::string crane_id;
@@ -80,6 +96,11 @@ struct JobStatus {
   double target_bridge_position_m = 0.0;
   PlanSummary plan;
   MoveOutcome outcome;
+  // A transport order (empty / kNone for a move of coordinates).
+  std::string from_location, to_location;
+  OrderStep step = OrderStep::kNone;
+  bool load_on_hook = false;
+  std::vector<StepReport> steps;  ///< finished steps, in order (at most 4)
 };
 
 /// kCancelJob and kEmergency arrive on crane/stop_command, kReset on crane/reset_command.
@@ -108,6 +129,17 @@ struct PlanRequest {
   double start_bridge_position_m = 0.0;
   double target_bridge_position_m = 0.0;
   double bridge_speed_max_mps = 0.0;  ///< resolved; 0: the crane has no bridge
+  double load_height_m = 0.0;         ///< resolved: the load's (or the empty hook's) height below the hook
+  double pendulum_offset_m = 0.0;     ///< the pendulum the swing is designed for: cable + this
+};
+
+/// A load attached to or released from a hook (crane/load_handling).
+struct LoadHandling {
+  std::string crane_id;
+  std::string job_id;
+  bool attached = true;  ///< false: released
+  std::string who;
+  std::int64_t issued_ns = 0;
 };
 
 /// The planner's answer. `payload` is the transport's own copy of the plan (the node stores a

@@ -135,6 +135,11 @@ class CraneDrive {
   CraneState3D state3d() const;
   double time_s() const;
   const CraneDriveSettings& settings() const { return settings_; }
+  /// What hangs on the hook from now on (a load attached or released): its mass and the
+  /// pendulum's offset from the cable; the drive's force bound stays as set up.
+  void set_payload(double mass_kg, double pendulum_offset_m) {
+    std::visit([&](auto& sim) { sim.set_payload(mass_kg, pendulum_offset_m); }, sim_);
+  }
 
  private:
   bool braked() const;

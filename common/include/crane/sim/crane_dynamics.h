@@ -139,6 +139,12 @@ class CraneSimulator {
   const CraneState& state() const { return state_; }
   double time_s() const { return time_s_; }
   const CraneParams& params() const { return params_; }
+  /// What hangs on the hook from now on (a load attached or released): its mass and the
+  /// pendulum's offset from the cable. The swing angle and its rate are kept.
+  void set_payload(double mass_kg, double pendulum_offset_m) {
+    params_.payload_mass_kg = mass_kg;
+    params_.pendulum_offset_m = pendulum_offset_m;
+  }
 
  private:
   int zone(double x_m) const;  // end_stop() at position x_m

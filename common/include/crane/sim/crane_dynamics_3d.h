@@ -112,6 +112,11 @@ class CraneSimulator3D {
   double time_s() const { return time_s_; }
   const CraneParams& crane() const { return crane_; }
   const BridgeParams& bridge() const { return bridge_; }
+  /// What hangs on the hook from now on, as CraneSimulator::set_payload.
+  void set_payload(double mass_kg, double pendulum_offset_m) {
+    crane_.payload_mass_kg = mass_kg;
+    crane_.pendulum_offset_m = pendulum_offset_m;
+  }
 
  private:
   /// The limit switches of one travel axis.

@@ -16,5 +16,9 @@ inline constexpr std::size_t kIdBytes = 63;
 inline constexpr std::size_t kTextBytes = 255;
 /// Points of a Plan's trajectory: sequence<PlanSample, 4096>.
 inline constexpr std::size_t kPlanSamples = 4096;
+/// Legs of a route: Plan.legs, sequence<RouteLeg, 16>.
+inline constexpr std::size_t kRouteLegs = 16;
+/// Finished steps of a transport order: JobStatus.steps, sequence<StepReport, 4>.
+inline constexpr std::size_t kOrderSteps = 4;
 
 }  // namespace crane::bounds

@@ -121,6 +121,11 @@ class CraneClient {
   /// reader that has not matched yet, and a dispatcher that judged the trolley still moving judges
   /// a later copy again (a released controller ignores the copies). After open_resets().
   ResetAnswer reset_confirmed(const std::string& crane_id, const std::string& person, double timeout_s);
+  /// Confirms that the load of order `job_id` on crane `crane_id` was attached (or released)
+  /// (crane/load_handling), naming `who`, and keeps it in force until the order's status shows
+  /// the step taken (the next step, or a final state), or `timeout_s`. That status, or nullopt.
+  std::optional<crane_dds::JobStatus> confirm_load_confirmed(const std::string& crane_id, const std::string& job_id,
+                                                             bool attached, const std::string& who, double timeout_s);
   /// The security identity this client took (or would take on a secured bus).
   const std::string& identity() const { return identity_; }
   /// The bus in force: domain (and whether $CRANE_DOMAIN_ID set it), profile, transports,
@@ -184,6 +189,7 @@ class CraneClient {
   std::atomic<dds::Writer<crane_dds::JobRequestPubSubType>*> requests_writer_{nullptr};  ///< requests_, once made
   std::unique_ptr<dds::Writer<crane_dds::StopCommandPubSubType>> stops_;
   std::unique_ptr<dds::Writer<crane_dds::ResetCommandPubSubType>> resets_;  ///< open_resets()
+  std::unique_ptr<dds::Writer<crane_dds::LoadHandlingPubSubType>> loads_;   ///< the first confirm_load_confirmed()
   std::unique_ptr<dds::Reader<crane_dds::JobStatusPubSubType>> status_reader_;
   std::unique_ptr<dds::Reader<crane_dds::TelemetryPubSubType>> telemetry_reader_;
   std::unique_ptr<dds::Reader<crane_dds::ControllerStatusPubSubType>> controller_reader_;
@@ -226,7 +232,11 @@ struct SubmitOptions {
   std::string identity = kMesIdentity;   ///< security role on a secured bus
   std::string job_id;                    ///< empty: generated ("job-<host>-<pid>-<ms>")
   std::string crane_id;                  ///< empty: the plant's crane
-  double target_m = 0.0;                 ///< trolley target position [m] (required)
+  double target_m = 0.0;                 ///< trolley target position [m] (required unless an order)
+  /// A transport order between two of the plant's locations (both, or neither; then no target
+  /// or cable options).
+  std::string from_location, to_location;
+  std::optional<double> load_height_m;   ///< the load below the hook [m]; default crane.load_height_m
   /// Bridge target position on the runway [m]; default: where the bridge stands (0 on a crane
   /// without a bridge, which rejects any other value).
   std::optional<double> target_y_m;
@@ -314,5 +324,24 @@ struct ResetOptions {
   std::ostream* err = nullptr;
 };
 int cmd_reset(const ResetOptions& options);
+
+/// `cranectl load attached|released --job JOB [--crane ID]`: an operator (or the MES) confirms that
+/// the load of a transport order is on the hook, or off it (crane/load_handling), kept in force
+/// until the order's status shows it taken (`wait_s`). kOk then, with the status as JSON;
+/// kJobFailed when the order does not wait for it (its step is another, or it is final);
+/// kNoSystem when nothing answered.
+struct LoadOptions {
+  std::string config_file;
+  std::string identity = kOperatorIdentity;  ///< security role on a secured bus
+  std::string crane_id;   ///< empty: the plant's crane
+  std::string job_id;
+  bool attached = true;   ///< false: released
+  std::string who;        ///< default: $USER
+  double wait_s = 5.0;
+  double discovery_timeout_s = 10.0;
+  std::ostream* out = nullptr;
+  std::ostream* err = nullptr;
+};
+int cmd_load(const LoadOptions& options);
 
 }  // namespace crane::client

@@ -8,6 +8,7 @@
 #include "crane/model/crane_states.h"
 #include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
+#include "crane/plan/route.h"
 #include "crane/plan/task.h"
 #include "crane/plan/trajectory.h"
 #include "crane_dds/crane.h"
@@ -58,6 +59,19 @@ void fill_path_plan(crane_dds::Plan& out, const plan::PathPlan& path, const plan
                     double bridge_speed_max_mps, double period_s, int max_samples = 4000);
 /// The core plan a feasible IDL Plan carries (enough for make_trajectory).
 plan::Plan core_plan(const crane_dds::Plan& plan);
+
+/// One leg of a route (Plan.legs): its task along its own path (along_path: from 0 to the leg's
+/// length) or along x, its path, its ramps as a core plan, and a core leg to the IDL.
+plan::Task task_of(const crane_dds::RouteLeg& leg, bool along_path);
+std::optional<plan::PathFrame> path_of(const crane_dds::RouteLeg& leg, bool along_path);
+plan::Plan core_plan(const crane_dds::RouteLeg& leg);
+crane_dds::RouteLeg to_idl(const plan::RouteLeg& leg);
+/// Fills `out` from a route (feasible = true): a route of one leg as fill_path_plan / fill_plan
+/// fill that leg's plan (legs empty), a route of several with its legs, the first leg's
+/// acceleration ramp and the last's deceleration ramp, the whole route's figures and samples.
+/// `bridge_speed_max_mps` 0: a crane without a bridge.
+void fill_route_plan(crane_dds::Plan& out, const plan::RoutePlan& route, double bridge_speed_max_mps, double period_s,
+                     int max_samples = 4000);
 
 /// Who asked for a reset, for the safety log: "person 'NAME' as identity 'ROLE'" (each part
 /// only when given, escaped; "nobody named" when neither is).

@@ -34,6 +34,10 @@ inline constexpr TopicSpec kStopCommandTopic{"crane/stop_command", true, false, 
 /// own so that DDS Security grants it to the operator role alone. Reliable, volatile (an old
 /// reset must not release a later emergency stop).
 inline constexpr TopicSpec kResetCommandTopic{"crane/reset_command", true, false, 16, 16, false};
+/// MES, operator or dispatcher -> dispatcher and simulator: a load attached to or released from a
+/// hook (a transport order's confirmation). Reliable, volatile (an old confirmation must not
+/// confirm a later order's step).
+inline constexpr TopicSpec kLoadHandlingTopic{"crane/load_handling", true, false, 16, 16, false};
 /// dispatcher -> planner. Reliable, volatile.
 inline constexpr TopicSpec kPlanRequestTopic{"crane/plan_request", true, false, 4, 4, false, true};
 /// planner -> dispatcher. Reliable, volatile; carries the sampled reference (large).

@@ -58,6 +58,7 @@ std::optional<Error> validate(const crane_dds::JobRequest& sample);
 std::optional<Error> validate(const crane_dds::JobStatus& sample);
 std::optional<Error> validate(const crane_dds::StopCommand& sample);
 std::optional<Error> validate(const crane_dds::ResetCommand& sample);
+std::optional<Error> validate(const crane_dds::LoadHandling& sample);
 std::optional<Error> validate(const crane_dds::PlanRequest& sample);
 std::optional<Error> validate(const crane_dds::Plan& sample);
 std::optional<Error> validate(const crane_dds::Telemetry& sample);
