@@ -9,7 +9,7 @@ target_compile_definitions(crane_it_fixture PUBLIC
   CRANE_IT_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 
 # Integration tests: the real service executables as child processes, real DDS over loopback.
-add_executable(crane_integration_tests system_test.cpp stop_test.cpp bridge_test.cpp)
+add_executable(crane_integration_tests system_test.cpp stop_test.cpp bridge_test.cpp order_test.cpp)
 target_link_libraries(crane_integration_tests PRIVATE crane_it_fixture crane_client GTest::gtest GTest::gtest_main)
 # The tests start these executables.
 add_dependencies(crane_integration_tests crane_dispatcher crane_planner crane_controller crane_simulator cranectl)
@@ -59,6 +59,16 @@ crane_add_dds_cases(integration crane_integration_tests 56 120 "integration;dds"
   BridgeSystemTest.BridgeTargetsBeyondTheRunwayAreRejectedWithTheReason
   BridgeSystemTest.CancelDuringADiagonalMoveStopsSwingFreeOnBothAxes
   BridgeSystemTest.EmergencyStopDuringADiagonalMoveBrakesBothAxes)
+
+# Transport orders (lab-hall-it.yaml): an order round a tall region with its confirmations, a
+# cancel and an emergency stop in every step, places the crane cannot serve. Domains 48, 60, 68-69.
+crane_add_dds_cases(integration crane_integration_tests 60 240 "integration;dds"
+  OrderSystemTest.OrderBetweenLocationsRunsAroundTheTallRegionWithConfirmations)
+crane_add_dds_cases(integration crane_integration_tests 68 300 "integration;dds"
+  OrderSystemTest.CancelInEveryStepEndsTheOrderAndHoldsTheLoad
+  OrderSystemTest.EmergencyStopInEveryStepLatchesAndHoldsTheLoad)
+crane_add_dds_cases(integration crane_integration_tests 48 120 "integration;dds"
+  OrderSystemTest.OrdersNamingPlacesTheCraneCannotServeAreRejected)
 
 # README command 1 end to end, on the built tree: four services, `cranectl submit --wait` of the
 # paper's experiment, clean shutdown. Passes only when the job succeeds.

@@ -337,6 +337,9 @@ RawSample job_request(const std::string& id, const std::string& crane, double ta
       .str("crane_hostile_peer")
       .f64(0.0)       // payload_mass_kg: the plant model's
       .f64(target_y)  // target_bridge_position_m (interface version 6)
+      .str("")        // from_location (interface version 7): not an order
+      .str("")        // to_location
+      .f64(0.0)       // load_height_m: the crane's
       .done(id, what);
 }
 
@@ -366,6 +369,8 @@ RawSample plan_request(const std::string& id, const std::string& crane, double s
       .f64(0.0)    // start_bridge_position_m
       .f64(0.0)    // target_bridge_position_m
       .f64(0.0)    // bridge_speed_max_mps: no bridge
+      .f64(0.0)    // load_height_m (interface version 7)
+      .f64(0.0)    // pendulum_offset_m
       .done(id, what);
 }
 
@@ -400,6 +405,7 @@ RawSample plan(const PlanFields& p, const std::string& what) {
   }
   b.f64(1.025);  // payload_mass_kg
   b.boolean(false).f64(0.0).f64(0.0).f64(0.0);  // along_path, start/target bridge position, bridge Vmax
+  b.f64(0.0).f64(0.0).u32(0);  // load_height_m, pendulum_offset_m, no legs (interface version 7)
   return b.done(p.job_id, what);
 }
 
