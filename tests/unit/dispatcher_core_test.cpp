@@ -70,7 +70,8 @@ std::vector<A> all_of(const Effects& effects) {
 class Harness {
  public:
   ~Harness() { EXPECT_EQ(core_.illegal_transitions(), 0u) << "a phase change the phase graph does not allow"; }
-  explicit Harness(bool store = false) : config_(plant()), core_(config_, store) {
+  explicit Harness(bool store = false) : Harness(plant(), store) {}
+  Harness(config::PlantConfig config, bool store) : config_(std::move(config)), core_(config_, store) {
     links_.planner_reader_matched["p"] = true;
     links_.controller_reader_matched = {"a", "b"};
     for (const char* crane : {"a", "b"}) {
@@ -167,6 +168,7 @@ class Harness {
         }
       }
       if (const auto* l = std::get_if<LookupJob>(&e.action)) lookups_.push_back(l->job_id);
+      if (const auto* c = std::get_if<SendLoadHandling>(&e.action)) confirmations_.push_back(c->confirmation);
     }
     effects_.insert(effects_.end(), effects.begin(), effects.end());
     // The fake store answers lookups at once (unless a test holds them).
@@ -236,6 +238,7 @@ class Harness {
   const std::vector<PlanRequest>& plan_requests() const { return plan_requests_; }
   const std::vector<std::string>& handed_over() const { return handed_over_; }
   const std::vector<StopCommand>& stops() const { return stops_; }
+  const std::vector<LoadHandling>& confirmations() const { return confirmations_; }
   const std::vector<std::string>& records() const { return records_; }
   /// What the job store returns to a restarted dispatcher after the records so far: they are
   /// applied to a real store (an SQLite file in the temporary directory) that is then reopened.
@@ -269,6 +272,7 @@ class Harness {
   std::vector<PlanRequest> plan_requests_;
   std::vector<std::string> handed_over_;
   std::vector<StopCommand> stops_;
+  std::vector<LoadHandling> confirmations_;
   std::vector<std::string> records_;
   std::map<std::string, StoredJob> stored_finals_;  ///< the fake store: job id -> its final state
   std::vector<std::string> lookups_;                  ///< lookups not answered yet
@@ -1232,6 +1236,207 @@ TEST(DispatcherCore, WithoutAStoreAForgottenIdIsANewJob) {
   EXPECT_TRUE(h.pending_lookups().empty()) << "no store, no lookup";
   h.advance(0.04);
   EXPECT_EQ(h.core().phase("old"), Phase::kPlanning);
+}
+
+// ---------------------------------------------------------------------------- transport orders
+
+/// The test plant with a floor: two places on crane a's rail, one beyond it, and the load handling
+/// confirmed on the bus or by the dispatcher after 0.5 s.
+config::PlantConfig hall(config::LoadHandling handling) {
+  config::PlantConfig c = plant();
+  for (auto& crane : c.cranes) {
+    crane.hoist_height_m = 2.0;
+    crane.load_height_m = 0.1;
+    crane.hook = config::HookConfig{0.2, 0.01, 0.05};
+  }
+  c.crane = c.cranes.front();
+  c.floor.locations = {{"pick", 0.2, 0.0, 0.6}, {"drop", 0.8, 0.0, 0.5}, {"far", 5.0, 0.0, 0.5}};
+  c.orders.load_handling = handling;
+  c.orders.dwell_s = 0.5;
+  c.orders.confirm_timeout_s = 30.0;
+  return c;
+}
+
+JobRequest order(const std::string& id, const std::string& from = "pick", const std::string& to = "drop") {
+  JobRequest r;
+  r.job_id = id;
+  r.crane_id = "a";
+  r.from_location = from;
+  r.to_location = to;
+  r.submitter = "test";
+  return r;
+}
+
+/// Plans and runs the order's current move `move` ("<id>/to_pick" or "<id>/carry") to x.
+void run_move(Harness& h, const std::string& id, const std::string& move, double x) {
+  h.advance(0.04);
+  ASSERT_EQ(h.core().phase(id), Phase::kPlanning) << move;
+  ASSERT_FALSE(h.plan_requests().empty());
+  ASSERT_EQ(h.plan_requests().back().job_id, move);
+  h.plan(move);
+  ASSERT_EQ(h.core().phase(id), Phase::kExecuting) << move;
+  h.controller("a", ControllerState::kTracking, move, false);
+  h.set_position("a", x);
+  h.telemetry("a");
+  h.controller("a", ControllerState::kDone, move, true);
+}
+
+TEST(DispatcherOrders, AnOrderRunsItsStepsAndTheDwellConfirmsTheLoad) {
+  Harness h(hall(config::LoadHandling::kDwell), false);
+  h.submit(order("o1"));
+  EXPECT_EQ(h.status("o1").step, OrderStep::kToPick);
+  EXPECT_EQ(h.status("o1").target_position_m, 0.8) << "an order's target is its drop location";
+  // The empty travel: to the pick location, the hook's mass, height and pendulum, the travel
+  // cable left to the planner.
+  ASSERT_EQ(h.plan_requests().size(), 1u);
+  const PlanRequest to_pick = h.plan_requests().back();
+  EXPECT_EQ(to_pick.job_id, "o1/to_pick");
+  EXPECT_EQ(to_pick.target_position_m, 0.2);
+  EXPECT_EQ(to_pick.cable_end_m, 0.6);
+  EXPECT_EQ(to_pick.cable_travel_m, 0.0);
+  EXPECT_EQ(to_pick.payload_mass_kg, 0.2);
+  EXPECT_EQ(to_pick.load_height_m, 0.05);
+  EXPECT_EQ(to_pick.pendulum_offset_m, 0.01);
+  h.plan("o1/to_pick");
+  h.controller("a", ControllerState::kTracking, "o1/to_pick", false);
+  h.set_position("a", 0.2);
+  h.telemetry("a");
+  h.controller("a", ControllerState::kDone, "o1/to_pick", true);
+  EXPECT_EQ(h.core().phase("o1"), Phase::kAwaitingLoad);
+  EXPECT_EQ(h.status("o1").state, JobState::kExecuting);
+  EXPECT_EQ(h.status("o1").step, OrderStep::kAttach);
+  ASSERT_EQ(h.status("o1").steps.size(), 1u);
+  EXPECT_TRUE(h.status("o1").steps[0].outcome.valid);
+  // The dwell of a simulated plant: the dispatcher confirms after 0.5 s, not before.
+  h.advance(0.3);
+  EXPECT_EQ(h.status("o1").step, OrderStep::kAttach);
+  EXPECT_TRUE(h.confirmations().empty());
+  h.advance(0.3);
+  ASSERT_EQ(h.confirmations().size(), 1u);
+  EXPECT_TRUE(h.confirmations()[0].attached);
+  EXPECT_EQ(h.confirmations()[0].job_id, "o1");
+  EXPECT_TRUE(h.status("o1").load_on_hook);
+  EXPECT_EQ(h.status("o1").step, OrderStep::kCarry);
+  // The carry: the job's payload (the model's), the load's height and the model's pendulum.
+  const PlanRequest carry = h.plan_requests().back();
+  EXPECT_EQ(carry.job_id, "o1/carry");
+  EXPECT_EQ(carry.start_position_m, 0.2);
+  EXPECT_EQ(carry.target_position_m, 0.8);
+  EXPECT_EQ(carry.cable_end_m, 0.5);
+  EXPECT_EQ(carry.payload_mass_kg, h.config().model.payload_mass_kg);
+  EXPECT_EQ(carry.load_height_m, 0.1);
+  EXPECT_EQ(carry.pendulum_offset_m, h.config().model.pendulum_offset_m);
+  h.plan("o1/carry");
+  ASSERT_EQ(h.core().phase("o1"), Phase::kExecuting);
+  // The empty travel's report, repeated, is not the carry's.
+  h.controller("a", ControllerState::kDone, "o1/to_pick", true);
+  EXPECT_EQ(h.core().phase("o1"), Phase::kExecuting);
+  h.controller("a", ControllerState::kTracking, "o1/carry", false);
+  h.set_position("a", 0.8);
+  h.telemetry("a");
+  h.controller("a", ControllerState::kDone, "o1/carry", true);
+  EXPECT_EQ(h.status("o1").step, OrderStep::kRelease);
+  h.advance(0.6);
+  const JobStatus s = h.status("o1");
+  EXPECT_EQ(s.state, JobState::kSucceeded);
+  EXPECT_EQ(s.step, OrderStep::kDone);
+  EXPECT_FALSE(s.load_on_hook);
+  ASSERT_EQ(s.steps.size(), 4u);
+  EXPECT_EQ(s.steps[2].step, OrderStep::kCarry);
+  EXPECT_NEAR(s.outcome.final_position_m, 0.8, 1e-12);
+  EXPECT_EQ(h.confirmations().size(), 2u);
+  EXPECT_FALSE(h.confirmations()[1].attached);
+}
+
+// With load_handling confirm the order waits at the pick location for as long as no confirmation
+// comes (the dwell test above went on after 0.5 s), takes only its own, and fails when none
+// comes within the timeout.
+TEST(DispatcherOrders, ConfirmWaitsForTheOrdersOwnConfirmationWithATimeout) {
+  Harness h(hall(config::LoadHandling::kConfirm), false);
+  h.submit(order("o2"));
+  run_move(h, "o2", "o2/to_pick", 0.2);
+  ASSERT_EQ(h.status("o2").step, OrderStep::kAttach);
+  h.advance(2.0);
+  EXPECT_EQ(h.status("o2").step, OrderStep::kAttach);
+  EXPECT_TRUE(h.confirmations().empty()) << "the dispatcher confirms only with load_handling dwell";
+  h.run(h.core().on_load_handling(LoadHandling{"a", "other-order", true, "operator", 0}, h.now()));
+  h.run(h.core().on_load_handling(LoadHandling{"b", "o2", true, "operator", 0}, h.now()));
+  h.run(h.core().on_load_handling(LoadHandling{"a", "o2", false, "operator", 0}, h.now()));
+  EXPECT_EQ(h.status("o2").step, OrderStep::kAttach) << "another order's, another crane's, or the wrong action";
+  h.run(h.core().on_load_handling(LoadHandling{"a", "o2", true, "operator", 0}, h.now()));
+  EXPECT_EQ(h.status("o2").step, OrderStep::kCarry);
+  EXPECT_TRUE(h.status("o2").load_on_hook);
+  run_move(h, "o2", "o2/carry", 0.8);
+  ASSERT_EQ(h.status("o2").step, OrderStep::kRelease);
+  h.advance(31.0);
+  const JobStatus s = h.status("o2");
+  EXPECT_EQ(s.state, JobState::kFailed);
+  EXPECT_EQ(s.reason_code, "release_timeout");
+  EXPECT_TRUE(s.load_on_hook);
+  EXPECT_NE(s.reason_text.find("on the hook"), std::string::npos) << s.reason_text;
+}
+
+TEST(DispatcherOrders, ACancelOrAnEmergencyStopEndsAnOrderInEveryStepAndHoldsTheLoad) {
+  Harness h(hall(config::LoadHandling::kConfirm), false);
+  // Travelling empty: the move stops, nothing on the hook.
+  h.submit(order("c1"));
+  h.plan("c1/to_pick");
+  h.controller("a", ControllerState::kTracking, "c1/to_pick", false);
+  h.stop(StopKind::kCancelJob, "", "c1");
+  EXPECT_EQ(h.core().phase("c1"), Phase::kStopping);
+  ASSERT_FALSE(h.stops().empty());
+  h.controller("a", ControllerState::kStopped, "c1/to_pick", true);
+  EXPECT_EQ(h.status("c1").state, JobState::kCancelled);
+  EXPECT_EQ(h.status("c1").step, OrderStep::kToPick);
+  EXPECT_FALSE(h.status("c1").load_on_hook);
+  h.controller("a", ControllerState::kIdle);
+  // Waiting for the attach: ends at once, nothing on the hook.
+  h.submit(order("c2"));
+  run_move(h, "c2", "c2/to_pick", 0.2);
+  h.stop(StopKind::kCancelJob, "", "c2");
+  EXPECT_EQ(h.status("c2").state, JobState::kCancelled);
+  EXPECT_EQ(h.status("c2").step, OrderStep::kAttach);
+  EXPECT_FALSE(h.status("c2").load_on_hook);
+  h.controller("a", ControllerState::kIdle);
+  // Carrying: stops, the load stays on the hook, and the status says so.
+  h.submit(order("c3"));
+  run_move(h, "c3", "c3/to_pick", 0.2);
+  h.run(h.core().on_load_handling(LoadHandling{"a", "c3", true, "operator", 0}, h.now()));
+  h.advance(0.04);
+  h.plan("c3/carry");
+  h.controller("a", ControllerState::kTracking, "c3/carry", false);
+  h.stop(StopKind::kCancelJob, "", "c3");
+  h.controller("a", ControllerState::kStopped, "c3/carry", true);
+  EXPECT_EQ(h.status("c3").state, JobState::kCancelled);
+  EXPECT_EQ(h.status("c3").step, OrderStep::kCarry);
+  EXPECT_TRUE(h.status("c3").load_on_hook);
+  EXPECT_NE(h.status("c3").reason_text.find("on the hook"), std::string::npos) << h.status("c3").reason_text;
+  h.controller("a", ControllerState::kIdle);
+  // Waiting for the release: an emergency stop ends it, the load on the hook.
+  h.submit(order("c4", "drop", "pick"));
+  run_move(h, "c4", "c4/to_pick", 0.8);
+  h.run(h.core().on_load_handling(LoadHandling{"a", "c4", true, "operator", 0}, h.now()));
+  run_move(h, "c4", "c4/carry", 0.2);
+  ASSERT_EQ(h.status("c4").step, OrderStep::kRelease);
+  h.stop(StopKind::kEmergency, "a");
+  EXPECT_EQ(h.status("c4").state, JobState::kCancelled);
+  EXPECT_EQ(h.status("c4").reason_code, "emergency_stop");
+  EXPECT_TRUE(h.status("c4").load_on_hook);
+}
+
+TEST(DispatcherOrders, OrdersNamingPlacesTheCraneCannotServeAreRejected) {
+  Harness h(hall(config::LoadHandling::kDwell), false);
+  h.submit(order("unknown", "pick", "nowhere"));
+  EXPECT_EQ(h.status("unknown").state, JobState::kRejected);
+  EXPECT_EQ(h.status("unknown").reason_code, "unknown_location");
+  EXPECT_NE(h.status("unknown").reason_text.find("'nowhere'"), std::string::npos);
+  h.submit(order("beyond", "pick", "far"));
+  EXPECT_EQ(h.status("beyond").reason_code, "unreachable_location") << h.status("beyond").reason_text;
+  h.submit(order("half", "pick", ""));
+  EXPECT_EQ(h.status("half").reason_code, "bad_order");
+  h.submit(order(std::string(56, 'o')));
+  EXPECT_EQ(h.status(std::string(56, 'o')).reason_code, "bad_job_id") << "its moves' ids would not fit";
+  EXPECT_TRUE(h.plan_requests().empty());
 }
 
 }  // namespace
