@@ -79,6 +79,15 @@ inline constexpr std::array kReasonCodes{
     ReasonCode{"overload", kDispatcher, "REJECTED",
                "payload_mass_kg is negative or above the crane's rated load crane.payload_max_kg"},
     ReasonCode{"queue_full", kDispatcher, "REJECTED", "the crane already has dispatcher.queue_limit jobs queued"},
+    // ---- a transport order's places (interface version 7)
+    ReasonCode{"bad_order", kDispatcher, "REJECTED",
+               "an order names one location (from_location or to_location) without the other"},
+    ReasonCode{"unknown_location", kDispatcher, "REJECTED", "an order names a location the plant file does not list"},
+    ReasonCode{"unreachable_location", kDispatcher, "REJECTED",
+               "an order's location lies beyond the crane's rail or runway, or its cable beyond the crane's hoist"},
+    ReasonCode{"no_route", kDispatcher | kPlanner, "REJECTED",
+               "no way over or round the blocked regions keeps the load the clearance above them; reason_text "
+               "names the region in the way"},
     // ---- the task, checked when the job's turn comes (dispatcher) and by the planner
     ReasonCode{"beyond_rail", kDispatcher | kPlanner, "REJECTED",
                "the start or the target lies outside the crane's rail [rail_min_m, rail_max_m]"},
@@ -93,6 +102,12 @@ inline constexpr std::array kReasonCodes{
     ReasonCode{"crane_not_at_rest", kDispatcher, "REJECTED",
                "the crane's telemetry and its controller did not both report the trolley at rest within 10 s "
                "of the job's turn"},
+    ReasonCode{"attach_timeout", kDispatcher, "FAILED",
+               "an order waited orders.confirm_timeout_s at its pick location without the load's attach "
+               "confirmation (crane/load_handling); nothing is on the hook"},
+    ReasonCode{"release_timeout", kDispatcher, "FAILED",
+               "an order waited orders.confirm_timeout_s at its drop location without the load's release "
+               "confirmation; the load is still on the hook"},
     ReasonCode{"planner_timeout", kDispatcher, "FAILED", "no plan after 2 plan requests of 10 s each"},
     ReasonCode{"planner_unreachable", kDispatcher, "FAILED",
                "a planner is alive but its plan-request reader did not match within 10 s; the queue moves on"},
