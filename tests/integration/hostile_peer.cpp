@@ -1,7 +1,8 @@
 // crane_hostile_peer: a stranger on the crane system's DDS bus that publishes hostile samples.
 //
 //   crane_hostile_peer --case NAME [--case NAME ...] [--hold-s S] [--job-id ID] [--crane ID]
-//                      [--plan-times TF1,TF2,TOTAL,CRUISE] [--profile FILE]
+//                      [--plan-times TF1,TF2,TOTAL,CRUISE] [--plan-ramp T,K] [--plan-path X0,Y0,X1,Y1,VY]
+//                      [--profile FILE]
 //                      [--min-readers TOPIC=N ...] [--match-timeout-s S] [--ack-timeout-s S]
 //                      [--security-dir DIR --identity ROLE]
 //   crane_hostile_peer --list
@@ -313,6 +314,10 @@ struct Options {
   // its ramps (given by the test, so that the plan passes the DDS checks and reaches the
   // controller's own); the defaults are its values for the lab crane's 0.4 m cable and g = 9.81.
   double tf1_s = 0.5, tf2_s = 11.244740895, total_s = 11.744740895, cruise_mps = 0.266791385236;
+  // The plan through a region (execute_through_region_supervised): its ramps (T, k: the test gives
+  // a swing-free plan's), its straight path in the plane and the bridge's speed limit.
+  double ramp_s = 0.5, ramp_k = 4000.0;
+  double path_x0 = 0.0, path_y0 = 0.0, path_x1 = 0.0, path_y1 = 1.2, bridge_vmax = 0.2;
   std::string profile;
   std::string security_dir;  ///< "": unsecured
   std::string identity = "mes";
@@ -377,6 +382,9 @@ RawSample plan_request(const std::string& id, const std::string& crane, double s
 struct PlanFields {
   std::string job_id, crane_id;
   double start = 0, target = 0, cable = 0.4, vmax = 0.3;
+  /// A plan along a path in the plane (a crane with a bridge): the bridge's ends and speed limit.
+  bool along_path = false;
+  double start_y = 0, target_y = 0, bridge_vmax = 0;
   double ramp_s = 1.0, k = 0.0, direction = 1.0;
   double objective = 0, duration = 0, peak_swing = 0, cruise = 0, tf1 = 0, tf2 = 0;
   std::size_t samples = 0;  ///< points of the sampled reference
@@ -404,7 +412,7 @@ RawSample plan(const PlanFields& p, const std::string& what) {
     b.f64(0).f64(0).f64(0).f64(0).f64(0);
   }
   b.f64(1.025);  // payload_mass_kg
-  b.boolean(false).f64(0.0).f64(0.0).f64(0.0);  // along_path, start/target bridge position, bridge Vmax
+  b.boolean(p.along_path).f64(p.start_y).f64(p.target_y).f64(p.bridge_vmax);  // along_path, bridge ends, its Vmax
   b.f64(0.0).f64(0.0).u32(0);  // load_height_m, pendulum_offset_m, no legs (interface version 7)
   return b.done(p.job_id, what);
 }
@@ -537,6 +545,34 @@ RawSample beyond_rail_plan(const Options& o, const std::string& id) {
   p.cruise = o.cruise_mps;
   p.objective = p.duration + 5.0 * p.peak_swing;
   return plan(p, "plan '" + id + "' 0 -> 3 m, T 0.5 s, k 4000");
+}
+
+/// A well-formed swing-free plan along a straight path in the plane (the test's ramps and times,
+/// --plan-ramp, --plan-times, --plan-path) whose load passes through a blocked region of the
+/// plant: every check of the controller but the floor's passes.
+RawSample through_region_plan(const Options& o, const std::string& id) {
+  PlanFields p;
+  p.job_id = id;
+  p.crane_id = o.crane;
+  p.start = o.path_x0;
+  p.target = o.path_x1;
+  p.along_path = true;
+  p.start_y = o.path_y0;
+  p.target_y = o.path_y1;
+  p.bridge_vmax = o.bridge_vmax;
+  p.cable = 0.4;
+  p.vmax = 0.3;
+  p.ramp_s = o.ramp_s;
+  p.k = o.ramp_k;
+  p.peak_swing = p.k * std::pow(p.ramp_s, 6) / 64.0;
+  p.tf1 = o.tf1_s;
+  p.tf2 = o.tf2_s;
+  p.duration = o.total_s;
+  p.cruise = o.cruise_mps;
+  p.objective = p.duration + 5.0 * p.peak_swing;
+  return plan(p, "plan '" + id + "' through a blocked region, (" + std::to_string(o.path_x0) + ", " +
+                     std::to_string(o.path_y0) + ") -> (" + std::to_string(o.path_x1) + ", " +
+                     std::to_string(o.path_y1) + ") m");
 }
 
 std::string id_or(const Options& o, const std::string& fallback) { return o.job_id.empty() ? fallback : o.job_id; }
@@ -706,6 +742,7 @@ const std::vector<Case>& cases() {
 }
 
 const char* kSupervisedExecute = "execute_beyond_rail_supervised";
+const char* kSupervisedThroughRegion = "execute_through_region_supervised";
 const char* kAllJobRequests = "job_request_all";
 
 // ------------------------------------------------------------------------- the peer
@@ -787,7 +824,14 @@ class Peer {
   };
 
   int run_case(const std::string& name) {
-    if (name == kSupervisedExecute) return run_supervised_execute();
+    if (name == kSupervisedExecute) {
+      return run_supervised_execute(name, [&](const std::string& id) { return beyond_rail_plan(options_, id); },
+                                    "hostile-beyond-rail");
+    }
+    if (name == kSupervisedThroughRegion) {
+      return run_supervised_execute(name, [&](const std::string& id) { return through_region_plan(options_, id); },
+                                    "hostile-through-region");
+    }
     if (name == kAllJobRequests) {
       for (const auto& c : cases()) {
         if (std::string(c.topic) != "job_request") continue;
@@ -844,13 +888,14 @@ class Peer {
   /// The stranger poses as a supervisor: heartbeats on crane/dispatcher_status at 10 Hz, then the
   /// beyond-rail plan on crane/execute, twice, each right after a heartbeat (so that the plan
   /// comes from the participant the controller heard last), heartbeats on for a second more.
-  int run_supervised_execute() {
+  int run_supervised_execute(const std::string& name, const std::function<RawSample(const std::string&)>& make_plan,
+                             const std::string& default_id) {
     const double t0 = mono_s();
     WriterEntry* beats = writer("dispatcher_status");
     WriterEntry* plans = writer("execute");
     if (beats == nullptr || plans == nullptr) return kDdsError;
-    if (const int code = wait_matched(*beats, kSupervisedExecute); code != kDone) return code;
-    if (const int code = wait_matched(*plans, kSupervisedExecute); code != kDone) return code;
+    if (const int code = wait_matched(*beats, name.c_str()); code != kDone) return code;
+    if (const int code = wait_matched(*plans, name.c_str()); code != kDone) return code;
     std::mutex m;
     std::condition_variable beat_written;
     std::uint64_t beat = 0;
@@ -871,7 +916,7 @@ class Peer {
         std::this_thread::sleep_until(next);
       }
     });
-    say(std::string(kSupervisedExecute) + ": heartbeats as '" + peer_id() + "' at 10 Hz");
+    say(name + ": heartbeats as '" + peer_id() + "' at 10 Hz");
     auto after_beat = [&](std::uint64_t at_least) {
       std::unique_lock lock(m);
       beat_written.wait_for(lock, std::chrono::seconds(2), [&] { return beat >= at_least; });
@@ -881,17 +926,17 @@ class Peer {
     int code = kDone;
     for (int i = 1; i <= 2 && code == kDone; ++i) {
       b = after_beat(b + 1);
-      RawSample s = beyond_rail_plan(options_, id_or(options_, "hostile-beyond-rail") + "-" + std::to_string(i));
-      say(std::string(kSupervisedExecute) + ": crane/execute <- " + s.what + " right after heartbeat " +
+      RawSample s = make_plan(id_or(options_, default_id) + "-" + std::to_string(i));
+      say(name + ": crane/execute <- " + s.what + " right after heartbeat " +
           std::to_string(b));
       if (!plans->writer->write(&s)) code = kDdsError;
-      if (code == kDone) code = wait_acknowledged(*plans, kSupervisedExecute);
+      if (code == kDone) code = wait_acknowledged(*plans, name.c_str());
       after_beat(b + 3);
     }
     after_beat(b + 10);  // look like a supervisor a second longer
     beating = false;
     heart.join();
-    say(std::string(kSupervisedExecute) + ": done in " + std::to_string(mono_s() - t0) + " s");
+    say(name + ": done in " + std::to_string(mono_s() - t0) + " s");
     return code;
   }
 
@@ -993,7 +1038,8 @@ class Peer {
 
 void usage(std::ostream& out) {
   out << "usage: crane_hostile_peer --case NAME [--case NAME ...] [--hold-s S] [--job-id ID] [--crane ID]\n"
-         "                          [--plan-times TF1,TF2,TOTAL,CRUISE] [--profile FILE]\n"
+         "                          [--plan-times TF1,TF2,TOTAL,CRUISE] [--plan-ramp T,K]\n"
+         "                          [--plan-path X0,Y0,X1,Y1,VY] [--profile FILE]\n"
          "                          [--security-dir DIR --identity ROLE]\n"
          "                          [--security-dir DIR --identity ROLE]\n"
          "                          [--min-readers TOPIC=N ...] [--match-timeout-s S] [--ack-timeout-s S]\n"
@@ -1062,10 +1108,33 @@ int main_(int argc, char** argv) {
         o.tf2_s = v[1];
         o.total_s = v[2];
         o.cruise_mps = v[3];
+      } else if (a == "--plan-ramp" || a == "--plan-path") {
+        std::stringstream in(value());
+        std::string part;
+        std::vector<double> v;
+        while (std::getline(in, part, ',')) {
+          double x = 0;
+          if (!parse_double(part, x)) throw std::invalid_argument(a + ": not a number: " + part);
+          v.push_back(x);
+        }
+        if (a == "--plan-ramp") {
+          if (v.size() != 2) throw std::invalid_argument("--plan-ramp needs T,K");
+          o.ramp_s = v[0];
+          o.ramp_k = v[1];
+        } else {
+          if (v.size() != 5) throw std::invalid_argument("--plan-path needs X0,Y0,X1,Y1,VY");
+          o.path_x0 = v[0];
+          o.path_y0 = v[1];
+          o.path_x1 = v[2];
+          o.path_y1 = v[3];
+          o.bridge_vmax = v[4];
+        }
       } else if (a == "--list") {
         for (const auto& c : cases()) std::cout << c.name << "  (" << c.topic << ") " << c.description << "\n";
         std::cout << kSupervisedExecute << "  (dispatcher_status, execute) heartbeats at 10 Hz, then "
                                            "execute_beyond_rail\n"
+                  << kSupervisedThroughRegion << "  (dispatcher_status, execute) heartbeats at 10 Hz, then a plan "
+                                                 "along --plan-path through a blocked region\n"
                   << kAllJobRequests << "  every job_request_* case\n";
         return kDone;
       } else if (a == "--help" || a == "-h") {

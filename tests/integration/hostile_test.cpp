@@ -31,6 +31,7 @@
 #include <sstream>
 #include <thread>
 
+#include "crane/plan/path_plan.h"
 #include "crane/plan/trajectory.h"
 #include "crane/util/text.h"
 #include "crane/dds/convert.h"
@@ -279,7 +280,7 @@ class HostileTest : public CraneSystemTest {
                     << tail(s->log_file());
       const int n = ++restarts_[name] + 1;
       const auto special = service_config_.find(name);
-      const std::string file = special == service_config_.end() ? config_path() : special->second;
+      const std::string file = special == service_config_.end() ? plant_file_ : special->second;
       s = std::make_unique<ServiceProcess>(name, executable(name), std::vector<std::string>{"--config", file},
                                            log_dir() + "/" + name + "." + std::to_string(n) + ".log");
       if (name == "dispatcher") wait_for_dispatcher_process(s->pid());
@@ -420,6 +421,31 @@ bool tracked(const std::vector<crane_dds::ControllerStatus>& statuses, const std
     return s.job_id().to_string().rfind(prefix, 0) == 0 &&
            (s.state() == crane_dds::CONTROLLER_TRACKING || s.state() == crane_dds::CONTROLLER_SETTLING);
   });
+}
+
+/// The stranger's plan through a region (HostileFloorTest): a swing-free plan along the runway from
+/// (x, 0) to (x, 1.2) m at the 0.4 m park cable, planned here with the plant's own limits so that
+/// it passes every check of the controller but the floor's; the peer's arguments for it.
+std::vector<std::string> through_region_plan_args(const config::PlantConfig& config, double x_m) {
+  plan::PlanarTask task;
+  task.start_x_m = task.target_x_m = x_m;
+  task.target_y_m = 1.2;
+  task.cable_start_m = task.cable_travel_m = task.cable_end_m = 0.4;
+  const auto path = plan::plan_path(task, config.crane.limits, config.crane.bridge->runway, config.planner);
+  if (!path) {
+    ADD_FAILURE() << "the stranger's plan: " << path.error().message;
+    return {};
+  }
+  const plan::Trajectory& t = path->trajectory();
+  std::ostringstream times, ramp, where;
+  times.precision(12);
+  ramp.precision(12);
+  times << t.tf1_s() << "," << t.tf2_s() << "," << t.duration_s() << "," << std::abs(t.cruise_speed_mps());
+  ramp << path->plan().accel.duration_s << "," << path->plan().accel.k;
+  where << x_m << ",0," << x_m << ",1.2," << config.crane.bridge->runway.bridge_speed_max_mps;
+  std::cout << "[ PLAN     ] stranger's plan through a region: T, k = " << ramp.str() << "; tf1, tf2, total, cruise = "
+            << times.str() << std::endl;
+  return {"--plan-times", times.str(), "--plan-ramp", ramp.str(), "--plan-path", where.str(), "--crane", config.crane.id};
 }
 
 }  // namespace
@@ -779,6 +805,52 @@ TEST_F(HostileCrashLoopTest, RestartedDispatcherReadsTheHeldHostileRequestsAndSt
   expect_statuses_only_for(allowed);
   expect_envelope_held("the crash loop");
   EXPECT_TRUE(peer_->running()) << "the peer stopped holding its requests:\n" << read_file(peer_log);
+}
+
+// ------------------------------------------------------------------------ a floor (transport orders)
+
+/// The hall of the transport-order tests (lab-hall-it.yaml): a crane with a bridge over a floor
+/// with blocked regions.
+class HostileFloorTest : public HostileTest {
+ protected:
+  HostileFloorTest() { plant_file_ = CRANE_IT_SOURCE_DIR "/lab-hall-it.yaml"; }
+};
+
+// A fake supervisor's plan that is swing-free and within every limit of the crane, but carries
+// the load under the machine (0-0.6 x 0.6-0.9 m, 1 m tall, under a 1.2 m hoist): the controller's
+// check against the floor refuses it and names the region; nothing moves; the next job runs.
+TEST_F(HostileFloorTest, FakeSupervisorsPlanThroughABlockedRegionIsRefusedByTheController) {
+  crane_dds::JobRequest to_start = job("to-start", 0.3);
+  ASSERT_TRUE(mes_->submit(to_start));
+  expect_succeeds("to-start", 60.0);
+  ASSERT_TRUE(eventually([&] { return mes_->controller_status(config_.crane.id).has_value(); }, 10.0));
+  const auto before = mes_->controller_status(config_.crane.id);
+  std::vector<std::string> extra = through_region_plan_args(config_, 0.3);
+  ASSERT_FALSE(extra.empty());
+  extra.insert(extra.end(), {"--job-id", "hostile-region"});
+  const PeerRun run = run_peer({"execute_through_region_supervised"}, extra);
+  expect_peer_done(run, "execute_through_region_supervised");
+  expect_services_alive("execute_through_region_supervised");
+  std::string text;
+  const bool refused = eventually(
+      [&] {
+        for (const auto& s : bus_->controller_statuses()) {
+          if (s.refusals() > before->refusals() && s.refused_job_id().to_string().rfind("hostile-region-", 0) == 0 &&
+              s.refusal_code().to_string() == "plan_rejected_by_controller") {
+            text = s.refusal_text().to_string();
+            return true;
+          }
+        }
+        return false;
+      },
+      5.0);
+  ASSERT_TRUE(refused) << "no controller status reports the refusal of the plan through the region";
+  std::cout << "[ REFUSED  ] " << text << std::endl;
+  EXPECT_NE(text.find("machine"), std::string::npos) << "the refusal names the region: " << text;
+  EXPECT_FALSE(tracked(bus_->controller_statuses(), "hostile-region"))
+      << "the controller executed the plan through the region";
+  expect_valid_job_succeeds("after-region", 0.6);
+  expect_services_alive("the valid job");
 }
 
 }  // namespace crane::it
