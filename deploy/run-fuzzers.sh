@@ -31,7 +31,7 @@ esac
 seconds="${CRANE_FUZZ_SECONDS:-$default_seconds}"
 topic_seconds="${CRANE_TOPIC_FUZZ_SECONDS:-$default_topic_seconds}"
 jobs="${CRANE_FUZZ_JOBS:-$(nproc)}"
-topics=(JobRequest JobStatus StopCommand ResetCommand PlanRequest Plan Telemetry ActuatorCommand ControllerStatus
+topics=(JobRequest JobStatus StopCommand ResetCommand LoadHandling PlanRequest Plan Telemetry ActuatorCommand ControllerStatus
         PlannerStatus DispatcherStatus)
 bash "$root/deploy/install-deps.sh"
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \

@@ -14,8 +14,8 @@ endforeach()
 # compiled with CRANE_FUZZ_TOPIC=<type>. Their seed corpora are written at run time by
 # fuzz_topic_seeds DIR (valid samples of every topic, serialised as Fast DDS sends them).
 if(TARGET crane_dds_common)
-  set(CRANE_FUZZ_TOPICS JobRequest JobStatus StopCommand ResetCommand PlanRequest Plan Telemetry ActuatorCommand
-      ControllerStatus PlannerStatus DispatcherStatus)
+  set(CRANE_FUZZ_TOPICS JobRequest JobStatus StopCommand ResetCommand LoadHandling PlanRequest Plan Telemetry
+      ActuatorCommand ControllerStatus PlannerStatus DispatcherStatus)
   foreach(topic IN LISTS CRANE_FUZZ_TOPICS)
     add_executable(fuzz_topic_${topic} fuzz_topic.cpp)
     target_compile_definitions(fuzz_topic_${topic} PRIVATE CRANE_FUZZ_TOPIC=${topic})

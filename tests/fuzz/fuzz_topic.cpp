@@ -113,6 +113,12 @@ const config::PlantConfig& plant() {
     FUZZ_CHECK(finite(trajectory.at(point.time_s())), "trajectory at " + std::to_string(point.time_s()));
   }
   (void)plan::check_trajectory(trajectory, plant().cranes.front().limits, plan::CheckSettings{50, 1e-9});
+  // A route's legs: each rebuilt from its own ramps, as the controller does.
+  for (const auto& leg : p.legs()) {
+    const plan::Trajectory t = plan::make_trajectory(crane::dds::task_of(leg, p.along_path()), crane::dds::core_plan(leg));
+    FUZZ_CHECK(std::isfinite(t.duration_s()), "leg duration " + std::to_string(t.duration_s()));
+    FUZZ_CHECK(finite(t.at(0.5 * t.duration_s())), "leg at its middle");
+  }
   // Along a path (a crane with a bridge): the path and its points in the plane.
   if (const auto path = crane::dds::path_of(p)) {
     for (int i = 0; i <= 16; ++i) {
@@ -188,6 +194,7 @@ const config::PlantConfig& plant() {
   (void)crane::dds::to_string(s.state());
 }
 [[maybe_unused]] void exercise(const crane_dds::StopCommand&) {}
+[[maybe_unused]] void exercise(const crane_dds::LoadHandling&) {}
 [[maybe_unused]] void exercise(const crane_dds::ResetCommand& r) { (void)crane::dds::who_asked(r); }
 [[maybe_unused]] void exercise(const crane_dds::PlannerStatus&) {}
 [[maybe_unused]] void exercise(const crane_dds::DispatcherStatus&) {}

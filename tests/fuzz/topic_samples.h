@@ -207,6 +207,16 @@ inline crane_dds::ResetCommand reset_command() {
   return r;
 }
 
+inline crane_dds::LoadHandling load_handling(bool attached) {
+  crane_dds::LoadHandling c;
+  c.crane_id("lab-crane-3d");
+  c.job_id("order-1");
+  c.action(attached ? crane_dds::LOAD_ATTACHED : crane_dds::LOAD_RELEASED);
+  c.who("alice");
+  c.issued_ns(dds::wall_ns());
+  return c;
+}
+
 inline crane_dds::ControllerStatus controller_status() {
   crane_dds::ControllerStatus s;
   s.crane_id("lab-crane");

@@ -81,6 +81,14 @@ int main(int argc, char** argv) {
   diagonal.crane_id("bridge-crane");
   diagonal.target_bridge_position_m(1.3);
   write<JobRequestPubSubType>(d, "bridge", diagonal);
+  crane_dds::JobRequest order = fuzz::job_request("order-1", 0.0);
+  order.crane_id("bridge-crane");
+  order.cable_travel_m(0.0);
+  order.cable_drop_m(0.0);
+  order.from_location("bay-a");
+  order.to_location("bay-b");
+  order.load_height_m(0.1);
+  write<JobRequestPubSubType>(d, "order", order);
 
   d = topic_dir(root, "JobStatus");
   write<JobStatusPubSubType>(d, "succeeded", fuzz::job_status());
@@ -93,6 +101,9 @@ int main(int argc, char** argv) {
 
   d = topic_dir(root, "ResetCommand");
   write<ResetCommandPubSubType>(d, "operator", fuzz::reset_command());
+  d = topic_dir(root, "LoadHandling");
+  write<LoadHandlingPubSubType>(d, "attached", fuzz::load_handling(true));
+  write<LoadHandlingPubSubType>(d, "released", fuzz::load_handling(false));
   write_big_endian(d, "big-endian", fuzz::reset_command());
 
   d = topic_dir(root, "PlanRequest");
