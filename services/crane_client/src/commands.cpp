@@ -90,6 +90,11 @@ std::string progress_line(const crane_dds::JobStatus& s, const std::optional<cra
   line << s.job_id().to_string() << " " << std::setw(9) << std::left << dds::to_string(s.state())
        << std::right;
   if (s.state() == crane_dds::JOB_QUEUED) line << " #" << s.queue_position();
+  // A transport order: the step it is in, and whether the load is on the hook.
+  static constexpr const char* kSteps[] = {"", "to_pick", "attach", "carry", "release", "done"};
+  if (s.step() != crane_dds::STEP_NONE && s.step() <= crane_dds::STEP_DONE) {
+    line << " " << kSteps[s.step()] << (s.load_on_hook() ? " (load on hook)" : "");
+  }
   if (s.state() == crane_dds::JOB_EXECUTING)
     line << " " << std::setw(3) << std::lround(s.progress() * 100) << "%";
   // A job still running with a reason: something the operator must know (e.g. link_lost).
