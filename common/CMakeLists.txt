@@ -11,6 +11,8 @@ add_library(crane_common
   src/plan/planner.cpp
   src/plan/path_plan.cpp
   src/plan/baselines.cpp
+  src/plan/floor.cpp
+  src/plan/route.cpp
   src/sim/crane_dynamics.cpp
   src/sim/crane_dynamics_3d.cpp
   src/sim/crane_drive.cpp

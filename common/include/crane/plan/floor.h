@@ -67,4 +67,9 @@ struct ClearanceViolation {
 std::optional<ClearanceViolation> check_clearance(const Floor& floor, const std::vector<PlanarSample>& samples,
                                                   double load_height_m);
 
+/// The smallest height of the load's lowest point above the top of a region it passes over, taken
+/// over the same boxes as check_clearance (so at least clearance_m when that finds nothing) [m];
+/// +inf when it passes over none.
+double min_clearance_m(const Floor& floor, const std::vector<PlanarSample>& samples, double load_height_m);
+
 }  // namespace crane::plan
