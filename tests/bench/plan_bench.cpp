@@ -1,6 +1,7 @@
 // Plan time of the paper's two tasks, an asymmetric job and a diagonal move (the default
 // boundary search; target: median < 0.3 ms per symmetric plan, < 2 ms per asymmetric one, at the
-// PSO's objective; the _Pso cases run the paper's PSO and finishing step for comparison), plus
+// PSO's objective; the _Pso cases run the paper's PSO and finishing step for comparison), a route
+// round a blocked region in the lab hall (stop at corners, and blended; target < 50 ms), plus
 // the pieces a plan is made of and the offline closed loop.
 
 #include <benchmark/benchmark.h>
@@ -12,6 +13,7 @@
 #include "crane/plan/stop_ramp.h"
 #include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
+#include "crane/plan/route.h"
 #include "paper_tasks.h"
 
 namespace {
@@ -140,6 +142,57 @@ void BM_ControllerCoreStep(benchmark::State& state) {
   }
 }
 
+/// The lab hall: the crane of configs/lab-crane-3d.yaml (rail 0-1 m, runway 0-1.5 m, cable
+/// 0.2-0.8 m, trolley 0.3 m/s, bridge 0.2 m/s, hoist 0.3 m/s, swing limit 0.2 rad), its hoist 1.2 m
+/// above the floor, a press too tall to clear (top 0.9 m) between bay-a (0.5, 0.2) and bay-b
+/// (0.5, 1.3), both picked and set down at a cable of 0.7 m, the load 0.1 m below the hook, and a
+/// low stack (top 0.3 m) beside the way. Target: < 50 ms a route.
+void run_route(benchmark::State& state, bool blend) {
+  plan::CraneLimits trolley;
+  trolley.rail_min_m = 0.0;
+  trolley.rail_max_m = 1.0;
+  trolley.cable_min_m = 0.2;
+  trolley.cable_max_m = 0.8;
+  trolley.trolley_speed_max_mps = 0.3;
+  trolley.hoist_speed_max_mps = 0.3;
+  trolley.swing_limit_rad = 0.2;
+  const plan::RunwayLimits runway{0.0, 1.5, 0.2};
+  plan::Floor floor;
+  floor.hoist_height_m = 1.2;
+  floor.clearance_m = 0.05;
+  floor.regions = {{"press", 0.3, 0.7, 0.6, 0.9, 0.9}, {"stack", 0.75, 0.95, 0.3, 0.5, 0.3}};
+  plan::RouteTask task;
+  task.start_x_m = 0.5;
+  task.start_y_m = 0.2;
+  task.target_x_m = 0.5;
+  task.target_y_m = 1.3;
+  task.start_cable_m = task.target_cable_m = 0.7;
+  task.load_height_m = 0.1;
+  plan::PlannerSettings planner;
+  planner.alpha = 5.0;
+  plan::RouteSettings settings;
+  settings.blend_corners = blend;
+  double duration = 0.0, stop_duration = 0.0, legs = 0.0, travel_cable = 0.0;
+  for (auto _ : state) {
+    auto route = plan::plan_route(task, floor, trolley, runway, planner, settings);
+    if (!route) {
+      state.SkipWithError(route.error().message.c_str());
+      return;
+    }
+    duration = route->duration_s();
+    stop_duration = route->stop_at_corners_duration_s();
+    legs = static_cast<double>(route->legs().size());
+    travel_cable = route->travel_cable_m();
+    benchmark::DoNotOptimize(route);
+  }
+  state.counters["duration_s"] = duration;
+  state.counters["stop_at_corners_s"] = stop_duration;
+  state.counters["legs"] = legs;
+  state.counters["travel_cable_m"] = travel_cable;
+}
+void BM_PlanRouteAroundRegion(benchmark::State& state) { run_route(state, false); }
+void BM_PlanRouteAroundRegion_Blended(benchmark::State& state) { run_route(state, true); }
+
 BENCHMARK(BM_PlanExperiment)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_StopRampMidStageOne)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ControllerCoreStep)->Unit(benchmark::kMicrosecond);
@@ -151,6 +204,8 @@ BENCHMARK(BM_PlanAsymmetric_Pso)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RampSummary)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SignMargin)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ClosedLoopExperiment)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanRouteAroundRegion)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlanRouteAroundRegion_Blended)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -185,6 +185,25 @@ TEST(Route, ARegionTooTallIsGoneRound) {
   EXPECT_EQ(w.back(), std::make_pair(0.5, 1.3));
 }
 
+TEST(Route, ALocationBesideATallRegionIsReached) {
+  // bay-b 3 cm beyond the press's far side: within the press's widening for the swing.
+  const Floor floor = hall({press()});
+  for (bool blend : {false, true}) {
+    RouteSettings settings;
+    settings.blend_corners = blend;
+    auto route = plan::plan_route(move(0.5, 0.2, 0.5, 0.93), floor, lab_trolley(), kRunway, planner(), settings);
+    ASSERT_TRUE(route) << route.error().message;
+    EXPECT_GE(route->legs().size(), 2u);
+    expect_clears(*route, floor);
+    EXPECT_NEAR(route->at(route->duration_s()).y_m, 0.93, 1e-9);
+  }
+  // A target on the press itself has no route.
+  auto on_it = plan::plan_route(move(0.5, 0.2, 0.5, 0.8), floor, lab_trolley(), kRunway, planner());
+  ASSERT_FALSE(on_it);
+  EXPECT_EQ(on_it.error().code, "no_route");
+  EXPECT_NE(on_it.error().message.find("'press'"), std::string::npos) << on_it.error().message;
+}
+
 TEST(Route, NoRouteWhenTheRegionSpansTheHall) {
   BlockedRegion wall = press();
   wall.name = "wall";

@@ -24,6 +24,8 @@ constexpr double kExactStepS = 0.001;
 constexpr int kOverlapSteps = 9;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
+/// A region's widening stops this short of a start or target beside it [m].
+constexpr double kEndRoomM = 1e-6;
 
 struct Point {
   double x = 0.0, y = 0.0;
@@ -91,8 +93,17 @@ struct Obstacles {
 /// graph on their corners, Dijkstra by length), or the error naming the region in the way.
 Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles, const Reach& reach,
                                        bool one_axis, int max_legs, const std::string& why_tall) {
+  // A region's widening shrinks to leave out a start or target that lies within it (a location
+  // beside a machine): the whole route's clearance check then tells whether the swing fits.
   std::vector<Box> boxes;
-  for (const BlockedRegion* r : obstacles.regions) boxes.push_back(widened(*r, obstacles.widening_m));
+  for (const BlockedRegion* r : obstacles.regions) {
+    double w = obstacles.widening_m;
+    for (Point p : {start, target}) {
+      const double outside = std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
+      if (outside < w) w = std::max(0.0, outside - kEndRoomM);
+    }
+    boxes.push_back(widened(*r, w));
+  }
   const auto blocked = [&](Point a, Point b) {
     for (const Box& box : boxes) {
       if (crosses_interior(box, a, b)) return true;
@@ -119,9 +130,9 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     for (Point p : {start, target}) {
       if (inside(boxes[i], p)) {
-        return no_route(*obstacles.regions[i], ", and the " + std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
-                                                   " lies within " + text::number(obstacles.widening_m, 3) +
-                                                   " m of it (the load's swing and the margin)");
+        return no_route(*obstacles.regions[i], ", and the " +
+                                                   std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
+                                                   " lies over it");
       }
     }
   }
@@ -247,13 +258,23 @@ class ExactSwing {
   double offset_, g_;
 };
 
+/// φ̇ of the total swing φ = acos(cos θx·cos θy): (sin θx·cos θy·θ̇x + cos θx·sin θy·θ̇y) / sin φ
+/// (0 hanging straight down).
+double total_swing_rate(const PlanarSample& k) {
+  const double sin_phi = std::sin(k.swing_rad);
+  if (!(sin_phi > 0.0)) return 0.0;
+  return (std::sin(k.theta_x_rad) * std::cos(k.theta_y_rad) * k.theta_xd_radps +
+          std::cos(k.theta_x_rad) * std::sin(k.theta_y_rad) * k.theta_yd_radps) /
+         sin_phi;
+}
+
 PlanarSample with_swing(PlanarSample k, const Swing3D& s) {
   k.theta_x_rad = s.tx;
   k.theta_xd_radps = s.txd;
   k.theta_y_rad = s.ty;
   k.theta_yd_radps = s.tyd;
   k.swing_rad = sim::total_swing(s.tx, s.ty);
-  k.swing_rate_radps = 0.0;
+  k.swing_rate_radps = total_swing_rate(k);
   return k;
 }
 
@@ -540,7 +561,7 @@ PlanarSample RoutePlan::at(double time_s) const {
   out.theta_xd_radps = lerp(a.theta_xd_radps, b.theta_xd_radps);
   out.theta_yd_radps = lerp(a.theta_yd_radps, b.theta_yd_radps);
   out.swing_rad = sim::total_swing(out.theta_x_rad, out.theta_y_rad);
-  out.swing_rate_radps = 0.0;
+  out.swing_rate_radps = total_swing_rate(out);
   return out;
 }
 

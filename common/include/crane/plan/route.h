@@ -1,29 +1,40 @@
 #pragma once
 // A move over a floor with blocked regions (plan/floor.h): the load lifted high enough to clear
 // what it can clear, and led around what it cannot, as a route of straight legs, each planned
-// swing-free with the direct swing-constraint method (plan_path, or plan_move on a crane without a
-// bridge).
+// swing-free with the direct swing-constraint method (plan_path; on a crane without a bridge
+// plan_path on a runway of one point, y = 0, which is plan_move along the rail exactly).
 //
 // plan_route, for a move from (x0, y0) at cable L0 to (x1, y1) at cable L1:
-//   1. the travel cable Lf: the requested one, or (task.travel_cable_m = 0) the longest cable
-//      whose load clears every region on the way, with the swing's lift of the load and a margin;
-//      never shorter than the crane's shortest cable. A region the load cannot clear at the
-//      crane's shortest cable is too tall: the route goes around it;
+//   1. the travel cable Lf: the requested one, or (task.travel_cable_m = 0) the longest cable,
+//      up to the longer of the start and target cables (nothing in the way: no hoisting beyond
+//      the ends'), whose load clears every region the route comes near (its straight legs
+//      widened as in 2); never shorter than the crane's shortest cable. The swing only lifts the
+//      load (the hook is L·cos φ below the hoist), so it needs no height of its own. A region the
+//      load cannot clear at the crane's shortest cable (at the requested travel cable, when one
+//      is given) is too tall: the route goes around it;
 //   2. the route: the shortest path from start to target through the corners of the too-tall
-//      regions, each widened by the load's largest horizontal swing excursion plus a margin,
-//      within the crane's reach (rail and runway); none: "no_route" naming the region in the way;
+//      regions, each widened by the load's largest horizontal swing excursion, (L + load height)
+//      ·sin φb, plus settings.margin_m, within the crane's reach (rail and runway); none:
+//      "no_route" naming the region in the way. φb is first the straight move's peak swing with a
+//      reserve (1.5·φ + 0.005 rad), then, when a leg swings more or the route does not clear, the
+//      crane's swing limit. A start or target within a region's widening narrows that region's
+//      widening to leave it out (a location beside a machine; the check in 5 decides);
 //   3. the legs: each corner-to-corner segment is one leg, from rest to rest. The first leg lifts
 //      from L0 to Lf while it travels and the last lowers from Lf to L1 while it travels, where
 //      that clears; where it does not, the lift (or the lowering) is a leg of its own, hoist only,
 //      at the start (or the target);
 //   4. corners: the legs run one after the other, each starting when the previous is at rest
 //      (stop at every corner), or, with settings.blend_corners, the next leg starts before the
-//      previous ends, by the largest overlap at which the route still clears the floor, keeps
-//      each axis's speed limit and ends with the exact 3-D model's residual swing below
-//      kBlendResidualRad (each leg is swing-free; two overlapping legs superpose). The route's
+//      previous ends, by the largest overlap (at most the previous leg's deceleration and the
+//      next one's acceleration; bisection, corner by corner) at which the route still clears the
+//      floor, keeps each axis's speed limit and the swing limit and ends with the exact 3-D
+//      model's residual swing below kBlendResidualRad (each leg is swing-free; two overlapping
+//      legs superpose; a corner at a hoist-only leg is not blended). The route's
 //      samples then carry the swing of the exact 3-D model (integrated under the route's axis
 //      accelerations), not the sum of the legs';
-//   5. the whole route is checked against the floor (check_clearance) on its samples.
+//   5. the whole route is checked against the floor (check_clearance) on its samples (10 ms
+//      apart; blended: the exact model's, 1 ms apart). A blended route that fails it, or ends
+//      with more residual swing than kBlendResidualRad, is returned stopping at its corners.
 //
 // A move with nothing on the floor in the way is one leg: the plan a plain plan_path gives.
 
@@ -78,7 +89,9 @@ class RoutePlan {
   bool blended() const { return blended_; }
   /// The route's state at `time_s` (clamped): the legs superposed (a finished leg contributes its
   /// whole displacement, a running one its part of it; the cable that of the latest leg started);
-  /// the swing that of the exact 3-D model when blended, else the running leg's.
+  /// the swing that of the exact 3-D model when blended (interpolated from samples 1 ms apart;
+  /// swing_rad is then the total swing, ≥ 0, as there is no one path plane), else the running
+  /// leg's (swing_rad signed in its path's plane).
   PlanarSample at(double time_s) const;
   /// at() every period_s from 0 to the end inclusive.
   std::vector<PlanarSample> samples(double period_s) const;
