@@ -227,6 +227,17 @@ TEST(Route, OneAxisCraneCannotGoRound) {
   ASSERT_TRUE(lifted) << lifted.error().message;
   expect_clears(*lifted, low);
   for (const auto& s : lifted->samples(0.05)) EXPECT_EQ(s.y_m, 0.0);
+  ASSERT_EQ(lifted->legs().size(), 1u);
+  const double Lf = lifted->travel_cable_m();
+  auto along = plan::plan_move({0.1, 0.9, 0.7, Lf, 0.7}, lab_trolley(), planner());
+  ASSERT_TRUE(along);
+  EXPECT_NEAR(lifted->duration_s(), along->duration_s, 1e-9);  // planned along s in [0, 0.8]
+  const plan::Trajectory x = plan::make_trajectory({0.1, 0.9, 0.7, Lf, 0.7}, along.value());
+  for (double t = 0.0; t <= lifted->duration_s(); t += 0.1) {
+    EXPECT_NEAR(lifted->at(t).x_m, x.at(t).x_m, 1e-9);
+    EXPECT_NEAR(lifted->at(t).theta_x_rad, x.at(t).theta_rad, 1e-9);
+    EXPECT_NEAR(lifted->at(t).cable_m, x.at(t).cable_m, 1e-9);
+  }
   // A y off the rail's line is refused.
   auto off = plan::plan_route(move(0.1, 0.3, 0.9, 0.0), low, lab_trolley(), std::nullopt, planner());
   ASSERT_FALSE(off);

@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
+
+#include "crane/util/text.h"
 
 namespace crane::plan {
 
@@ -19,10 +20,10 @@ LoadPoint load_point(const PlanarSample& state, double hoist_height_m, double lo
 }
 
 std::string ClearanceViolation::text() const {
-  char buffer[256];
-  std::snprintf(buffer, sizeof buffer, "load %.3f m above floor over region '%s' (needs %.3f m) at t = %.2f s",
-                bottom_m, region.c_str(), needed_m, time_s);
-  return buffer;
+  using text::Notation;
+  return "load " + text::number(bottom_m, 3, Notation::kFixed) + " m above floor over region '" + region +
+         "' (needs " + text::number(needed_m, 3, Notation::kFixed) + " m) at t = " +
+         text::number(time_s, 2, Notation::kFixed) + " s";
 }
 
 std::optional<ClearanceViolation> check_clearance(const Floor& floor, const std::vector<PlanarSample>& samples,

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <functional>
 #include <limits>
 #include <utility>
 
@@ -92,7 +93,8 @@ struct Obstacles {
 /// The shortest path start → target around the widened obstacles within reach (a visibility
 /// graph on their corners, Dijkstra by length), or the error naming the region in the way.
 Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles, const Reach& reach,
-                                       bool one_axis, int max_legs, const std::string& why_tall) {
+                                       bool one_axis, int max_legs,
+                                       const std::function<std::string(const BlockedRegion&)>& why_tall) {
   // A region's widening shrinks to leave out a start or target that lies within it (a location
   // beside a machine): the whole route's clearance check then tells whether the swing fits.
   std::vector<Box> boxes;
@@ -124,19 +126,19 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
     return first ? first : obstacles.regions.front();
   };
   const auto no_route = [&](const BlockedRegion& r, const std::string& detail) {
-    return Error{"no_route", "region '" + r.name + "' is in the way: " + why_tall + r.name + "'" + detail};
+    return Error{"no_route", "region '" + r.name + "' is in the way: " + why_tall(r) + detail};
   };
   if (!blocked(start, target)) return std::vector<Point>{start, target};
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     for (Point p : {start, target}) {
       if (inside(boxes[i], p)) {
-        return no_route(*obstacles.regions[i], ", and the " +
+        return no_route(*obstacles.regions[i], "; the " +
                                                    std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
                                                    " lies over it");
       }
     }
   }
-  if (one_axis) return no_route(*in_the_way(), ", and a crane without a bridge cannot go round it");
+  if (one_axis) return no_route(*in_the_way(), "; a crane without a bridge cannot go round it");
 
   std::vector<Point> nodes{start, target};
   for (const Box& box : boxes) {
@@ -167,12 +169,12 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
       }
     }
   }
-  if (!(distance[1] < kInf)) return no_route(*in_the_way(), ", and there is no way round it within the crane's reach");
+  if (!(distance[1] < kInf)) return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
   std::vector<Point> path;
   for (std::size_t v = 1; v != n; v = previous[v]) path.push_back(nodes[v]);
   std::reverse(path.begin(), path.end());
   if (static_cast<int>(path.size()) - 1 > max_legs) {
-    return no_route(*in_the_way(), ", and the way round it takes " + std::to_string(path.size() - 1) +
+    return no_route(*in_the_way(), "; the way round it takes " + std::to_string(path.size() - 1) +
                                        " legs, more than the " + std::to_string(max_legs) + " a route may have");
   }
   return path;
@@ -337,9 +339,12 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const double cable_cap = chosen ? std::min(limits.cable_max_m, std::max(L0, L1)) : task.travel_cable_m;
   const auto needed = [&](const BlockedRegion& r) { return r.top_m + floor.clearance_m; };
   const auto too_tall = [&](const BlockedRegion& r) { return H - cable_tall - h < needed(r); };
-  const std::string why_tall = "the load's lowest point at the " + std::string(chosen ? "shortest" : "travel") +
-                               " cable " + text::number(cable_tall, 3) + " m would be " +
-                               text::number(H - cable_tall - h, 3) + " m above the floor, too low for region '";
+  const auto why_tall = [&](const BlockedRegion& r) {
+    return "at the " + std::string(chosen ? "crane's shortest" : "travel") + " cable of " +
+           text::number(cable_tall, 3) + " m the load's lowest point is " + text::number(H - cable_tall - h, 3) +
+           " m above the floor, and the region needs " + text::number(needed(r), 3) + " m (its top " +
+           text::number(r.top_m, 3) + " m plus the clearance)";
+  };
   const auto plan_leg = [&](const PlanarTask& leg) { return plan_path(leg, limits, reach_y, planner); };
 
   // The swing the widening allows for: first the straight move's own peak swing with a reserve,
@@ -414,14 +419,22 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const auto first_travel = std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
       const auto last_travel = std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
       if (first_travel != legs.end()) {
-        for (const RouteLeg* leg : {&*first_travel, &*last_travel}) {
+        std::vector<const RouteLeg*> ends{&*first_travel};
+        if (&*last_travel != &*first_travel) ends.push_back(&*last_travel);
+        for (const RouteLeg* leg : ends) {
           const auto v = check_clearance(floor, leg_samples(*leg), h);
           if (!v) continue;
+          // The first violation: in the lift (stage 1 of the first travel leg) or the lowering
+          // (stage 3 of the last); anywhere else the hoist is not to blame.
           const bool lifting = leg == &*first_travel && !hoist_first && v->time_s <= leg->trajectory.tf1_s();
           const bool lowering = leg == &*last_travel && !hoist_last && v->time_s >= leg->trajectory.tf2_s();
-          if (lifting) hoist_first = retry = true;
-          if (lowering) hoist_last = retry = true;
-          if (!lifting && !lowering) failed = Error{"no_route", "the route does not clear the floor: " + v->text()};
+          if (lifting) {
+            hoist_first = retry = true;
+          } else if (lowering) {
+            hoist_last = retry = true;
+          } else {
+            failed = Error{"no_route", "the route does not clear the floor: " + v->text()};
+          }
         }
       }
       if (!retry) break;
