@@ -142,11 +142,11 @@ void BM_ControllerCoreStep(benchmark::State& state) {
   }
 }
 
-/// The lab hall: the crane of configs/lab-crane-3d.yaml (rail 0-1 m, runway 0-1.5 m, cable
-/// 0.2-0.8 m, trolley 0.3 m/s, bridge 0.2 m/s, hoist 0.3 m/s, swing limit 0.2 rad), its hoist 1.2 m
-/// above the floor, a press too tall to clear (top 0.9 m) between bay-a (0.5, 0.2) and bay-b
-/// (0.5, 1.3), both picked and set down at a cable of 0.7 m, the load 0.1 m below the hook, and a
-/// low stack (top 0.3 m) beside the way. Target: < 50 ms a route.
+/// The lab hall (configs/lab-hall.yaml): the crane of configs/lab-crane-3d.yaml (rail 0-1 m,
+/// runway 0-1.5 m, cable 0.2-0.8 m, trolley 0.3 m/s, bridge 0.2 m/s, hoist 0.3 m/s, swing limit
+/// 0.2 rad), its hoist 1.2 m above the floor, the carry of a load 0.1 m high from bay-a (0.2, 0.2,
+/// cable 0.8 m) to bay-b (0.2, 1.3, cable 0.7 m) round the machine (too tall, top 1.0 m) and over
+/// or beside the pallets (top 0.3 m). Target: < 50 ms a route.
 void run_route(benchmark::State& state, bool blend) {
   plan::CraneLimits trolley;
   trolley.rail_min_m = 0.0;
@@ -160,13 +160,14 @@ void run_route(benchmark::State& state, bool blend) {
   plan::Floor floor;
   floor.hoist_height_m = 1.2;
   floor.clearance_m = 0.05;
-  floor.regions = {{"press", 0.3, 0.7, 0.6, 0.9, 0.9}, {"stack", 0.75, 0.95, 0.3, 0.5, 0.3}};
+  floor.regions = {{"pallets", 0.4, 0.6, 0.1, 0.4, 0.3}, {"machine", 0.0, 0.6, 0.6, 0.9, 1.0}};
   plan::RouteTask task;
-  task.start_x_m = 0.5;
+  task.start_x_m = 0.2;
   task.start_y_m = 0.2;
-  task.target_x_m = 0.5;
+  task.start_cable_m = 0.8;
+  task.target_x_m = 0.2;
   task.target_y_m = 1.3;
-  task.start_cable_m = task.target_cable_m = 0.7;
+  task.target_cable_m = 0.7;
   task.load_height_m = 0.1;
   plan::PlannerSettings planner;
   planner.alpha = 5.0;

@@ -25,6 +25,11 @@ constexpr double kExactStepS = 0.001;
 constexpr int kOverlapSteps = 9;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
+/// The swing bound φb of the widening: a peak swing φ taken as kSwingReserve·φ + kSwingReserveRad;
+/// so many routes tried with a wider bound before the last, at the crane's swing limit.
+constexpr double kSwingReserve = 1.25;
+constexpr double kSwingReserveRad = 0.005;
+constexpr int kSwingBoundAttempts = 4;
 /// A region's widening stops this short of a start or target beside it [m].
 constexpr double kEndRoomM = 1e-6;
 
@@ -336,7 +341,11 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const bool chosen = task.travel_cable_m == 0.0;
   // The cable a region must be cleared at, or it is too tall; the longest travel cable considered.
   const double cable_tall = chosen ? std::max(limits.cable_min_m, 0.0) : task.travel_cable_m;
-  const double cable_cap = chosen ? std::min(limits.cable_max_m, std::max(L0, L1)) : task.travel_cable_m;
+  // (A chosen travel cable stays kCableRoundingM short of the crane's longest: a ramp that ends
+  // exactly there can round past it, and the plan's check refuses it.)
+  const double cable_cap =
+      chosen ? std::max(limits.cable_min_m, std::min(limits.cable_max_m - kCableRoundingM, std::max(L0, L1)))
+             : task.travel_cable_m;
   const auto needed = [&](const BlockedRegion& r) { return r.top_m + floor.clearance_m; };
   const auto too_tall = [&](const BlockedRegion& r) { return H - cable_tall - h < needed(r); };
   const auto why_tall = [&](const BlockedRegion& r) {
@@ -345,22 +354,41 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
            " m above the floor, and the region needs " + text::number(needed(r), 3) + " m (its top " +
            text::number(r.top_m, 3) + " m plus the clearance)";
   };
-  const auto plan_leg = [&](const PlanarTask& leg) { return plan_path(leg, limits, reach_y, planner); };
+  // Legs planned once: a retry with a hoist-only end, or a wider swing bound on the same route,
+  // plans the legs it shares with the last attempt again (an asymmetric leg takes milliseconds).
+  std::vector<std::pair<PlanarTask, Expected<PathPlan>>> planned_legs;
+  const auto plan_leg = [&](const PlanarTask& leg) -> const Expected<PathPlan>& {
+    const auto same = [&](const auto& entry) {
+      const PlanarTask& a = entry.first;
+      return a.start_x_m == leg.start_x_m && a.start_y_m == leg.start_y_m && a.target_x_m == leg.target_x_m &&
+             a.target_y_m == leg.target_y_m && a.cable_start_m == leg.cable_start_m &&
+             a.cable_travel_m == leg.cable_travel_m && a.cable_end_m == leg.cable_end_m &&
+             a.pendulum_offset_m == leg.pendulum_offset_m;
+    };
+    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same); hit != planned_legs.end()) {
+      return hit->second;
+    }
+    planned_legs.emplace_back(leg, plan_path(leg, limits, reach_y, planner));
+    return planned_legs.back().second;
+  };
 
-  // The swing the widening allows for: first the straight move's own peak swing with a reserve,
-  // then the crane's swing limit when the legs swing more or the route does not clear.
-  std::vector<double> swing_bounds;
+  // The swing the widening allows for, φb: first the straight move's own peak swing (at the
+  // longest cable considered, without hoisting: a quick symmetric plan) with a reserve; when a
+  // leg swings more, that leg's peak with a reserve; when the route does not clear, twice as
+  // much; never more than the crane's swing limit, where the search ends.
+  const auto with_reserve = [&](double peak) { return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad); };
+  double swing_bound = limits.swing_limit_rad;
   {
-    PlanarTask straight{start.x, start.y, target.x, target.y, L0, cable_cap, L1, task.pendulum_offset_m};
-    auto straight_plan = plan_leg(straight);
-    if (!straight_plan) return straight_plan.error();
-    const double estimate = 1.5 * straight_plan->plan().peak_swing_rad + 0.005;
-    if (estimate < limits.swing_limit_rad) swing_bounds.push_back(estimate);
-    swing_bounds.push_back(limits.swing_limit_rad);
+    const PlanarTask straight{start.x, start.y, target.x, target.y, cable_cap, cable_cap, cable_cap,
+                              task.pendulum_offset_m};
+    const auto straight_plan = plan_path(straight, limits, reach_y, planner);
+    if (straight_plan) swing_bound = with_reserve(straight_plan->plan().peak_swing_rad);
   }
 
   Error last_error{"no_route", "no route clears the floor"};
-  for (double swing_bound : swing_bounds) {
+  for (int bound_attempt = 0; bound_attempt < kSwingBoundAttempts; ++bound_attempt) {
+    if (bound_attempt > 0 && swing_bound >= limits.swing_limit_rad) break;  // the widest tried
+    if (bound_attempt + 1 == kSwingBoundAttempts) swing_bound = limits.swing_limit_rad;
     const double excursion_cable = std::max({L0, L1, cable_cap});
     Obstacles obstacles;
     obstacles.widening_m = (excursion_cable + h) * std::sin(swing_bound) + settings.margin_m;
@@ -408,7 +436,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       if (tasks.empty()) tasks.push_back(leg_task(start, target, L0, L1));  // no travel: hoist only
       double t = 0.0;
       for (const PlanarTask& leg_spec : tasks) {
-        auto planned = plan_leg(leg_spec);
+        const Expected<PathPlan>& planned = plan_leg(leg_spec);
         if (!planned) return planned.error();
         RouteLeg leg{leg_spec, planned->plan(), planned->trajectory(), planned->frame(), t};
         t += leg.duration_s();
@@ -441,11 +469,15 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
     if (failed) {
       last_error = *failed;
+      swing_bound = std::min(limits.swing_limit_rad, 2.0 * swing_bound);
       continue;
     }
     double peak = 0.0;
     for (const RouteLeg& leg : legs) peak = std::max(peak, leg.plan.peak_swing_rad);
-    if (peak > swing_bound * (1.0 + 1e-9) && swing_bound < limits.swing_limit_rad) continue;
+    if (peak > swing_bound * (1.0 + 1e-9) && swing_bound < limits.swing_limit_rad) {
+      swing_bound = with_reserve(peak);
+      continue;
+    }
 
     RoutePlan route;
     route.legs_ = std::move(legs);
@@ -456,6 +488,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const auto samples = route.samples(kCheckPeriodS);
       if (const auto v = check_clearance(floor, samples, h)) {
         last_error = Error{"no_route", "the route does not clear the floor: " + v->text()};
+        swing_bound = std::min(limits.swing_limit_rad, 2.0 * swing_bound);
         continue;
       }
       route.min_clearance_m_ = min_clearance_m(floor, samples, h);
