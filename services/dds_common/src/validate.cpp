@@ -223,7 +223,7 @@ void check_legs(Checker& c, const crane_dds::Plan& p) {
     if (c.failed()) break;
     c.require(std::abs(leg.start_position_m() - x) <= 1e-6 && std::abs(leg.start_bridge_position_m() - y) <= 1e-6,
               "start_position_m", "does not start where the legs before it end");
-    c.require(p.along_path() || leg.start_bridge_position_m() == 0.0 && leg.target_bridge_position_m() == 0.0,
+    c.require(p.along_path() || (leg.start_bridge_position_m() == 0.0 && leg.target_bridge_position_m() == 0.0),
               "target_bridge_position_m", "a move of the bridge in a plan that is not along a path");
     const bool moving = p.along_path() ? (leg.start_position_m() != leg.target_position_m() ||
                                           leg.start_bridge_position_m() != leg.target_bridge_position_m())
@@ -274,10 +274,10 @@ std::optional<Error> validate(const crane_dds::JobRequest& s) {
   c.text("crane_id", s.crane_id(), false, "bad_crane_id");
   c.text("from_location", s.from_location(), true);
   c.text("to_location", s.to_location(), true);
-  const bool order = !s.from_location().empty() || !s.to_location().empty();
-  if (order) {
+  const bool from = s.from_location().size() > 0, to = s.to_location().size() > 0;
+  if (from || to) {
     // An order names both places; where and how high it travels follows from them.
-    c.require(!s.from_location().empty() && !s.to_location().empty(), s.from_location().empty() ? "from_location" : "to_location",
+    c.require(from && to, from ? "to_location" : "from_location",
               "an order names both locations (from_location and to_location), or neither");
     c.require(s.target_position_m() == 0.0 && s.target_bridge_position_m() == 0.0 && s.cable_travel_m() == 0.0 &&
                   s.cable_drop_m() == 0.0,

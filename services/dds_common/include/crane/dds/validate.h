@@ -76,6 +76,8 @@ namespace bounds {
 using crane::bounds::kIdBytes;      ///< string<64>: at most 63 bytes (crane/util/interface_bounds.h)
 using crane::bounds::kTextBytes;    ///< string<256>: at most 255 bytes
 using crane::bounds::kPlanSamples;  ///< Plan.samples: at most 4096 points
+using crane::bounds::kRouteLegs;    ///< Plan.legs: at most 16
+using crane::bounds::kOrderSteps;   ///< JobStatus.steps: at most 4
 inline constexpr std::size_t kStoppedCranes = 64;
 inline constexpr double kPositionM = 1e4;
 inline constexpr double kSpeedMps = 1e3;
