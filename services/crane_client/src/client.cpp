@@ -464,7 +464,7 @@ nlohmann::json to_json(const crane_dds::JobStatus& s) {
   } else {
     j["outcome"] = nullptr;
   }
-  if (!s.from_location().empty() || !s.to_location().empty()) {
+  if (s.from_location().size() > 0 || s.to_location().size() > 0) {
     // A transport order (interface version 7).
     static constexpr const char* kSteps[] = {"none", "to_pick", "attach", "carry", "release", "done"};
     const auto step_name = [](crane_dds::OrderStep step) {
