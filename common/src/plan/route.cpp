@@ -22,7 +22,7 @@ constexpr double kCheckPeriodS = 0.01;
 constexpr double kSearchStepS = 0.004;
 constexpr double kExactStepS = 0.001;
 /// Bisection steps on one corner's overlap.
-constexpr int kOverlapSteps = 9;
+constexpr int kOverlapSteps = 8;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
 /// The swing bound φb of the widening: a peak swing φ taken as kSwingReserve·φ + kSwingReserveRad;
@@ -185,8 +185,42 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   return path;
 }
 
-/// The route's kinematics at `t` from its legs (each at its start_s): positions, speeds,
-/// accelerations superposed, the cable of the latest leg started, the swing of that leg.
+double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
+
+/// The route's axes and cable at `t` from its legs (each at its start_s): positions, speeds,
+/// accelerations superposed, the cable of the latest leg started; no swing (what the exact
+/// model is driven by, without the legs' own swing mapped to the plane).
+PlanarSample drive(const std::vector<RouteLeg>& legs, double t) {
+  PlanarSample out;
+  out.time_s = t;
+  out.x_m = legs.front().task.start_x_m;
+  out.y_m = legs.front().task.start_y_m;
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    const RouteLeg& leg = legs[i];
+    if (i > 0 && leg.start_s > t) break;
+    const double c = leg.frame.cos_psi, sn = leg.frame.sin_psi;
+    if (t >= end_of(leg)) {  // done: its whole displacement
+      out.x_m += leg.task.target_x_m - leg.task.start_x_m;
+      out.y_m += leg.task.target_y_m - leg.task.start_y_m;
+      out.cable_m = leg.task.cable_end_m;
+      out.cabled_mps = out.cabledd_mps2 = 0.0;
+      continue;
+    }
+    const TrajectorySample p = leg.trajectory.at(t - leg.start_s);
+    out.x_m += p.x_m * c;
+    out.y_m += p.x_m * sn;
+    out.xd_mps += p.xd_mps * c;
+    out.yd_mps += p.xd_mps * sn;
+    out.xdd_mps2 += p.xdd_mps2 * c;
+    out.ydd_mps2 += p.xdd_mps2 * sn;
+    out.cable_m = p.cable_m;
+    out.cabled_mps = p.cabled_mps;
+    out.cabledd_mps2 = p.cabledd_mps2;
+  }
+  return out;
+}
+
+/// drive() and the swing of the latest leg started, mapped to the plane.
 PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   PlanarSample out;
   out.time_s = t;
@@ -215,8 +249,6 @@ PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   return out;
 }
 
-double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
-
 /// The exact 3-D swing (θx, θ̇x, θy, θ̇y) under the route's axis accelerations and cable.
 struct Swing3D {
   double tx = 0.0, txd = 0.0, ty = 0.0, tyd = 0.0;
@@ -230,8 +262,8 @@ class ExactSwing {
   /// One RK4 step from (t, s) with the route's state `at_t` at t; returns the state at t + h
   /// and leaves the route's kinematics there in `at_t`.
   Swing3D step(double t, const Swing3D& s, double h, PlanarSample& at_t) const {
-    const PlanarSample mid = superpose(legs_, t + 0.5 * h);
-    const PlanarSample end = superpose(legs_, t + h);
+    const PlanarSample mid = drive(legs_, t + 0.5 * h);
+    const PlanarSample end = drive(legs_, t + h);
     const Swing3D k1 = rate(s, at_t);
     const Swing3D k2 = rate(add(s, k1, 0.5 * h), mid);
     const Swing3D k3 = rate(add(s, k2, 0.5 * h), mid);
@@ -243,11 +275,13 @@ class ExactSwing {
             s.tyd + h / 6.0 * (k1.tyd + 2.0 * k2.tyd + 2.0 * k3.tyd + k4.tyd)};
   }
 
-  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`:
-  /// hypot over both planes of √(θ² + (θ̇/ω)²), ω = √(g / pendulum).
-  double residual(const Swing3D& s, const PlanarSample& at_t) const {
+  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`, about
+  /// the swing `planned` (at rest: none): hypot over both planes of √(Δθ² + (Δθ̇/ω)²),
+  /// ω = √(g / pendulum).
+  double residual(const Swing3D& s, const PlanarSample& at_t, const Swing3D& planned = {}) const {
     const double omega = std::sqrt(g_ / (at_t.cable_m + offset_));
-    return std::hypot(std::hypot(s.tx, s.txd / omega), std::hypot(s.ty, s.tyd / omega));
+    return std::hypot(std::hypot(s.tx - planned.tx, (s.txd - planned.txd) / omega),
+                      std::hypot(s.ty - planned.ty, (s.tyd - planned.tyd) / omega));
   }
 
  private:
@@ -372,17 +406,23 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     return planned_legs.back().second;
   };
 
-  // The swing the widening allows for, φb: first the straight move's own peak swing (at the
-  // longest cable considered, without hoisting: a quick symmetric plan) with a reserve; when a
-  // leg swings more, that leg's peak with a reserve; when the route does not clear, twice as
-  // much; never more than the crane's swing limit, where the search ends.
-  const auto with_reserve = [&](double peak) { return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad); };
+  // The swing the widening allows for, φb: first the peak swing of a move as long as the straight
+  // one at the fastest heading (both axes at their limits, √(Vx² + Vy²): a leg of the route may
+  // run diagonally) at the longest cable considered, without hoisting (a quick symmetric plan),
+  // with a reserve; when a leg swings more, that leg's peak with a reserve; when the route does
+  // not clear, twice as much; never more than the crane's swing limit, where the search ends.
+  const auto with_reserve = [&](double peak) {
+    return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad);
+  };
   double swing_bound = limits.swing_limit_rad;
-  {
-    const PlanarTask straight{start.x, start.y, target.x, target.y, cable_cap, cable_cap, cable_cap,
-                              task.pendulum_offset_m};
-    const auto straight_plan = plan_path(straight, limits, reach_y, planner);
-    if (straight_plan) swing_bound = with_reserve(straight_plan->plan().peak_swing_rad);
+  if (const double length = std::hypot(target.x - start.x, target.y - start.y); length >= kMinTravelM) {
+    CraneLimits fastest = limits;
+    fastest.rail_min_m = -CraneLimits::kNone;
+    fastest.rail_max_m = CraneLimits::kNone;
+    if (runway) fastest.trolley_speed_max_mps = std::hypot(limits.trolley_speed_max_mps, runway->bridge_speed_max_mps);
+    const auto probe = plan_move(Task{0.0, length, cable_cap, cable_cap, cable_cap, task.pendulum_offset_m},
+                                 fastest, planner);
+    if (probe) swing_bound = with_reserve(probe->peak_swing_rad);
   }
 
   Error last_error{"no_route", "no route clears the floor"};
@@ -510,7 +550,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     const double vy_max = runway ? runway->bridge_speed_max_mps * (1.0 + 1e-9) : kInf;
     double t_now = 0.0;
     Swing3D s_now;
-    PlanarSample k_now = superpose(blended, 0.0);
+    PlanarSample k_now = drive(blended, 0.0);
     const auto shift_after = [&](std::size_t k) {
       for (std::size_t j = k + 1; j < blended.size(); ++j) blended[j].start_s = end_of(blended[j - 1]);
     };
@@ -528,10 +568,13 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       }
       const double allowed = budget * static_cast<double>(c + 1);
       const double end_before = end_of(before);
+      // An overlap is judged over the overlap itself: the speeds, the swing and the floor while
+      // both legs run, and at its end the deviation of the exact swing from the next leg's own
+      // (exact on its own, so what is left of the deviation then swings on freely).
       const auto feasible = [&](double overlap) {
         blended[k + 1].start_s = end_before - overlap;
         shift_after(k + 1);
-        const double until = end_of(blended[k + 1]);
+        const double until = end_before;
         double t = t_now;
         Swing3D s = s_now;
         PlanarSample kin = k_now;
@@ -546,7 +589,10 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
           }
           window.push_back(with_swing(kin, s));
         }
-        return exact.residual(s, kin) <= allowed && !check_clearance(floor, window, h);
+        const RouteLeg& next = blended[k + 1];
+        const PlanarSample own = next.frame.map(next.trajectory.at(until - next.start_s));
+        const Swing3D planned{own.theta_x_rad, own.theta_xd_radps, own.theta_y_rad, own.theta_yd_radps};
+        return exact.residual(s, kin, planned) <= allowed && !check_clearance(floor, window, h);
       };
       double lo = 0.0, hi = overlap_max;
       if (overlap_max > 0.0 && !feasible(hi)) {
@@ -567,7 +613,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     std::vector<PlanarSample> samples;
     samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
     Swing3D s;
-    PlanarSample kin = superpose(blended, 0.0);
+    PlanarSample kin = drive(blended, 0.0);
     samples.push_back(with_swing(kin, s));
     const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
     const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
