@@ -261,6 +261,33 @@ TEST(Route, BlendedCornersAreFasterAndStayExact) {
   }
 }
 
+TEST(Route, TheLabHallsOrdersRouteRoundTheMachine) {
+  // configs/lab-hall.yaml: pallets (low) and a machine (too tall) between the bays.
+  const Floor floor = hall({{"pallets", 0.4, 0.6, 0.1, 0.4, 0.3}, {"machine", 0.0, 0.6, 0.6, 0.9, 1.0}});
+  RouteTask carry = move(0.2, 0.2, 0.2, 1.3);
+  carry.start_cable_m = 0.8;  // bay-a
+  carry.target_cable_m = 0.7;  // bay-b
+  RouteTask back = move(0.8, 1.3, 0.2, 0.2);
+  back.start_cable_m = 0.6;  // press-feed
+  back.target_cable_m = 0.8;  // bay-a
+  for (const RouteTask& task : {carry, back}) {
+    auto stop = plan::plan_route(task, floor, lab_trolley(), kRunway, planner());
+    ASSERT_TRUE(stop) << stop.error().message;
+    RouteSettings blend;
+    blend.blend_corners = true;
+    auto blended = plan::plan_route(task, floor, lab_trolley(), kRunway, planner(), blend);
+    ASSERT_TRUE(blended) << blended.error().message;
+    EXPECT_GE(stop->legs().size(), 2u);
+    EXPECT_LT(exact_residual(*stop), 1e-4);
+    ASSERT_TRUE(blended->blended());
+    EXPECT_LT(blended->duration_s(), stop->duration_s());
+    EXPECT_DOUBLE_EQ(blended->stop_at_corners_duration_s(), stop->duration_s());
+    EXPECT_LT(exact_residual(*blended), plan::kBlendResidualRad);
+    expect_clears(*stop, floor);
+    expect_clears(*blended, floor);
+  }
+}
+
 TEST(Route, ALiftThatWouldClipANeighbourIsHoistOnly) {
   // Picked at 0.8 m (load bottom 0.3 m), next to a stack of 0.4 m: lifting while travelling would
   // carry the load into it.
