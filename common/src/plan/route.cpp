@@ -23,6 +23,9 @@ constexpr double kSearchStepS = 0.004;
 constexpr double kExactStepS = 0.001;
 /// Bisection steps on one corner's overlap.
 constexpr int kOverlapSteps = 8;
+/// Times the overlaps of a blended route that fails its final check are halved before it stops
+/// at its corners.
+constexpr int kOverlapHalvings = 2;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
 /// The swing bound φb of the widening: a peak swing φ taken as kSwingReserve·φ + kSwingReserveRad;
@@ -608,27 +611,36 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
 
     // 5. The blended route sampled in the exact model; kept when it still clears and ends within
-    //    kBlendResidualRad (else the route stops at its corners).
-    const double duration = end_of(blended.back());
-    std::vector<PlanarSample> samples;
-    samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
-    Swing3D s;
-    PlanarSample kin = drive(blended, 0.0);
-    samples.push_back(with_swing(kin, s));
-    const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
-    const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
-    for (std::size_t i = 0; i < steps; ++i) {
-      s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+    //    kBlendResidualRad. Else the overlaps are halved, and halved again, before the route
+    //    stops at its corners.
+    std::vector<double> overlaps(blended.size(), 0.0);  // leg j starts overlaps[j] before leg j − 1 ends
+    for (std::size_t j = 1; j < blended.size(); ++j) overlaps[j] = end_of(blended[j - 1]) - blended[j].start_s;
+    for (int halving = 0; halving <= kOverlapHalvings; ++halving) {
+      for (std::size_t j = 1; j < blended.size(); ++j) {
+        blended[j].start_s = end_of(blended[j - 1]) - overlaps[j] * std::ldexp(1.0, -halving);
+      }
+      const double duration = end_of(blended.back());
+      if (!(duration < route.duration_s_)) break;
+      std::vector<PlanarSample> samples;
+      samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
+      Swing3D s;
+      PlanarSample kin = drive(blended, 0.0);
       samples.push_back(with_swing(kin, s));
-    }
-    if (duration < route.duration_s_ && exact.residual(s, kin) < kBlendResidualRad &&
-        !check_clearance(floor, samples, h)) {
-      route.min_clearance_m_ = min_clearance_m(floor, samples, h);
-      route.legs_ = std::move(blended);
-      route.duration_s_ = duration;
-      route.blended_ = true;
-      route.exact_ = std::move(samples);
-      route.exact_dt_s_ = dt;
+      const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
+      const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
+      for (std::size_t i = 0; i < steps; ++i) {
+        s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+        samples.push_back(with_swing(kin, s));
+      }
+      if (exact.residual(s, kin) < kBlendResidualRad && !check_clearance(floor, samples, h)) {
+        route.min_clearance_m_ = min_clearance_m(floor, samples, h);
+        route.legs_ = std::move(blended);
+        route.duration_s_ = duration;
+        route.blended_ = true;
+        route.exact_ = std::move(samples);
+        route.exact_dt_s_ = dt;
+        break;
+      }
     }
     return route;
   }

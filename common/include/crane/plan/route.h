@@ -34,7 +34,8 @@
 //      accelerations), not the sum of the legs';
 //   5. the whole route is checked against the floor (check_clearance) on its samples (10 ms
 //      apart; blended: the exact model's, 1 ms apart). A blended route that fails it, or ends
-//      with more residual swing than kBlendResidualRad, is returned stopping at its corners.
+//      with more residual swing than kBlendResidualRad, has its overlaps halved (twice at
+//      most), and is returned stopping at its corners when that does not help.
 //
 // A move with nothing on the floor in the way is one leg: the plan a plain plan_path gives.
 
