@@ -2,6 +2,8 @@
 // (configs/lab-crane-3d.yaml: rail 0-1 m, runway 0-1.5 m, cable 0.2-0.8 m) in a hall whose hoist
 // sits 1.2 m above the floor.
 
+#include "crane/plan/route.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 
 #include "crane/model/kinematics.h"
 #include "crane/plan/floor.h"
-#include "crane/plan/route.h"
 #include "crane/sim/crane_dynamics_3d.h"
 
 namespace {
@@ -81,8 +82,10 @@ double exact_residual(const RoutePlan& route, double gravity = 9.81) {
     const double t = i * h;
     const S k1 = rate(s, t), k2 = rate(add(s, k1, h / 2), t + h / 2), k3 = rate(add(s, k2, h / 2), t + h / 2),
             k4 = rate(add(s, k3, h), t + h);
-    s = S{s.tx + h / 6 * (k1.tx + 2 * k2.tx + 2 * k3.tx + k4.tx), s.txd + h / 6 * (k1.txd + 2 * k2.txd + 2 * k3.txd + k4.txd),
-          s.ty + h / 6 * (k1.ty + 2 * k2.ty + 2 * k3.ty + k4.ty), s.tyd + h / 6 * (k1.tyd + 2 * k2.tyd + 2 * k3.tyd + k4.tyd)};
+    s = S{s.tx + h / 6 * (k1.tx + 2 * k2.tx + 2 * k3.tx + k4.tx),
+          s.txd + h / 6 * (k1.txd + 2 * k2.txd + 2 * k3.txd + k4.txd),
+          s.ty + h / 6 * (k1.ty + 2 * k2.ty + 2 * k3.ty + k4.ty),
+          s.tyd + h / 6 * (k1.tyd + 2 * k2.tyd + 2 * k3.tyd + k4.tyd)};
   }
   const double w = std::sqrt(gravity / route.at(route.duration_s()).cable_m);
   return std::hypot(std::hypot(s.tx, s.txd / w), std::hypot(s.ty, s.tyd / w));
@@ -191,7 +194,8 @@ TEST(Route, ALocationBesideATallRegionIsReached) {
   for (bool blend : {false, true}) {
     RouteSettings settings;
     settings.blend_corners = blend;
-    auto route = plan::plan_route(move(0.5, 0.2, 0.5, 0.93), floor, lab_trolley(), kRunway, planner(), settings);
+    auto route =
+        plan::plan_route(move(0.5, 0.2, 0.5, 0.93), floor, lab_trolley(), kRunway, planner(), settings);
     ASSERT_TRUE(route) << route.error().message;
     EXPECT_GE(route->legs().size(), 2u);
     expect_clears(*route, floor);
@@ -265,10 +269,10 @@ TEST(Route, TheLabHallsOrdersRouteRoundTheMachine) {
   // configs/lab-hall.yaml: pallets (low) and a machine (too tall) between the bays.
   const Floor floor = hall({{"pallets", 0.4, 0.6, 0.1, 0.4, 0.3}, {"machine", 0.0, 0.6, 0.6, 0.9, 1.0}});
   RouteTask carry = move(0.2, 0.2, 0.2, 1.3);
-  carry.start_cable_m = 0.8;  // bay-a
+  carry.start_cable_m = 0.8;   // bay-a
   carry.target_cable_m = 0.7;  // bay-b
   RouteTask back = move(0.8, 1.3, 0.2, 0.2);
-  back.start_cable_m = 0.6;  // press-feed
+  back.start_cable_m = 0.6;   // press-feed
   back.target_cable_m = 0.8;  // bay-a
   for (const RouteTask& task : {carry, back}) {
     auto stop = plan::plan_route(task, floor, lab_trolley(), kRunway, planner());

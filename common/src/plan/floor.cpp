@@ -22,11 +22,12 @@ LoadPoint load_point(const PlanarSample& state, double hoist_height_m, double lo
 std::string ClearanceViolation::text() const {
   using text::Notation;
   return "load " + text::number(bottom_m, 3, Notation::kFixed) + " m above floor over region '" + region +
-         "' (needs " + text::number(needed_m, 3, Notation::kFixed) + " m) at t = " +
-         text::number(time_s, 2, Notation::kFixed) + " s";
+         "' (needs " + text::number(needed_m, 3, Notation::kFixed) +
+         " m) at t = " + text::number(time_s, 2, Notation::kFixed) + " s";
 }
 
-std::optional<ClearanceViolation> check_clearance(const Floor& floor, const std::vector<PlanarSample>& samples,
+std::optional<ClearanceViolation> check_clearance(const Floor& floor,
+                                                  const std::vector<PlanarSample>& samples,
                                                   double load_height_m) {
   if (floor.empty() || samples.empty()) return std::nullopt;
   // Each step from sample i − 1 to sample i (the first sample alone as a step of its own) spans a
@@ -61,7 +62,8 @@ double min_clearance_m(const Floor& floor, const std::vector<PlanarSample>& samp
     const double y_lo = std::min(previous.y_m, here.y_m), y_hi = std::max(previous.y_m, here.y_m);
     const double bottom = std::min(previous.bottom_m, here.bottom_m);
     for (const BlockedRegion& region : floor.regions) {
-      if (x_hi >= region.x_min_m && x_lo <= region.x_max_m && y_hi >= region.y_min_m && y_lo <= region.y_max_m) {
+      if (x_hi >= region.x_min_m && x_lo <= region.x_max_m && y_hi >= region.y_min_m &&
+          y_lo <= region.y_max_m) {
         lowest = std::min(lowest, bottom - region.top_m);
       }
     }

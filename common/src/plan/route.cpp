@@ -45,7 +45,9 @@ struct Box {
   double x0, x1, y0, y1;
 };
 
-Box widened(const BlockedRegion& r, double w) { return {r.x_min_m - w, r.x_max_m + w, r.y_min_m - w, r.y_max_m + w}; }
+Box widened(const BlockedRegion& r, double w) {
+  return {r.x_min_m - w, r.x_max_m + w, r.y_min_m - w, r.y_max_m + w};
+}
 
 /// The part [t0, t1] of the segment a + t·(b − a), t in [0, 1], within `box` (Liang–Barsky);
 /// t0 > t1 when it misses the box.
@@ -100,8 +102,8 @@ struct Obstacles {
 
 /// The shortest path start → target around the widened obstacles within reach (a visibility
 /// graph on their corners, Dijkstra by length), or the error naming the region in the way.
-Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles, const Reach& reach,
-                                       bool one_axis, int max_legs,
+Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles,
+                                       const Reach& reach, bool one_axis, int max_legs,
                                        const std::function<std::string(const BlockedRegion&)>& why_tall) {
   // A region's widening shrinks to leave out a start or target that lies within it (a location
   // beside a machine): the whole route's clearance check then tells whether the swing fits.
@@ -109,7 +111,8 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   for (const BlockedRegion* r : obstacles.regions) {
     double w = obstacles.widening_m;
     for (Point p : {start, target}) {
-      const double outside = std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
+      const double outside =
+          std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
       if (outside < w) w = std::max(0.0, outside - kEndRoomM);
     }
     boxes.push_back(widened(*r, w));
@@ -140,9 +143,9 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     for (Point p : {start, target}) {
       if (inside(boxes[i], p)) {
-        return no_route(*obstacles.regions[i], "; the " +
-                                                   std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
-                                                   " lies over it");
+        return no_route(
+            *obstacles.regions[i],
+            "; the " + std::string(p.x == start.x && p.y == start.y ? "start" : "target") + " lies over it");
       }
     }
   }
@@ -150,7 +153,8 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
 
   std::vector<Point> nodes{start, target};
   for (const Box& box : boxes) {
-    for (Point c : {Point{box.x0, box.y0}, Point{box.x1, box.y0}, Point{box.x0, box.y1}, Point{box.x1, box.y1}}) {
+    for (Point c :
+         {Point{box.x0, box.y0}, Point{box.x1, box.y0}, Point{box.x0, box.y1}, Point{box.x1, box.y1}}) {
       bool free = reach.holds(c);
       for (const Box& other : boxes) free = free && !inside(other, c);
       if (free) nodes.push_back(c);
@@ -177,13 +181,15 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
       }
     }
   }
-  if (!(distance[1] < kInf)) return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
+  if (!(distance[1] < kInf))
+    return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
   std::vector<Point> path;
   for (std::size_t v = 1; v != n; v = previous[v]) path.push_back(nodes[v]);
   std::reverse(path.begin(), path.end());
   if (static_cast<int>(path.size()) - 1 > max_legs) {
     return no_route(*in_the_way(), "; the way round it takes " + std::to_string(path.size() - 1) +
-                                       " legs, more than the " + std::to_string(max_legs) + " a route may have");
+                                       " legs, more than the " + std::to_string(max_legs) +
+                                       " a route may have");
   }
   return path;
 }
@@ -340,13 +346,14 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
                                const RouteSettings& settings) {
   for (double v : {task.start_x_m, task.start_y_m, task.target_x_m, task.target_y_m, task.start_cable_m,
                    task.target_cable_m, task.travel_cable_m, task.load_height_m, task.pendulum_offset_m}) {
-    if (!std::isfinite(v)) return Error{"not_finite", "route values must be finite numbers, got " + text::number(v)};
+    if (!std::isfinite(v))
+      return Error{"not_finite", "route values must be finite numbers, got " + text::number(v)};
   }
   for (double x : {task.start_x_m, task.target_x_m}) {
     if (x < limits.rail_min_m || x > limits.rail_max_m) {
       return Error{"beyond_rail", "trolley position " + text::number(x) + " m is outside the rail [" +
-                                      text::number(limits.rail_min_m) + ", " + text::number(limits.rail_max_m) +
-                                      "] m"};
+                                      text::number(limits.rail_min_m) + ", " +
+                                      text::number(limits.rail_max_m) + "] m"};
     }
   }
   // A crane without a bridge plans on a runway of one point, y = 0 (plan_path then is plan_move
@@ -354,10 +361,11 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const RunwayLimits reach_y = runway.value_or(RunwayLimits{0.0, 0.0, 1.0});
   for (double y : {task.start_y_m, task.target_y_m}) {
     if (y < reach_y.runway_min_m || y > reach_y.runway_max_m) {
-      return Error{"beyond_runway", runway ? "bridge position " + text::number(y) + " m is outside the runway [" +
-                                                 text::number(reach_y.runway_min_m) + ", " +
-                                                 text::number(reach_y.runway_max_m) + "] m"
-                                           : "a crane without a bridge stands at y = 0 m, got " + text::number(y)};
+      return Error{"beyond_runway",
+                   runway ? "bridge position " + text::number(y) + " m is outside the runway [" +
+                                text::number(reach_y.runway_min_m) + ", " +
+                                text::number(reach_y.runway_max_m) + "] m"
+                          : "a crane without a bridge stands at y = 0 m, got " + text::number(y)};
     }
   }
   for (double cable : {task.start_cable_m, task.target_cable_m, task.travel_cable_m}) {
@@ -369,7 +377,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
   }
   if (!(task.load_height_m >= 0.0)) {
-    return Error{"bad_load_height", "the load's height must be >= 0 m, got " + text::number(task.load_height_m)};
+    return Error{"bad_load_height",
+                 "the load's height must be >= 0 m, got " + text::number(task.load_height_m)};
   }
 
   const Point start{task.start_x_m, task.start_y_m}, target{task.target_x_m, task.target_y_m};
@@ -387,12 +396,12 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const auto too_tall = [&](const BlockedRegion& r) { return H - cable_tall - h < needed(r); };
   const auto why_tall = [&](const BlockedRegion& r) {
     return "at the " + std::string(chosen ? "crane's shortest" : "travel") + " cable of " +
-           text::number(cable_tall, 3) + " m the load's lowest point is " + text::number(H - cable_tall - h, 3) +
-           " m above the floor, and the region needs " + text::number(needed(r), 3) + " m (its top " +
-           text::number(r.top_m, 3) + " m plus the clearance)";
+           text::number(cable_tall, 3) + " m the load's lowest point is " +
+           text::number(H - cable_tall - h, 3) + " m above the floor, and the region needs " +
+           text::number(needed(r), 3) + " m (its top " + text::number(r.top_m, 3) + " m plus the clearance)";
   };
-  // Legs planned once: a retry with a hoist-only end, or a wider swing bound on the same route,
-  // plans the legs it shares with the last attempt again (an asymmetric leg takes milliseconds).
+  // Each leg planned once: a retry with a hoist-only end, or with a wider swing bound, takes the
+  // legs it shares with an earlier attempt from here (an asymmetric leg takes milliseconds).
   std::vector<std::pair<PlanarTask, Expected<PathPlan>>> planned_legs;
   const auto plan_leg = [&](const PlanarTask& leg) -> const Expected<PathPlan>& {
     const auto same = [&](const auto& entry) {
@@ -402,7 +411,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
              a.cable_travel_m == leg.cable_travel_m && a.cable_end_m == leg.cable_end_m &&
              a.pendulum_offset_m == leg.pendulum_offset_m;
     };
-    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same); hit != planned_legs.end()) {
+    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same);
+        hit != planned_legs.end()) {
       return hit->second;
     }
     planned_legs.emplace_back(leg, plan_path(leg, limits, reach_y, planner));
@@ -422,7 +432,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     CraneLimits fastest = limits;
     fastest.rail_min_m = -CraneLimits::kNone;
     fastest.rail_max_m = CraneLimits::kNone;
-    if (runway) fastest.trolley_speed_max_mps = std::hypot(limits.trolley_speed_max_mps, runway->bridge_speed_max_mps);
+    if (runway)
+      fastest.trolley_speed_max_mps = std::hypot(limits.trolley_speed_max_mps, runway->bridge_speed_max_mps);
     const auto probe = plan_move(Task{0.0, length, cable_cap, cable_cap, cable_cap, task.pendulum_offset_m},
                                  fastest, planner);
     if (probe) swing_bound = with_reserve(probe->peak_swing_rad);
@@ -451,7 +462,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
         if (too_tall(r)) continue;
         const Box near = widened(r, obstacles.widening_m);
         bool on_the_way = false;
-        for (std::size_t i = 0; i + 1 < points.size(); ++i) on_the_way = on_the_way || meets(near, points[i], points[i + 1]);
+        for (std::size_t i = 0; i + 1 < points.size(); ++i)
+          on_the_way = on_the_way || meets(near, points[i], points[i + 1]);
         if (on_the_way) Lf = std::min(Lf, H - h - needed(r) - kCableRoundingM);
       }
       Lf = std::max(Lf, limits.cable_min_m);
@@ -487,8 +499,10 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       }
       // Which end clips a region (a leg that travels and hoists)?
       bool retry = false;
-      const auto first_travel = std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
-      const auto last_travel = std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
+      const auto first_travel =
+          std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
+      const auto last_travel =
+          std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
       if (first_travel != legs.end()) {
         std::vector<const RouteLeg*> ends{&*first_travel};
         if (&*last_travel != &*first_travel) ends.push_back(&*last_travel);
@@ -548,7 +562,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     for (std::size_t k = 0; k + 1 < blended.size(); ++k) {
       if (!hoist_only(blended[k]) && !hoist_only(blended[k + 1])) corners.push_back(k);
     }
-    const double budget = corners.empty() ? 0.0 : 0.5 * kBlendResidualRad / static_cast<double>(corners.size());
+    const double budget =
+        corners.empty() ? 0.0 : 0.5 * kBlendResidualRad / static_cast<double>(corners.size());
     const double vx_max = limits.trolley_speed_max_mps * (1.0 + 1e-9);
     const double vy_max = runway ? runway->bridge_speed_max_mps * (1.0 + 1e-9) : kInf;
     double t_now = 0.0;
@@ -561,7 +576,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const std::size_t k = corners[c];
       const RouteLeg& before = blended[k];
       const RouteLeg& after = blended[k + 1];
-      const double overlap_max = std::min(before.duration_s() - before.trajectory.tf2_s(), after.trajectory.tf1_s());
+      const double overlap_max =
+          std::min(before.duration_s() - before.trajectory.tf2_s(), after.trajectory.tf1_s());
       const double window_s = end_of(before) - overlap_max;
       // The exact swing up to where this corner's overlap can begin (the route before it fixed).
       while (t_now < window_s) {
@@ -614,7 +630,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     //    kBlendResidualRad. Else the overlaps are halved, and halved again, before the route
     //    stops at its corners.
     std::vector<double> overlaps(blended.size(), 0.0);  // leg j starts overlaps[j] before leg j − 1 ends
-    for (std::size_t j = 1; j < blended.size(); ++j) overlaps[j] = end_of(blended[j - 1]) - blended[j].start_s;
+    for (std::size_t j = 1; j < blended.size(); ++j)
+      overlaps[j] = end_of(blended[j - 1]) - blended[j].start_s;
     for (int halving = 0; halving <= kOverlapHalvings; ++halving) {
       for (std::size_t j = 1; j < blended.size(); ++j) {
         blended[j].start_s = end_of(blended[j - 1]) - overlaps[j] * std::ldexp(1.0, -halving);
