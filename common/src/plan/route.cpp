@@ -22,7 +22,10 @@ constexpr double kCheckPeriodS = 0.01;
 constexpr double kSearchStepS = 0.004;
 constexpr double kExactStepS = 0.001;
 /// Bisection steps on one corner's overlap.
-constexpr int kOverlapSteps = 9;
+constexpr int kOverlapSteps = 8;
+/// Times the overlaps of a blended route that fails its final check are halved before it stops
+/// at its corners.
+constexpr int kOverlapHalvings = 2;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
 /// The swing bound φb of the widening: a peak swing φ taken as kSwingReserve·φ + kSwingReserveRad;
@@ -42,7 +45,9 @@ struct Box {
   double x0, x1, y0, y1;
 };
 
-Box widened(const BlockedRegion& r, double w) { return {r.x_min_m - w, r.x_max_m + w, r.y_min_m - w, r.y_max_m + w}; }
+Box widened(const BlockedRegion& r, double w) {
+  return {r.x_min_m - w, r.x_max_m + w, r.y_min_m - w, r.y_max_m + w};
+}
 
 /// The part [t0, t1] of the segment a + t·(b − a), t in [0, 1], within `box` (Liang–Barsky);
 /// t0 > t1 when it misses the box.
@@ -97,8 +102,8 @@ struct Obstacles {
 
 /// The shortest path start → target around the widened obstacles within reach (a visibility
 /// graph on their corners, Dijkstra by length), or the error naming the region in the way.
-Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles, const Reach& reach,
-                                       bool one_axis, int max_legs,
+Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles,
+                                       const Reach& reach, bool one_axis, int max_legs,
                                        const std::function<std::string(const BlockedRegion&)>& why_tall) {
   // A region's widening shrinks to leave out a start or target that lies within it (a location
   // beside a machine): the whole route's clearance check then tells whether the swing fits.
@@ -106,7 +111,8 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   for (const BlockedRegion* r : obstacles.regions) {
     double w = obstacles.widening_m;
     for (Point p : {start, target}) {
-      const double outside = std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
+      const double outside =
+          std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
       if (outside < w) w = std::max(0.0, outside - kEndRoomM);
     }
     boxes.push_back(widened(*r, w));
@@ -137,9 +143,9 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     for (Point p : {start, target}) {
       if (inside(boxes[i], p)) {
-        return no_route(*obstacles.regions[i], "; the " +
-                                                   std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
-                                                   " lies over it");
+        return no_route(
+            *obstacles.regions[i],
+            "; the " + std::string(p.x == start.x && p.y == start.y ? "start" : "target") + " lies over it");
       }
     }
   }
@@ -147,7 +153,8 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
 
   std::vector<Point> nodes{start, target};
   for (const Box& box : boxes) {
-    for (Point c : {Point{box.x0, box.y0}, Point{box.x1, box.y0}, Point{box.x0, box.y1}, Point{box.x1, box.y1}}) {
+    for (Point c :
+         {Point{box.x0, box.y0}, Point{box.x1, box.y0}, Point{box.x0, box.y1}, Point{box.x1, box.y1}}) {
       bool free = reach.holds(c);
       for (const Box& other : boxes) free = free && !inside(other, c);
       if (free) nodes.push_back(c);
@@ -174,19 +181,55 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
       }
     }
   }
-  if (!(distance[1] < kInf)) return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
+  if (!(distance[1] < kInf))
+    return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
   std::vector<Point> path;
   for (std::size_t v = 1; v != n; v = previous[v]) path.push_back(nodes[v]);
   std::reverse(path.begin(), path.end());
   if (static_cast<int>(path.size()) - 1 > max_legs) {
     return no_route(*in_the_way(), "; the way round it takes " + std::to_string(path.size() - 1) +
-                                       " legs, more than the " + std::to_string(max_legs) + " a route may have");
+                                       " legs, more than the " + std::to_string(max_legs) +
+                                       " a route may have");
   }
   return path;
 }
 
-/// The route's kinematics at `t` from its legs (each at its start_s): positions, speeds,
-/// accelerations superposed, the cable of the latest leg started, the swing of that leg.
+double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
+
+/// The route's axes and cable at `t` from its legs (each at its start_s): positions, speeds,
+/// accelerations superposed, the cable of the latest leg started; no swing (what the exact
+/// model is driven by, without the legs' own swing mapped to the plane).
+PlanarSample drive(const std::vector<RouteLeg>& legs, double t) {
+  PlanarSample out;
+  out.time_s = t;
+  out.x_m = legs.front().task.start_x_m;
+  out.y_m = legs.front().task.start_y_m;
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    const RouteLeg& leg = legs[i];
+    if (i > 0 && leg.start_s > t) break;
+    const double c = leg.frame.cos_psi, sn = leg.frame.sin_psi;
+    if (t >= end_of(leg)) {  // done: its whole displacement
+      out.x_m += leg.task.target_x_m - leg.task.start_x_m;
+      out.y_m += leg.task.target_y_m - leg.task.start_y_m;
+      out.cable_m = leg.task.cable_end_m;
+      out.cabled_mps = out.cabledd_mps2 = 0.0;
+      continue;
+    }
+    const TrajectorySample p = leg.trajectory.at(t - leg.start_s);
+    out.x_m += p.x_m * c;
+    out.y_m += p.x_m * sn;
+    out.xd_mps += p.xd_mps * c;
+    out.yd_mps += p.xd_mps * sn;
+    out.xdd_mps2 += p.xdd_mps2 * c;
+    out.ydd_mps2 += p.xdd_mps2 * sn;
+    out.cable_m = p.cable_m;
+    out.cabled_mps = p.cabled_mps;
+    out.cabledd_mps2 = p.cabledd_mps2;
+  }
+  return out;
+}
+
+/// drive() and the swing of the latest leg started, mapped to the plane.
 PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   PlanarSample out;
   out.time_s = t;
@@ -215,8 +258,6 @@ PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   return out;
 }
 
-double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
-
 /// The exact 3-D swing (θx, θ̇x, θy, θ̇y) under the route's axis accelerations and cable.
 struct Swing3D {
   double tx = 0.0, txd = 0.0, ty = 0.0, tyd = 0.0;
@@ -230,8 +271,8 @@ class ExactSwing {
   /// One RK4 step from (t, s) with the route's state `at_t` at t; returns the state at t + h
   /// and leaves the route's kinematics there in `at_t`.
   Swing3D step(double t, const Swing3D& s, double h, PlanarSample& at_t) const {
-    const PlanarSample mid = superpose(legs_, t + 0.5 * h);
-    const PlanarSample end = superpose(legs_, t + h);
+    const PlanarSample mid = drive(legs_, t + 0.5 * h);
+    const PlanarSample end = drive(legs_, t + h);
     const Swing3D k1 = rate(s, at_t);
     const Swing3D k2 = rate(add(s, k1, 0.5 * h), mid);
     const Swing3D k3 = rate(add(s, k2, 0.5 * h), mid);
@@ -243,11 +284,13 @@ class ExactSwing {
             s.tyd + h / 6.0 * (k1.tyd + 2.0 * k2.tyd + 2.0 * k3.tyd + k4.tyd)};
   }
 
-  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`:
-  /// hypot over both planes of √(θ² + (θ̇/ω)²), ω = √(g / pendulum).
-  double residual(const Swing3D& s, const PlanarSample& at_t) const {
+  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`, about
+  /// the swing `planned` (at rest: none): hypot over both planes of √(Δθ² + (Δθ̇/ω)²),
+  /// ω = √(g / pendulum).
+  double residual(const Swing3D& s, const PlanarSample& at_t, const Swing3D& planned = {}) const {
     const double omega = std::sqrt(g_ / (at_t.cable_m + offset_));
-    return std::hypot(std::hypot(s.tx, s.txd / omega), std::hypot(s.ty, s.tyd / omega));
+    return std::hypot(std::hypot(s.tx - planned.tx, (s.txd - planned.txd) / omega),
+                      std::hypot(s.ty - planned.ty, (s.tyd - planned.tyd) / omega));
   }
 
  private:
@@ -303,13 +346,14 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
                                const RouteSettings& settings) {
   for (double v : {task.start_x_m, task.start_y_m, task.target_x_m, task.target_y_m, task.start_cable_m,
                    task.target_cable_m, task.travel_cable_m, task.load_height_m, task.pendulum_offset_m}) {
-    if (!std::isfinite(v)) return Error{"not_finite", "route values must be finite numbers, got " + text::number(v)};
+    if (!std::isfinite(v))
+      return Error{"not_finite", "route values must be finite numbers, got " + text::number(v)};
   }
   for (double x : {task.start_x_m, task.target_x_m}) {
     if (x < limits.rail_min_m || x > limits.rail_max_m) {
       return Error{"beyond_rail", "trolley position " + text::number(x) + " m is outside the rail [" +
-                                      text::number(limits.rail_min_m) + ", " + text::number(limits.rail_max_m) +
-                                      "] m"};
+                                      text::number(limits.rail_min_m) + ", " +
+                                      text::number(limits.rail_max_m) + "] m"};
     }
   }
   // A crane without a bridge plans on a runway of one point, y = 0 (plan_path then is plan_move
@@ -317,10 +361,11 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const RunwayLimits reach_y = runway.value_or(RunwayLimits{0.0, 0.0, 1.0});
   for (double y : {task.start_y_m, task.target_y_m}) {
     if (y < reach_y.runway_min_m || y > reach_y.runway_max_m) {
-      return Error{"beyond_runway", runway ? "bridge position " + text::number(y) + " m is outside the runway [" +
-                                                 text::number(reach_y.runway_min_m) + ", " +
-                                                 text::number(reach_y.runway_max_m) + "] m"
-                                           : "a crane without a bridge stands at y = 0 m, got " + text::number(y)};
+      return Error{"beyond_runway",
+                   runway ? "bridge position " + text::number(y) + " m is outside the runway [" +
+                                text::number(reach_y.runway_min_m) + ", " +
+                                text::number(reach_y.runway_max_m) + "] m"
+                          : "a crane without a bridge stands at y = 0 m, got " + text::number(y)};
     }
   }
   for (double cable : {task.start_cable_m, task.target_cable_m, task.travel_cable_m}) {
@@ -332,7 +377,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
   }
   if (!(task.load_height_m >= 0.0)) {
-    return Error{"bad_load_height", "the load's height must be >= 0 m, got " + text::number(task.load_height_m)};
+    return Error{"bad_load_height",
+                 "the load's height must be >= 0 m, got " + text::number(task.load_height_m)};
   }
 
   const Point start{task.start_x_m, task.start_y_m}, target{task.target_x_m, task.target_y_m};
@@ -350,12 +396,12 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const auto too_tall = [&](const BlockedRegion& r) { return H - cable_tall - h < needed(r); };
   const auto why_tall = [&](const BlockedRegion& r) {
     return "at the " + std::string(chosen ? "crane's shortest" : "travel") + " cable of " +
-           text::number(cable_tall, 3) + " m the load's lowest point is " + text::number(H - cable_tall - h, 3) +
-           " m above the floor, and the region needs " + text::number(needed(r), 3) + " m (its top " +
-           text::number(r.top_m, 3) + " m plus the clearance)";
+           text::number(cable_tall, 3) + " m the load's lowest point is " +
+           text::number(H - cable_tall - h, 3) + " m above the floor, and the region needs " +
+           text::number(needed(r), 3) + " m (its top " + text::number(r.top_m, 3) + " m plus the clearance)";
   };
-  // Legs planned once: a retry with a hoist-only end, or a wider swing bound on the same route,
-  // plans the legs it shares with the last attempt again (an asymmetric leg takes milliseconds).
+  // Each leg planned once: a retry with a hoist-only end, or with a wider swing bound, takes the
+  // legs it shares with an earlier attempt from here (an asymmetric leg takes milliseconds).
   std::vector<std::pair<PlanarTask, Expected<PathPlan>>> planned_legs;
   const auto plan_leg = [&](const PlanarTask& leg) -> const Expected<PathPlan>& {
     const auto same = [&](const auto& entry) {
@@ -365,24 +411,32 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
              a.cable_travel_m == leg.cable_travel_m && a.cable_end_m == leg.cable_end_m &&
              a.pendulum_offset_m == leg.pendulum_offset_m;
     };
-    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same); hit != planned_legs.end()) {
+    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same);
+        hit != planned_legs.end()) {
       return hit->second;
     }
     planned_legs.emplace_back(leg, plan_path(leg, limits, reach_y, planner));
     return planned_legs.back().second;
   };
 
-  // The swing the widening allows for, φb: first the straight move's own peak swing (at the
-  // longest cable considered, without hoisting: a quick symmetric plan) with a reserve; when a
-  // leg swings more, that leg's peak with a reserve; when the route does not clear, twice as
-  // much; never more than the crane's swing limit, where the search ends.
-  const auto with_reserve = [&](double peak) { return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad); };
+  // The swing the widening allows for, φb: first the peak swing of a move as long as the straight
+  // one at the fastest heading (both axes at their limits, √(Vx² + Vy²): a leg of the route may
+  // run diagonally) at the longest cable considered, without hoisting (a quick symmetric plan),
+  // with a reserve; when a leg swings more, that leg's peak with a reserve; when the route does
+  // not clear, twice as much; never more than the crane's swing limit, where the search ends.
+  const auto with_reserve = [&](double peak) {
+    return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad);
+  };
   double swing_bound = limits.swing_limit_rad;
-  {
-    const PlanarTask straight{start.x, start.y, target.x, target.y, cable_cap, cable_cap, cable_cap,
-                              task.pendulum_offset_m};
-    const auto straight_plan = plan_path(straight, limits, reach_y, planner);
-    if (straight_plan) swing_bound = with_reserve(straight_plan->plan().peak_swing_rad);
+  if (const double length = std::hypot(target.x - start.x, target.y - start.y); length >= kMinTravelM) {
+    CraneLimits fastest = limits;
+    fastest.rail_min_m = -CraneLimits::kNone;
+    fastest.rail_max_m = CraneLimits::kNone;
+    if (runway)
+      fastest.trolley_speed_max_mps = std::hypot(limits.trolley_speed_max_mps, runway->bridge_speed_max_mps);
+    const auto probe = plan_move(Task{0.0, length, cable_cap, cable_cap, cable_cap, task.pendulum_offset_m},
+                                 fastest, planner);
+    if (probe) swing_bound = with_reserve(probe->peak_swing_rad);
   }
 
   Error last_error{"no_route", "no route clears the floor"};
@@ -408,7 +462,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
         if (too_tall(r)) continue;
         const Box near = widened(r, obstacles.widening_m);
         bool on_the_way = false;
-        for (std::size_t i = 0; i + 1 < points.size(); ++i) on_the_way = on_the_way || meets(near, points[i], points[i + 1]);
+        for (std::size_t i = 0; i + 1 < points.size(); ++i)
+          on_the_way = on_the_way || meets(near, points[i], points[i + 1]);
         if (on_the_way) Lf = std::min(Lf, H - h - needed(r) - kCableRoundingM);
       }
       Lf = std::max(Lf, limits.cable_min_m);
@@ -444,8 +499,10 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       }
       // Which end clips a region (a leg that travels and hoists)?
       bool retry = false;
-      const auto first_travel = std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
-      const auto last_travel = std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
+      const auto first_travel =
+          std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
+      const auto last_travel =
+          std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
       if (first_travel != legs.end()) {
         std::vector<const RouteLeg*> ends{&*first_travel};
         if (&*last_travel != &*first_travel) ends.push_back(&*last_travel);
@@ -505,12 +562,13 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     for (std::size_t k = 0; k + 1 < blended.size(); ++k) {
       if (!hoist_only(blended[k]) && !hoist_only(blended[k + 1])) corners.push_back(k);
     }
-    const double budget = corners.empty() ? 0.0 : 0.5 * kBlendResidualRad / static_cast<double>(corners.size());
+    const double budget =
+        corners.empty() ? 0.0 : 0.5 * kBlendResidualRad / static_cast<double>(corners.size());
     const double vx_max = limits.trolley_speed_max_mps * (1.0 + 1e-9);
     const double vy_max = runway ? runway->bridge_speed_max_mps * (1.0 + 1e-9) : kInf;
     double t_now = 0.0;
     Swing3D s_now;
-    PlanarSample k_now = superpose(blended, 0.0);
+    PlanarSample k_now = drive(blended, 0.0);
     const auto shift_after = [&](std::size_t k) {
       for (std::size_t j = k + 1; j < blended.size(); ++j) blended[j].start_s = end_of(blended[j - 1]);
     };
@@ -518,7 +576,8 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const std::size_t k = corners[c];
       const RouteLeg& before = blended[k];
       const RouteLeg& after = blended[k + 1];
-      const double overlap_max = std::min(before.duration_s() - before.trajectory.tf2_s(), after.trajectory.tf1_s());
+      const double overlap_max =
+          std::min(before.duration_s() - before.trajectory.tf2_s(), after.trajectory.tf1_s());
       const double window_s = end_of(before) - overlap_max;
       // The exact swing up to where this corner's overlap can begin (the route before it fixed).
       while (t_now < window_s) {
@@ -528,10 +587,13 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       }
       const double allowed = budget * static_cast<double>(c + 1);
       const double end_before = end_of(before);
+      // An overlap is judged over the overlap itself: the speeds, the swing and the floor while
+      // both legs run, and at its end the deviation of the exact swing from the next leg's own
+      // (exact on its own, so what is left of the deviation then swings on freely).
       const auto feasible = [&](double overlap) {
         blended[k + 1].start_s = end_before - overlap;
         shift_after(k + 1);
-        const double until = end_of(blended[k + 1]);
+        const double until = end_before;
         double t = t_now;
         Swing3D s = s_now;
         PlanarSample kin = k_now;
@@ -546,7 +608,10 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
           }
           window.push_back(with_swing(kin, s));
         }
-        return exact.residual(s, kin) <= allowed && !check_clearance(floor, window, h);
+        const RouteLeg& next = blended[k + 1];
+        const PlanarSample own = next.frame.map(next.trajectory.at(until - next.start_s));
+        const Swing3D planned{own.theta_x_rad, own.theta_xd_radps, own.theta_y_rad, own.theta_yd_radps};
+        return exact.residual(s, kin, planned) <= allowed && !check_clearance(floor, window, h);
       };
       double lo = 0.0, hi = overlap_max;
       if (overlap_max > 0.0 && !feasible(hi)) {
@@ -562,27 +627,37 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
 
     // 5. The blended route sampled in the exact model; kept when it still clears and ends within
-    //    kBlendResidualRad (else the route stops at its corners).
-    const double duration = end_of(blended.back());
-    std::vector<PlanarSample> samples;
-    samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
-    Swing3D s;
-    PlanarSample kin = superpose(blended, 0.0);
-    samples.push_back(with_swing(kin, s));
-    const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
-    const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
-    for (std::size_t i = 0; i < steps; ++i) {
-      s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+    //    kBlendResidualRad. Else the overlaps are halved, and halved again, before the route
+    //    stops at its corners.
+    std::vector<double> overlaps(blended.size(), 0.0);  // leg j starts overlaps[j] before leg j − 1 ends
+    for (std::size_t j = 1; j < blended.size(); ++j)
+      overlaps[j] = end_of(blended[j - 1]) - blended[j].start_s;
+    for (int halving = 0; halving <= kOverlapHalvings; ++halving) {
+      for (std::size_t j = 1; j < blended.size(); ++j) {
+        blended[j].start_s = end_of(blended[j - 1]) - overlaps[j] * std::ldexp(1.0, -halving);
+      }
+      const double duration = end_of(blended.back());
+      if (!(duration < route.duration_s_)) break;
+      std::vector<PlanarSample> samples;
+      samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
+      Swing3D s;
+      PlanarSample kin = drive(blended, 0.0);
       samples.push_back(with_swing(kin, s));
-    }
-    if (duration < route.duration_s_ && exact.residual(s, kin) < kBlendResidualRad &&
-        !check_clearance(floor, samples, h)) {
-      route.min_clearance_m_ = min_clearance_m(floor, samples, h);
-      route.legs_ = std::move(blended);
-      route.duration_s_ = duration;
-      route.blended_ = true;
-      route.exact_ = std::move(samples);
-      route.exact_dt_s_ = dt;
+      const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
+      const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
+      for (std::size_t i = 0; i < steps; ++i) {
+        s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+        samples.push_back(with_swing(kin, s));
+      }
+      if (exact.residual(s, kin) < kBlendResidualRad && !check_clearance(floor, samples, h)) {
+        route.min_clearance_m_ = min_clearance_m(floor, samples, h);
+        route.legs_ = std::move(blended);
+        route.duration_s_ = duration;
+        route.blended_ = true;
+        route.exact_ = std::move(samples);
+        route.exact_dt_s_ = dt;
+        break;
+      }
     }
     return route;
   }
