@@ -9,6 +9,10 @@
 namespace crane::plan {
 namespace {
 
+/// A cable this close beyond a limit is on it (floating-point rounding) [m].
+constexpr double kCableRoundingM = 1e-9;
+
+
 class Report {
  public:
   explicit Report(std::vector<Violation>& out) : out_(out) {}
@@ -49,8 +53,11 @@ struct Envelope {
   void report_crane_limits(Report& report, const CraneLimits& limits) const {
     report.at_least("beyond_rail_min", min_x, limits.rail_min_m, "min x [m]");
     report.at_most("beyond_rail_max", max_x, limits.rail_max_m, "max x [m]");
-    report.at_least("cable_below_min", min_cable, std::max(limits.cable_min_m, 0.0), "min L [m]");
-    report.at_most("cable_above_max", max_cable, limits.cable_max_m, "max L [m]");
+    // A cable that ends exactly at a limit may round a hair past it (the hoist profile is a
+    // polynomial evaluated in floating point, the ramps work in pendulum lengths): a nanometre of
+    // it counts as on the limit.
+    report.at_least("cable_below_min", min_cable, std::max(limits.cable_min_m, 0.0) - kCableRoundingM, "min L [m]");
+    report.at_most("cable_above_max", max_cable, limits.cable_max_m + kCableRoundingM, "max L [m]");
     report.at_most("hoist_speed_limit", max_hoist, limits.hoist_speed_max_mps, "max |L̇| [m/s]");
   }
   double max_speed = 0.0, min_x, max_x, min_cable, max_cable, max_hoist = 0.0, max_swing = 0.0;
