@@ -54,6 +54,11 @@ std::optional<Error> DispatcherCore::check_order_route(const Lane& lane, const J
   // The carry is planned only once the load is on the hook: a carry without a way to its drop
   // location would leave the load hanging at the pick location. Its route is checked now.
   const ResolvedOrder& order = *job.resolved.order;
+  const std::string key = lane.id() + "\n" + order.from.name + "\n" + order.to.name + "\n" +
+                          text::number(order.load_height_m, 17) + "\n" + text::number(job.resolved.max_speed_mps, 17) +
+                          "\n" + text::number(job.resolved.alpha_s_per_rad, 17);
+  if (auto known = route_checks_.find(key); known != route_checks_.end()) return known->second;
+  if (route_checks_.size() >= kRouteChecksKept) route_checks_.clear();
   plan::RouteTask task;
   task.start_x_m = order.from.x_m;
   task.start_y_m = order.from.y_m;
@@ -66,14 +71,17 @@ std::optional<Error> DispatcherCore::check_order_route(const Lane& lane, const J
   plan::PlannerSettings settings = config_.planner;
   settings.alpha = job.resolved.alpha_s_per_rad;
   settings.max_duration_s = config_.dispatcher.max_move_s;
+  plan::RouteSettings route_settings = config_.route;
+  route_settings.blend_corners = false;  // the same route exists either way; the planner blends
   auto route = plan::plan_route(task, config::floor_of(config_, lane.crane()), job.resolved.limits, job.resolved.runway,
-                                settings, config_.route);
+                                settings, route_settings);
+  std::optional<Error> answer;
   if (!route) {
-    Error error = route.error();
-    error.message = "the carry from '" + order.from.name + "' to '" + order.to.name + "': " + error.message;
-    return error;
+    answer = route.error();
+    answer->message = "the carry from '" + order.from.name + "' to '" + order.to.name + "': " + answer->message;
   }
-  return std::nullopt;
+  route_checks_.emplace(key, answer);
+  return answer;
 }
 
 void DispatcherCore::order_move_done(Lane& lane, Job& job, Now now, Effects& out) {

@@ -121,6 +121,8 @@ class DispatcherCore {
   static constexpr std::size_t kRetainedFinalStatuses = 1000;
   /// Requests waiting for a store lookup; beyond it a new id is rejected "dispatcher_busy".
   static constexpr std::size_t kMaxPendingLookups = 10000;
+  /// Carry routes whose check (an order's admission) is kept; beyond it the kept ones are dropped.
+  static constexpr std::size_t kRouteChecksKept = 256;
 
   /// `store`: emit store records and look unknown ids up (dispatcher.job_store set).
   DispatcherCore(const config::PlantConfig& config, bool store);
@@ -284,6 +286,9 @@ class DispatcherCore {
   std::uint64_t next_order_ = 0;
   std::size_t illegal_transitions_ = 0;
   std::deque<std::string> final_order_;  ///< final jobs in memory and on the status topic, oldest first
+  /// check_order_route's answers by crane, places, load height, speed limit and α: a plant's
+  /// orders repeat a few routes, and planning one takes milliseconds of the event loop.
+  mutable std::map<std::string, std::optional<Error>> route_checks_;
 };
 
 }  // namespace crane::dispatch
