@@ -16,6 +16,11 @@ crane:
   emergency_decel_mps2: 1.0      # trolley deceleration of an emergency stop (default 1.0)
   end_stop_overtravel_m: 0.02    # rail limit switches this far beyond each rail end (default 0.02)
   payload_max_kg: 2.0            # rated load: a job naming a heavier payload is rejected (default 1e6)
+  # The floor below the crane (configs/lab-hall.yaml has a plant with one, every key explained):
+  # hoist_height_m: 1.2          # hoist above the floor (hook height = this - cable); required with
+  #                              # locations or blocked_regions, then > cable_max_m (default +inf)
+  # load_height_m: 0.0           # hook to the load's lowest point, for a job that names none (default 0)
+  # hook: {mass_kg: 0.1, pendulum_offset_m: 0.0, height_m: 0.05}   # the hook travelling empty (defaults)
 
 simulator:                       # the crane's truth: its dynamics (common/METHOD.md, "The crane model")
   trolley_mass_kg: 7.0           # M
@@ -60,6 +65,7 @@ planner:
                                  # boundary (default, ~0.2 ms a plan); pso: the paper's PSO, then
                                  # the finishing step (the boundary search falls back to it)
   finish: true                   # land on the active constraint after PSO (method pso)
+  # blend_corners: true          # a route around a blocked region passes its corners without stopping
   workers: 0                     # plans computed at once by the planner service (0: one per core)
   # tf1_min_s / tf1_max_s / k0_max: PSO search box; derived from the job when left out
   pso:
@@ -81,3 +87,11 @@ dispatcher:
 dds:
   domain_id: 42                  # overridden by the CRANE_DOMAIN_ID environment variable
   profile_file: loopback-profile.xml   # Fast DDS profile, relative to this file: loopback only
+
+# A plant with things on its floor (configs/lab-hall.yaml explains each key):
+# clearance_m: 0.05              # the load's lowest point above any region it passes over (default 0.05)
+# locations:                     # named places to pick or set down: cable_m is the cable length there
+#   - {name: bay-a, x_m: 0.1, cable_m: 0.7}                       # y_m: 0 on a crane without a bridge
+# blocked_regions:               # boxes on the floor: cleared by lifting, or gone round
+#   - {name: press, x_m: [0.4, 0.6], y_m: [-1, 1], top_m: 0.3}
+# orders: {load_handling: confirm, dwell_s: 1.0, confirm_timeout_s: 600}   # (defaults)

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "crane/config/plant_config.h"
 
 namespace crane::config {
@@ -14,7 +16,7 @@ std::string error_of(const std::string& yaml) {
 }
 
 TEST(Config, ShippedPlantFilesLoad) {
-  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml", "lab-crane-3d.yaml"}) {
+  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml", "lab-crane-3d.yaml", "lab-hall.yaml"}) {
     auto c = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/" + name);
     ASSERT_TRUE(c.ok()) << c.error().message;
   }
@@ -427,6 +429,351 @@ TEST(Config, TheTrueBridgeUnderAModelError) {
   EXPECT_DOUBLE_EQ(rough->friction_kr_ns2pm2, -1.2);
   EXPECT_EQ(rough->friction_epsilon_mps, 0.02);
   EXPECT_EQ(rough->mass_kg, 30.0);
+}
+
+// The floor (clearance, locations, blocked regions), the crane's heights and hook, and orders.
+
+// A one-axis crane over a floor: rail [0, 1], cable [0.2, 0.8], hoist 1.2 m (lines 1 to 7).
+const std::string kFloorCrane =
+    "crane:\n  id: a\n  rail_min_m: 0\n  rail_max_m: 1\n  cable_min_m: 0.2\n  cable_max_m: 0.8\n"
+    "  hoist_height_m: 1.2\n";
+
+TEST(Config, ThePlantFileWithoutAFloorTakesTheDefaults) {
+  auto c = parse_plant_config("", "empty.yaml");
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->floor.clearance_m, 0.05);
+  EXPECT_TRUE(c->floor.locations.empty());
+  EXPECT_TRUE(c->floor.regions.empty());
+  EXPECT_EQ(c->floor.find("bay-a"), nullptr);
+  EXPECT_TRUE(std::isinf(c->crane.hoist_height_m)) << "no floor: nothing below to clear";
+  EXPECT_EQ(c->crane.load_height_m, 0.0);
+  EXPECT_EQ(c->crane.hook.mass_kg, 0.1);
+  EXPECT_EQ(c->crane.hook.pendulum_offset_m, 0.0);
+  EXPECT_EQ(c->crane.hook.height_m, 0.05);
+  EXPECT_EQ(c->orders.load_handling, LoadHandling::kConfirm);
+  EXPECT_EQ(c->orders.dwell_s, 1.0);
+  EXPECT_EQ(c->orders.confirm_timeout_s, 600.0);
+  EXPECT_TRUE(c->route.blend_corners);
+  EXPECT_EQ(c->route.max_legs, plan::RouteSettings{}.max_legs);
+  EXPECT_TRUE(PlantConfig{}.route.blend_corners);
+  const plan::Floor floor = floor_of(*c, c->crane);
+  EXPECT_TRUE(floor.empty());
+  EXPECT_TRUE(std::isinf(floor.hoist_height_m));
+  // The shipped plants without a floor load as before.
+  for (const char* name : {"lab-crane.yaml", "industrial-10m.yaml", "lab-crane-3d.yaml"}) {
+    auto shipped = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/" + name);
+    ASSERT_TRUE(shipped.ok()) << shipped.error().message;
+    EXPECT_TRUE(shipped->floor.locations.empty()) << name;
+    EXPECT_TRUE(std::isinf(shipped->crane.hoist_height_m)) << name;
+  }
+}
+
+TEST(Config, TheLabHallHasLocationsARegionToLiftOverAndOneToGoRound) {
+  auto c = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-hall.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.id, "lab-crane-3d");
+  EXPECT_EQ(c->dds.domain_id, 42);
+  EXPECT_EQ(c->dispatcher.job_store, std::string(CRANE_CONFIG_DIR) + "/lab-hall.jobs.sqlite");
+  EXPECT_EQ(c->crane.hoist_height_m, 1.2);
+  EXPECT_EQ(c->crane.load_height_m, 0.1);
+  EXPECT_EQ(c->crane.hook.mass_kg, 0.1);
+  EXPECT_EQ(c->crane.hook.height_m, 0.05);
+  EXPECT_EQ(c->floor.clearance_m, 0.05);
+  EXPECT_EQ(c->orders.load_handling, LoadHandling::kDwell);
+  EXPECT_EQ(c->orders.dwell_s, 1.0);
+  EXPECT_TRUE(c->route.blend_corners);
+  // The crane is lab-crane-3d.yaml's.
+  auto lab = load_plant_config(std::string(CRANE_CONFIG_DIR) + "/lab-crane-3d.yaml");
+  ASSERT_TRUE(lab.ok()) << lab.error().message;
+  EXPECT_EQ(c->crane.limits.rail_max_m, lab->crane.limits.rail_max_m);
+  EXPECT_EQ(c->crane.limits.cable_min_m, lab->crane.limits.cable_min_m);
+  ASSERT_TRUE(c->crane.bridge);
+  EXPECT_EQ(c->crane.bridge->runway.runway_max_m, lab->crane.bridge->runway.runway_max_m);
+  EXPECT_EQ(c->model.payload_mass_kg, lab->model.payload_mass_kg);
+
+  ASSERT_GE(c->floor.locations.size(), 3u);
+  for (const auto& l : c->floor.locations) {
+    EXPECT_EQ(unreachable(l, c->crane), std::nullopt) << l.name;
+    EXPECT_EQ(c->floor.find(l.name), &l);
+  }
+  const Location* bay_a = c->floor.find("bay-a");
+  ASSERT_NE(bay_a, nullptr);
+  EXPECT_EQ(bay_a->cable_m, 0.8);
+  ASSERT_EQ(c->floor.regions.size(), 2u);
+  const plan::Floor floor = floor_of(*c, c->crane);
+  EXPECT_EQ(floor.hoist_height_m, 1.2);
+  EXPECT_EQ(floor.clearance_m, 0.05);
+  ASSERT_EQ(floor.regions.size(), 2u);
+  // The highest a load's lowest point (and the empty hook's) can be lifted, less the clearance.
+  const auto& limits = c->crane.limits;
+  const double load_reach_m = 1.2 - limits.cable_min_m - c->crane.load_height_m - 0.05;
+  const double hook_reach_m = 1.2 - limits.cable_min_m - c->crane.hook.height_m - 0.05;
+  const plan::BlockedRegion& low = floor.regions[0];
+  const plan::BlockedRegion& tall = floor.regions[1];
+  EXPECT_EQ(low.name, "pallets");
+  EXPECT_LT(low.top_m, load_reach_m) << "cleared by lifting";
+  EXPECT_GT(bay_a->cable_m, 1.2 - c->crane.load_height_m - low.top_m - 0.05)
+      << "a load picked at bay-a must lift to pass over the pallets";
+  EXPECT_EQ(tall.name, "machine");
+  EXPECT_GT(tall.top_m, load_reach_m) << "too tall for a load";
+  EXPECT_GT(tall.top_m, hook_reach_m) << "too tall for the empty hook";
+  EXPECT_GE(limits.rail_max_m - tall.x_max_m, 0.25) << "a way round within the rail";
+  // The straight line from bay-a to bay-b passes over the machine.
+  const Location* bay_b = c->floor.find("bay-b");
+  ASSERT_NE(bay_b, nullptr);
+  EXPECT_GE(bay_a->x_m, tall.x_min_m);
+  EXPECT_LE(bay_a->x_m, tall.x_max_m);
+  EXPECT_EQ(bay_a->x_m, bay_b->x_m);
+  EXPECT_LT(bay_a->y_m, tall.y_min_m);
+  EXPECT_GT(bay_b->y_m, tall.y_max_m);
+}
+
+TEST(Config, LocationsAndRegionsAreRead) {
+  auto c = parse_plant_config(kFloorCrane +
+                                  "clearance_m: 0.1\n"
+                                  "locations:\n"
+                                  "  - {name: bay-a, x_m: 0.2, cable_m: 0.5}\n"
+                                  "  - name: bay-b\n    x_m: 0.9\n    y_m: 0\n    cable_m: 0.7\n"
+                                  "blocked_regions:\n"
+                                  "  - {name: press, x_m: [0.4, 0.6], y_m: [-1, 1], top_m: 0.3}\n"
+                                  "  - {name: wall, x_m: [0.7, 0.8], top_m: 2}\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->floor.clearance_m, 0.1);
+  ASSERT_EQ(c->floor.locations.size(), 2u);
+  EXPECT_EQ(c->floor.locations[0].name, "bay-a");
+  EXPECT_EQ(c->floor.locations[0].y_m, 0.0) << "y_m left out: 0";
+  EXPECT_EQ(c->floor.locations[1].x_m, 0.9);
+  EXPECT_EQ(c->floor.locations[1].cable_m, 0.7);
+  ASSERT_EQ(c->floor.regions.size(), 2u);
+  const plan::BlockedRegion& press = c->floor.regions[0];
+  EXPECT_EQ(press.name, "press");
+  EXPECT_EQ(press.x_min_m, 0.4);
+  EXPECT_EQ(press.x_max_m, 0.6);
+  EXPECT_EQ(press.y_min_m, -1.0);
+  EXPECT_EQ(press.y_max_m, 1.0);
+  EXPECT_EQ(press.top_m, 0.3);
+  const plan::BlockedRegion& wall = c->floor.regions[1];
+  EXPECT_LE(wall.y_min_m, -1e4) << "y_m left out: across the whole runway";
+  EXPECT_GE(wall.y_max_m, 1e4);
+  EXPECT_EQ(c->crane.hoist_height_m, 1.2);
+  const plan::Floor floor = floor_of(*c, c->crane);
+  EXPECT_EQ(floor.clearance_m, 0.1);
+  EXPECT_EQ(floor.regions.size(), 2u);
+  EXPECT_FALSE(floor.empty());
+}
+
+TEST(Config, BadLocationsAreNamedWithTheirLine) {
+  const std::string at = kFloorCrane + "locations:\n";  // entries from line 9
+  EXPECT_EQ(error_of(kFloorCrane + "locations: []\n"), "plant.yaml:8: locations: must be a non-empty list");
+  EXPECT_EQ(error_of(kFloorCrane + "locations: {a: 1}\n"),
+            "plant.yaml:8: locations: must be a non-empty list");
+  EXPECT_EQ(error_of(at + "  - {x_m: 0.2, cable_m: 0.5}\n"),
+            "plant.yaml:9: locations[0].name: missing: every location has a name");
+  EXPECT_EQ(error_of(at + "  - {name: \"\", x_m: 0.2, cable_m: 0.5}\n"),
+            "plant.yaml:9: locations[0].name: must not be empty");
+  EXPECT_EQ(
+      error_of(at + "  - {name: \"a\\tb\", x_m: 0.2, cable_m: 0.5}\n"),
+      "plant.yaml:9: locations[0].name: must be at most 63 bytes of UTF-8 without control characters, got "
+      "'a\\x09b'");
+  EXPECT_EQ(error_of(at + "  - {name: " + std::string(64, 'n') + ", x_m: 0.2, cable_m: 0.5}\n")
+                .find("plant.yaml:9: locations[0].name: must be at most 63 bytes"),
+            0u);
+  EXPECT_EQ(error_of(at + "  - {name: a, x_m: 0.2, cable_m: 0.5}\n  - {name: a, x_m: 0.3, cable_m: 0.5}\n"),
+            "plant.yaml:10: locations[1].name: location 'a' is named twice");
+  EXPECT_EQ(error_of(at + "  - {name: a, cable_m: 0.5}\n"),
+            "plant.yaml:9: locations[0].x_m: missing: a location has x_m and cable_m");
+  EXPECT_EQ(error_of(at + "  - {name: a, x_m: 0.2}\n"),
+            "plant.yaml:9: locations[0].cable_m: missing: a location has x_m and cable_m");
+  EXPECT_EQ(error_of(at + "  - {name: a, x_m: 0.2, cable_m: 0}\n"),
+            "plant.yaml:9: locations[0].cable_m: must be > 0, got 0");
+  EXPECT_EQ(error_of(at + "  - {name: a, x_m: far, cable_m: 0.5}\n"),
+            "plant.yaml:9: locations[0].x_m: expected a number, got 'far'");
+  EXPECT_EQ(error_of(at + "  - {name: a, x_m: 0.2, cable_m: 0.5, z_m: 1}\n"),
+            "plant.yaml:9: locations[0].z_m: unknown key");
+  EXPECT_EQ(error_of(at + "  - bay-a\n"), "plant.yaml:9: locations[0]: must be a mapping of keys to values");
+}
+
+TEST(Config, BadRegionsAreNamedWithTheirLine) {
+  const std::string at = kFloorCrane + "blocked_regions:\n";  // entries from line 9
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.6], y_m: [0, 1], top_m: 0.3}\n"), "ok");
+  EXPECT_EQ(error_of(at + "  - {x_m: [0.4, 0.6], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].name: missing: every blocked region has a name");
+  EXPECT_EQ(
+      error_of(at + "  - {name: p, x_m: [0.4, 0.6], top_m: 0.3}\n  - {name: p, x_m: [0, 0.1], top_m: 1}\n"),
+      "plant.yaml:10: blocked_regions[1].name: blocked region 'p' is named twice");
+  EXPECT_EQ(error_of(at + "  - {name: p, top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: missing: a blocked region has x_m and top_m");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.6]}\n"),
+            "plant.yaml:9: blocked_regions[0].top_m: missing: a blocked region has x_m and top_m");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: 0.4, top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: expected [min, max], two numbers");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.5, 0.6], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: expected [min, max], two numbers");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.6, 0.4], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: min must be less than max, got [0.6, 0.4]");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.6], y_m: [1, 1], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].y_m: min must be less than max, got [1, 1]");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, wide], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: expected a number, got 'wide'");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, .inf], top_m: 0.3}\n"),
+            "plant.yaml:9: blocked_regions[0].x_m: must be finite numbers, got inf");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.6], top_m: 0}\n"),
+            "plant.yaml:9: blocked_regions[0].top_m: must be > 0, got 0");
+  EXPECT_EQ(error_of(at + "  - {name: p, x_m: [0.4, 0.6], top_m: 0.3, height_m: 1}\n"),
+            "plant.yaml:9: blocked_regions[0].height_m: unknown key");
+  EXPECT_EQ(error_of("clearance_m: -0.01\n"), "plant.yaml:1: clearance_m: must be ≥ 0, got -0.01");
+  EXPECT_EQ(error_of("clearance_m: 0\n"), "ok");
+}
+
+TEST(Config, TheHoistHeightIsNeededOverAFloorAndMustClearTheLongestCable) {
+  const std::string crane = "crane:\n  id: a\n  cable_min_m: 0.2\n  cable_max_m: 0.8\n";
+  EXPECT_EQ(
+      error_of(crane + "locations:\n  - {name: a, x_m: 0, cable_m: 0.5}\n"),
+      "plant.yaml:1: crane.hoist_height_m: missing: a plant with locations or blocked_regions needs the "
+      "height of each crane's hoist above the floor");
+  EXPECT_EQ(
+      error_of(crane + "blocked_regions:\n  - {name: p, x_m: [0.4, 0.6], top_m: 0.3}\n"),
+      "plant.yaml:1: crane.hoist_height_m: missing: a plant with locations or blocked_regions needs the "
+      "height of each crane's hoist above the floor");
+  EXPECT_EQ(
+      error_of("cranes:\n  - id: a\n    hoist_height_m: 2\n  - id: b\n"
+               "blocked_regions:\n  - {name: p, x_m: [0.4, 0.6], top_m: 0.3}\n"),
+      "plant.yaml:4: cranes[1].hoist_height_m: missing: a plant with locations or blocked_regions needs the "
+      "height of each crane's hoist above the floor");
+  EXPECT_EQ(
+      error_of(crane + "  hoist_height_m: 0.8\n"),
+      "plant.yaml:5: crane.hoist_height_m: must be greater than cable_max_m (0.8): the longest cable would "
+      "drive the hook into the floor, got 0.8");
+  EXPECT_EQ(error_of(crane + "  hoist_height_m: -1\n"),
+            "plant.yaml:5: crane.hoist_height_m: must be > 0, got -1");
+  EXPECT_EQ(error_of("crane:\n  hoist_height_m: 3\n"), "ok") << "no cable limit: nothing to compare";
+  auto c = parse_plant_config(crane + "  hoist_height_m: 5\n  load_height_m: 0.25\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->crane.hoist_height_m, 5.0) << "a hoist height without a floor is kept";
+  EXPECT_EQ(c->crane.load_height_m, 0.25);
+  EXPECT_EQ(floor_of(*c, c->crane).hoist_height_m, 5.0);
+  EXPECT_EQ(error_of(crane + "  load_height_m: -0.1\n"),
+            "plant.yaml:5: crane.load_height_m: must be ≥ 0, got -0.1");
+}
+
+TEST(Config, TheHookIsReadPerCrane) {
+  auto c = parse_plant_config(
+      "cranes:\n  - id: a\n    hook: {mass_kg: 2, pendulum_offset_m: 0.1, height_m: 0.3}\n  - id: b\n",
+      "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const HookConfig& a = c->find_crane("a")->hook;
+  EXPECT_EQ(a.mass_kg, 2.0);
+  EXPECT_EQ(a.pendulum_offset_m, 0.1);
+  EXPECT_EQ(a.height_m, 0.3);
+  EXPECT_EQ(c->find_crane("b")->hook.mass_kg, 0.1) << "defaults";
+  EXPECT_EQ(c->crane.hook.mass_kg, 2.0);
+  EXPECT_EQ(error_of("crane:\n  hook:\n    mass_kg: 0\n"),
+            "plant.yaml:3: crane.hook.mass_kg: must be > 0, got 0");
+  EXPECT_EQ(error_of("crane:\n  hook:\n    pendulum_offset_m: -0.1\n"),
+            "plant.yaml:3: crane.hook.pendulum_offset_m: must be ≥ 0, got -0.1");
+  EXPECT_EQ(error_of("crane:\n  hook:\n    height_m: -1\n"),
+            "plant.yaml:3: crane.hook.height_m: must be ≥ 0, got -1");
+  EXPECT_EQ(error_of("crane:\n  hook:\n    weight_kg: 1\n"),
+            "plant.yaml:3: crane.hook.weight_kg: unknown key");
+  EXPECT_EQ(error_of("crane:\n  hook: 0.1\n"),
+            "plant.yaml:2: crane.hook: must be a mapping of keys to values");
+}
+
+TEST(Config, OrdersWaitForAConfirmationOrADwell) {
+  auto c = parse_plant_config("orders:\n  load_handling: dwell\n  dwell_s: 2.5\n  confirm_timeout_s: 30\n",
+                              "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->orders.load_handling, LoadHandling::kDwell);
+  EXPECT_EQ(c->orders.dwell_s, 2.5);
+  EXPECT_EQ(c->orders.confirm_timeout_s, 30.0);
+  EXPECT_STREQ(to_string(LoadHandling::kDwell), "dwell");
+  EXPECT_STREQ(to_string(LoadHandling::kConfirm), "confirm");
+  EXPECT_EQ(parse_plant_config("orders:\n  load_handling: confirm\n", "plant.yaml")->orders.load_handling,
+            LoadHandling::kConfirm);
+  EXPECT_EQ(error_of("orders:\n  load_handling: auto\n"),
+            "plant.yaml:2: orders.load_handling: must be one of confirm, dwell, got 'auto'");
+  EXPECT_EQ(error_of("orders:\n  dwell_s: 0\n"), "plant.yaml:2: orders.dwell_s: must be > 0, got 0");
+  EXPECT_EQ(error_of("orders:\n  confirm_timeout_s: -5\n"),
+            "plant.yaml:2: orders.confirm_timeout_s: must be > 0, got -5");
+  EXPECT_EQ(error_of("orders:\n  attach_s: 1\n"), "plant.yaml:2: orders.attach_s: unknown key");
+}
+
+TEST(Config, BlendCornersIsAPlannerKey) {
+  auto c = parse_plant_config("planner:\n  blend_corners: false\n", "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_FALSE(c->route.blend_corners);
+  EXPECT_EQ(error_of("planner:\n  blend_corners: maybe\n"),
+            "plant.yaml:2: planner.blend_corners: expected true or false, got 'maybe'");
+}
+
+TEST(Config, UnreachableSaysWhyACraneCannotServeALocation) {
+  auto c = parse_plant_config(kFloorCrane, "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const CraneConfig& trolley = c->crane;  // no bridge
+  const auto at = [](double x, double y, double cable) { return Location{"l", x, y, cable}; };
+  EXPECT_EQ(unreachable(at(0.5, 0, 0.5), trolley), std::nullopt);
+  EXPECT_EQ(unreachable(at(0, 0, 0.2), trolley), std::nullopt) << "the ends are reachable";
+  EXPECT_EQ(unreachable(at(1, 0, 0.8), trolley), std::nullopt);
+  EXPECT_EQ(unreachable(at(2, 0, 0.5), trolley), "x 2 m is beyond the rail [0, 1] m");
+  EXPECT_EQ(unreachable(at(-0.1, 0, 0.5), trolley), "x -0.1 m is beyond the rail [0, 1] m");
+  EXPECT_EQ(unreachable(at(0.5, 0.5, 0.5), trolley), "y 0.5 m on a crane without a bridge");
+  EXPECT_EQ(unreachable(at(0.5, 0, 0.1), trolley), "cable 0.1 m is shorter than the crane's shortest 0.2 m");
+  EXPECT_EQ(unreachable(at(0.5, 0, 0.9), trolley), "cable 0.9 m is longer than the crane's longest 0.8 m");
+  CraneConfig low = trolley;
+  low.hoist_height_m = 0.82;  // the empty hook (0.05 m) reaches 0.03 m below the floor at 0.8 m
+  EXPECT_EQ(unreachable(at(0.5, 0, 0.8), low),
+            "cable 0.8 m lowers the empty hook 0.03 m below the floor (hoist 0.82 m, hook height 0.05 m)");
+  CraneConfig bridged = trolley;
+  bridged.bridge = BridgeConfig{};
+  bridged.bridge->runway.runway_min_m = 0.0;
+  bridged.bridge->runway.runway_max_m = 1.5;
+  EXPECT_EQ(unreachable(at(0.5, 1.5, 0.5), bridged), std::nullopt);
+  EXPECT_EQ(unreachable(at(0.5, 2, 0.5), bridged), "y 2 m is beyond the runway [0, 1.5] m");
+}
+
+TEST(Config, EveryLocationIsReachedBySomeCrane) {
+  const std::string two =
+      "cranes:\n  - id: a\n    rail_min_m: 0\n    rail_max_m: 1\n    hoist_height_m: 2\n"
+      "  - id: b\n    rail_min_m: 5\n    rail_max_m: 6\n    park_position_m: 5.5\n    cable_min_m: 0.3\n"
+      "    hoist_height_m: 2\nlocations:\n";  // entries from line 13
+  auto c = parse_plant_config(
+      two + "  - {name: left, x_m: 0.5, cable_m: 1}\n  - {name: right, x_m: 5.5, cable_m: 1}\n",
+      "plant.yaml");
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  const auto left = cranes_reaching(*c, *c->floor.find("left"));
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_EQ(left[0]->id, "a");
+  const auto right = cranes_reaching(*c, *c->floor.find("right"));
+  ASSERT_EQ(right.size(), 1u);
+  EXPECT_EQ(right[0]->id, "b");
+  EXPECT_EQ(
+      error_of(two + "  - {name: left, x_m: 0.5, cable_m: 1}\n  - {name: middle, x_m: 3, cable_m: 0.3}\n"),
+      "plant.yaml:14: locations[1]: no crane reaches location 'middle' (a: x 3 m is beyond the rail [0, 1] "
+      "m; "
+      "b: x 3 m is beyond the rail [5, 6] m)");
+  EXPECT_EQ(
+      error_of(kFloorCrane + "locations:\n  - {name: up, x_m: 0.5, y_m: 1, cable_m: 0.5}\n"),
+      "plant.yaml:9: locations[0]: no crane reaches location 'up' (a: y 1 m on a crane without a bridge)");
+}
+
+TEST(Config, ALocationWithinABlockedRegionIsRefused) {
+  const std::string floor =
+      kFloorCrane + "blocked_regions:\n  - {name: press, x_m: [0.4, 0.6], top_m: 0.3}\n";
+  EXPECT_EQ(
+      error_of(
+          floor +
+          "locations:\n  - {name: ok, x_m: 0.7, cable_m: 0.5}\n  - {name: on-it, x_m: 0.6, cable_m: 0.5}\n"),
+      "plant.yaml:12: locations[1]: location 'on-it' (x 0.6 m, y 0 m) lies within blocked region 'press' (x "
+      "[0.4, 0.6] m, y [-10000, 10000] m): a load would be set down on it");
+  const std::string bridge =
+      "crane:\n  hoist_height_m: 2\n  bridge: {runway_min_m: 0, runway_max_m: 2, speed_max_mps: 0.2}\n"
+      "blocked_regions:\n  - {name: press, x_m: [0.4, 0.6], y_m: [1, 1.5], top_m: 0.3}\nlocations:\n";
+  EXPECT_EQ(error_of(bridge + "  - {name: beside, x_m: 0.5, y_m: 0.5, cable_m: 0.5}\n"), "ok");
+  EXPECT_EQ(
+      error_of(bridge + "  - {name: on-it, x_m: 0.5, y_m: 1.2, cable_m: 0.5}\n"),
+      "plant.yaml:7: locations[0]: location 'on-it' (x 0.5 m, y 1.2 m) lies within blocked region 'press' (x "
+      "[0.4, 0.6] m, y [1, 1.5] m): a load would be set down on it");
 }
 
 }  // namespace

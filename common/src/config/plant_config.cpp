@@ -75,9 +75,10 @@ class Section {
     number(key, v, lo, hi, open_lo);
     out = v;
   }
-  /// Fails unless `key` is given; the message stands at the section's own key.
+  /// Fails unless `key` is given; the message stands at the section's own key (a list entry has
+  /// none: at the entry).
   void need(const char* key, const std::string& reason) const {
-    if (!has(key)) fail(own_key_ ? own_key_ : node_, name(key), reason);
+    if (!has(key)) fail(own_key_ && !own_key_.IsNull() ? own_key_ : node_, name(key), reason);
   }
   void integer(const char* key, long long& out, long long lo, long long hi) {
     const YAML::Node value = take(key);
@@ -149,8 +150,37 @@ class Section {
     }
     return out;
   }
+  /// A range `[min, max]` of two finite numbers within [-limit, limit], min < max.
+  void range(const char* key, double& min_out, double& max_out, double limit) {
+    const YAML::Node value = take(key);
+    if (!value) return;
+    if (!value.IsSequence() || value.size() != 2) fail(value, name(key), "expected [min, max], two numbers");
+    double v[2] = {0.0, 0.0};
+    for (std::size_t i = 0; i < 2; ++i) {
+      try {
+        if (!value[i].IsScalar()) throw YAML::BadConversion(value[i].Mark());
+        v[i] = value[i].as<double>();
+      } catch (const YAML::BadConversion&) {
+        fail(value[i], name(key), "expected a number, got '" + scalar_text(value[i]) + "'");
+      }
+      if (!std::isfinite(v[i]))
+        fail(value[i], name(key), "must be finite numbers, got " + text::number(v[i], 9));
+      if (!(std::abs(v[i]) <= limit)) {
+        fail(value[i], name(key),
+             "must lie within ±" + text::number(limit, 9) + ", got " + text::number(v[i], 9));
+      }
+    }
+    if (!(v[0] < v[1])) {
+      fail(value, name(key),
+           "min must be less than max, got [" + text::number(v[0], 9) + ", " + text::number(v[1], 9) + "]");
+    }
+    min_out = v[0];
+    max_out = v[1];
+  }
   /// Line of `key` (or of the section) for messages about the section as a whole.
   void fail_at(const char* key, const std::string& reason) const { fail(key_node(key), name(key), reason); }
+  /// Fails at the section itself (a list entry as a whole: "locations[2]: ...").
+  [[noreturn]] void fail_here(const std::string& reason) const { fail(node_, path_, reason); }
 
   /// Fails on the first key that no one asked for.
   void finish() const {
@@ -250,9 +280,18 @@ void read_bridge_overrides(Section& s, BridgeOverrides& o, bool plant_has_bridge
   s.optional_number("bridge_friction_kr_ns2pm2", o.friction_kr_ns2pm2, -1e9, 1e9);
 }
 
+/// crane.hook: the hook and its rigging (HookConfig).
+void read_hook(Section s, HookConfig& h) {
+  s.positive("mass_kg", h.mass_kg, 1e6);
+  s.number("pendulum_offset_m", h.pendulum_offset_m, 0.0, kMaxCableM);
+  s.number("height_m", h.height_m, 0.0, kMaxCableM);
+  s.finish();
+}
+
 /// Reads one crane; returns its bridge's section (for the checks that need the simulator's and the
-/// model's values), none without a bridge.
-std::optional<Section> read_crane(Section s, CraneConfig& c) {
+/// model's values), none without a bridge. `plant_has_floor`: the plant lists locations or
+/// blocked regions, so the crane must say how high its hoist is.
+std::optional<Section> read_crane(Section s, CraneConfig& c, bool plant_has_floor) {
   auto& l = c.limits;
   s.text("id", c.id);
   // A crane id travels as an IDL string<64> (crane/util/interface_bounds.h).
@@ -286,6 +325,18 @@ std::optional<Section> read_crane(Section s, CraneConfig& c) {
   s.require(c.park_cable_m >= l.cable_min_m && c.park_cable_m <= l.cable_max_m, "park_cable_m",
             "must lie in the cable range [" + text::number(l.cable_min_m, 9) + ", " +
                 text::number(l.cable_max_m, 9) + "], got " + text::number(c.park_cable_m, 9));
+  if (plant_has_floor) {
+    s.need("hoist_height_m",
+           "missing: a plant with locations or blocked_regions needs the height of each crane's hoist above "
+           "the floor");
+  }
+  s.positive("hoist_height_m", c.hoist_height_m, kMaxPositionM);
+  s.require(!std::isfinite(l.cable_max_m) || c.hoist_height_m > l.cable_max_m, "hoist_height_m",
+            "must be greater than cable_max_m (" + text::number(l.cable_max_m, 9) +
+                "): the longest cable would drive the hook into the floor, got " +
+                text::number(c.hoist_height_m, 9));
+  s.number("load_height_m", c.load_height_m, 0.0, kMaxCableM);
+  read_hook(s.child("hook"), c.hook);
   std::optional<Section> bridge_section;
   if (s.has("bridge")) {
     bridge_section.emplace(s.child("bridge"));
@@ -295,6 +346,100 @@ std::optional<Section> read_crane(Section s, CraneConfig& c) {
   }
   s.finish();
   return bridge_section;
+}
+
+/// A location's or region's name: it travels in IDL strings and reason texts (string<64>).
+void read_name(Section& s, std::string& out, const char* what) {
+  s.need("name", std::string("missing: every ") + what + " has a name");
+  s.text("name", out);
+  s.require(text::is_clean_text(out, bounds::kIdBytes, false), "name",
+            "must be at most " + std::to_string(bounds::kIdBytes) +
+                " bytes of UTF-8 without control characters, got '" + text::printable(out, 80) + "'");
+}
+
+/// locations: entries {name, x_m, y_m (default 0), cable_m}, names unique.
+/// Returns the entries' sections, for check_floor.
+std::vector<Section> read_locations(Section& top, std::vector<Location>& out) {
+  std::vector<Section> entries = top.list("locations");
+  for (Section& entry : entries) {
+    Location l;
+    read_name(entry, l.name, "location");
+    for (const auto& other : out) {
+      entry.require(other.name != l.name, "name", "location '" + l.name + "' is named twice");
+    }
+    for (const char* key : {"x_m", "cable_m"}) entry.need(key, "missing: a location has x_m and cable_m");
+    entry.number("x_m", l.x_m, -kMaxPositionM, kMaxPositionM);
+    entry.number("y_m", l.y_m, -kMaxPositionM, kMaxPositionM);
+    entry.positive("cable_m", l.cable_m, kMaxCableM);
+    entry.finish();
+    out.push_back(l);
+  }
+  return entries;
+}
+
+/// blocked_regions: entries {name, x_m: [min, max], y_m: [min, max], top_m}, names unique. A
+/// region without y_m spans every y the bus can carry (a wall across the whole runway).
+void read_regions(Section& top, std::vector<plan::BlockedRegion>& out) {
+  for (Section entry : top.list("blocked_regions")) {
+    plan::BlockedRegion r;
+    read_name(entry, r.name, "blocked region");
+    for (const auto& other : out) {
+      entry.require(other.name != r.name, "name", "blocked region '" + r.name + "' is named twice");
+    }
+    for (const char* key : {"x_m", "top_m"}) entry.need(key, "missing: a blocked region has x_m and top_m");
+    entry.range("x_m", r.x_min_m, r.x_max_m, kMaxPositionM);
+    r.y_min_m = -kMaxPositionM;
+    r.y_max_m = kMaxPositionM;
+    entry.range("y_m", r.y_min_m, r.y_max_m, kMaxPositionM);
+    entry.positive("top_m", r.top_m, kMaxPositionM);
+    entry.finish();
+    out.push_back(r);
+  }
+}
+
+/// "[0, 1] m"
+std::string range_text(double lo, double hi) {
+  return "[" + text::number(lo, 9) + ", " + text::number(hi, 9) + "] m";
+}
+
+bool within(const Location& l, const plan::BlockedRegion& r) {
+  return l.x_m >= r.x_min_m && l.x_m <= r.x_max_m && l.y_m >= r.y_min_m && l.y_m <= r.y_max_m;
+}
+
+/// Every location is served by some crane and stands clear of every region; a failure stands at
+/// the location's entry (`locations[i]`).
+void check_floor(const std::vector<Section>& entries, const PlantConfig& config) {
+  const FloorConfig& floor = config.floor;
+  for (std::size_t i = 0; i < floor.locations.size(); ++i) {
+    const Location& l = floor.locations[i];
+    std::string why;
+    bool reached = false;
+    for (const auto& crane : config.cranes) {
+      const auto reason = unreachable(l, crane);
+      if (!reason) {
+        reached = true;
+        break;
+      }
+      why += (why.empty() ? "" : "; ") + crane.id + ": " + *reason;
+    }
+    if (!reached) entries[i].fail_here("no crane reaches location '" + l.name + "' (" + why + ")");
+    for (const auto& r : floor.regions) {
+      if (!within(l, r)) continue;
+      entries[i].fail_here("location '" + l.name + "' (x " + text::number(l.x_m, 9) + " m, y " +
+                           text::number(l.y_m, 9) + " m) lies within blocked region '" + r.name + "' (x " +
+                           range_text(r.x_min_m, r.x_max_m) + ", y " + range_text(r.y_min_m, r.y_max_m) +
+                           "): a load would be set down on it");
+    }
+  }
+}
+
+void read_orders(Section s, OrdersConfig& o) {
+  std::string handling = to_string(o.load_handling);
+  s.choice("load_handling", handling, {"confirm", "dwell"});
+  o.load_handling = handling == "dwell" ? LoadHandling::kDwell : LoadHandling::kConfirm;
+  s.positive("dwell_s", o.dwell_s, 86400.0);
+  s.positive("confirm_timeout_s", o.confirm_timeout_s, 7.0 * 86400.0);
+  s.finish();
 }
 
 void read_simulator(Section s, SimulatorConfig& c, BridgeOverrides& bridge, bool plant_has_bridge) {
@@ -394,7 +539,7 @@ void read_dispatcher(Section s, DispatcherConfig& d) {
   s.finish();
 }
 
-void read_planner(Section s, plan::PlannerSettings& p) {
+void read_planner(Section s, plan::PlannerSettings& p, plan::RouteSettings& route) {
   s.positive("alpha_max", p.alpha_max, kMaxAlpha);
   s.positive("alpha", p.alpha, kMaxAlpha);
   s.require(p.alpha <= p.alpha_max, "alpha",
@@ -404,6 +549,7 @@ void read_planner(Section s, plan::PlannerSettings& p) {
   s.choice("method", method, {"boundary", "pso"});
   p.method = method == "pso" ? plan::PlannerMethod::kPso : plan::PlannerMethod::kBoundary;
   s.boolean("finish", p.finish);
+  s.boolean("blend_corners", route.blend_corners);
   s.integer("workers", p.workers, 0, 64);
   s.optional_positive("tf1_min_s", p.tf1_min_s);
   s.optional_positive("tf1_max_s", p.tf1_max_s);
@@ -463,19 +609,20 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
     Section top(root, "", source);
     const bool single = top.has("crane"), several = top.has("cranes");
     if (single && several) top.fail_at("cranes", "give either crane (one) or cranes (a list), not both");
+    const bool plant_has_floor = top.has("locations") || top.has("blocked_regions");
     std::vector<std::optional<Section>> bridge_sections;  // one per crane
     if (several) {
       config.cranes.clear();
       for (Section entry : top.list("cranes")) {
         CraneConfig c = default_config().crane;
-        bridge_sections.push_back(read_crane(entry, c));
+        bridge_sections.push_back(read_crane(entry, c, plant_has_floor));
         for (const auto& other : config.cranes) {
           entry.require(other.id != c.id, "id", "crane id '" + c.id + "' is used twice");
         }
         config.cranes.push_back(c);
       }
     } else {
-      bridge_sections.push_back(read_crane(top.child("crane"), config.crane));
+      bridge_sections.push_back(read_crane(top.child("crane"), config.crane, plant_has_floor));
       config.cranes = {config.crane};
     }
     const bool plant_has_bridge = std::any_of(config.cranes.begin(), config.cranes.end(),
@@ -493,9 +640,14 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
     }
     config.crane = config.cranes.front();
     read_controller(top.child("controller"), config.controller);
-    read_planner(top.child("planner"), config.planner);
+    read_planner(top.child("planner"), config.planner, config.route);
     read_dispatcher(top.child("dispatcher"), config.dispatcher);
     read_dds(top.child("dds"), config.dds);
+    top.number("clearance_m", config.floor.clearance_m, 0.0, kMaxPositionM);
+    const std::vector<Section> locations = read_locations(top, config.floor.locations);
+    read_regions(top, config.floor.regions);
+    check_floor(locations, config);
+    read_orders(top.child("orders"), config.orders);
     top.finish();
   } catch (const ConfigError& e) {
     return Error{"config", e.text};
@@ -506,6 +658,62 @@ Expected<PlantConfig> parse_plant_config(const std::string& yaml_text, const std
   config.crane.limits.gravity_mps2 = config.simulator.crane.gravity_mps2;
   config.hosted = {config.crane};
   return config;
+}
+
+const Location* FloorConfig::find(const std::string& name) const {
+  for (const auto& l : locations) {
+    if (l.name == name) return &l;
+  }
+  return nullptr;
+}
+
+const char* to_string(LoadHandling handling) {
+  return handling == LoadHandling::kDwell ? "dwell" : "confirm";
+}
+
+plan::Floor floor_of(const PlantConfig& config, const CraneConfig& crane) {
+  plan::Floor floor;
+  floor.hoist_height_m = crane.hoist_height_m;
+  floor.clearance_m = config.floor.clearance_m;
+  floor.regions = config.floor.regions;
+  return floor;
+}
+
+std::optional<std::string> unreachable(const Location& location, const CraneConfig& crane) {
+  const auto m = [](double v) { return text::number(v, 9) + " m"; };
+  const plan::CraneLimits& l = crane.limits;
+  if (location.x_m < l.rail_min_m || location.x_m > l.rail_max_m) {
+    return "x " + m(location.x_m) + " is beyond the rail " + range_text(l.rail_min_m, l.rail_max_m);
+  }
+  if (!crane.bridge && location.y_m != 0.0) return "y " + m(location.y_m) + " on a crane without a bridge";
+  if (crane.bridge) {
+    const plan::RunwayLimits& r = crane.bridge->runway;
+    if (location.y_m < r.runway_min_m || location.y_m > r.runway_max_m) {
+      return "y " + m(location.y_m) + " is beyond the runway " + range_text(r.runway_min_m, r.runway_max_m);
+    }
+  }
+  if (location.cable_m < l.cable_min_m) {
+    return "cable " + m(location.cable_m) + " is shorter than the crane's shortest " + m(l.cable_min_m);
+  }
+  if (location.cable_m > l.cable_max_m) {
+    return "cable " + m(location.cable_m) + " is longer than the crane's longest " + m(l.cable_max_m);
+  }
+  // Lowered empty to the pick, the hook itself must stay above the floor.
+  const double hook_bottom_m = crane.hoist_height_m - location.cable_m - crane.hook.height_m;
+  if (hook_bottom_m < 0.0) {
+    return "cable " + m(location.cable_m) + " lowers the empty hook " + m(-hook_bottom_m) +
+           " below the floor (hoist " + m(crane.hoist_height_m) + ", hook height " + m(crane.hook.height_m) +
+           ")";
+  }
+  return std::nullopt;
+}
+
+std::vector<const CraneConfig*> cranes_reaching(const PlantConfig& config, const Location& location) {
+  std::vector<const CraneConfig*> out;
+  for (const auto& c : config.cranes) {
+    if (!unreachable(location, c)) out.push_back(&c);
+  }
+  return out;
 }
 
 const CraneConfig* PlantConfig::find_crane(const std::string& id) const {

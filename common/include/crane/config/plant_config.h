@@ -1,7 +1,9 @@
 #pragma once
 // The plant description every service and `cranectl` read: the crane's limits, the simulated
-// crane's parameters, the controller, the planner and the DDS settings. One YAML file per plant
-// (see configs/lab-crane.yaml for every key with its unit and default).
+// crane's parameters, the controller, the planner and the DDS settings, and the floor the cranes
+// serve: its named locations, its blocked regions and how transport orders wait for the load to
+// be attached and released. One YAML file per plant (see configs/lab-crane.yaml for every key
+// with its unit and default, configs/lab-hall.yaml for a plant with a floor).
 //
 // Loading validates types, ranges and unknown keys. Errors read `file:line: key: reason`, with
 // `key` the full dotted path (e.g. `configs/lab.yaml:12: controller.kp_npm: must be > 0, got -3`).
@@ -13,8 +15,10 @@
 #include "crane/control/closed_loop.h"
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
+#include "crane/plan/floor.h"
 #include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
+#include "crane/plan/route.h"
 #include "crane/plan/task.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/sim/crane_dynamics_3d.h"
@@ -45,6 +49,18 @@ struct BridgeConfig {
   sim::BridgeParams model;
 };
 
+/// The hook and its rigging, the pendulum a crane swings when it travels without a load
+/// (YAML `crane.hook:`, also within a `cranes:` entry).
+struct HookConfig {
+  double mass_kg = 0.1;  ///< hook and rigging (hook.mass_kg, > 0) [kg]
+  /// The pendulum without a load is cable + this (hook.pendulum_offset_m, ≥ 0) [m]; with the
+  /// load the pendulum offset is the model's (model.pendulum_offset_m).
+  double pendulum_offset_m = 0.0;
+  /// From the cable's end to the empty hook's lowest point (hook.height_m, ≥ 0) [m]: the empty
+  /// hook's "load height" over the floor (plan/floor.h).
+  double height_m = 0.05;
+};
+
 struct CraneConfig {
   std::string id = "crane-1";
   plan::CraneLimits limits;
@@ -61,6 +77,49 @@ struct CraneConfig {
   double payload_max_kg = 1e6;
   /// The bridge (crane.bridge); none: a one-axis crane (a trolley on one rail), as before.
   std::optional<BridgeConfig> bridge;
+  /// Height of the hoist above the floor [m] (crane.hoist_height_m): the hook hangs this minus
+  /// the cable above the floor. Required on a plant with locations or blocked regions, and then
+  /// greater than cable_max_m (the longest cable must not drive the hook into the floor); left
+  /// out on a plant without a floor: +inf (nothing below to clear).
+  double hoist_height_m = plan::CraneLimits::kNone;
+  /// From the hook to the load's lowest point [m] (crane.load_height_m, ≥ 0): the load a job
+  /// carries when it names no height of its own.
+  double load_height_m = 0.0;
+  HookConfig hook;  ///< the hook alone (crane.hook)
+};
+
+/// A named place on the floor where a crane picks or sets down a load (YAML `locations:`).
+struct Location {
+  std::string name;      ///< unique, 1 to 63 bytes of UTF-8 without control characters
+  double x_m = 0.0;      ///< along the rail (the trolley's x)
+  double y_m = 0.0;      ///< along the runway (0 on a crane without a bridge; YAML default 0)
+  double cable_m = 0.0;  ///< cable length to pick or set down there (> 0)
+};
+
+/// What stands on the floor of the plant and where loads are handled (top-level YAML keys).
+struct FloorConfig {
+  /// The load keeps at least this above every region it passes over [m] (clearance_m, ≥ 0).
+  double clearance_m = 0.05;
+  std::vector<Location> locations;           ///< locations:, names unique
+  std::vector<plan::BlockedRegion> regions;  ///< blocked_regions:, names unique
+  /// The location named `name`, or nullptr.
+  const Location* find(const std::string& name) const;
+};
+
+/// How a transport order waits for the load to be attached at the pick and released at the drop.
+enum class LoadHandling {
+  kConfirm,  ///< "confirm": an attach or release confirmation on the bus (the MES, an operator)
+  kDwell,    ///< "dwell": a simulated plant; the dispatcher confirms itself after dwell_s
+};
+/// "confirm" or "dwell".
+const char* to_string(LoadHandling handling);
+
+/// Transport orders (YAML `orders:`).
+struct OrdersConfig {
+  LoadHandling load_handling = LoadHandling::kConfirm;  ///< orders.load_handling
+  double dwell_s = 1.0;  ///< orders.dwell_s (> 0): the wait of kDwell at the pick and at the drop
+  /// orders.confirm_timeout_s (> 0): a confirmation that does not come within this fails the order.
+  double confirm_timeout_s = 600.0;
 };
 
 struct SimulatorConfig {
@@ -139,12 +198,31 @@ struct PlantConfig {
   sim::CraneParams model;
   ControllerConfig controller;
   plan::PlannerSettings planner;
+  /// How moves over a floor are routed (planner.blend_corners; default: pass corners without
+  /// stopping); the other fields keep plan::RouteSettings's defaults.
+  plan::RouteSettings route{.blend_corners = true};
   DispatcherConfig dispatcher;
   DdsConfig dds;
+  /// The floor: clearance, locations and blocked regions. Loading checks that every location
+  /// is reachable by at least one crane and that none lies within a blocked region.
+  FloorConfig floor;
+  OrdersConfig orders;
 
   /// The crane with this id, or nullptr.
   const CraneConfig* find_crane(const std::string& id) const;
 };
+
+/// The floor `crane` moves over: its hoist height, the plant's clearance and blocked regions.
+plan::Floor floor_of(const PlantConfig& config, const CraneConfig& crane);
+
+/// Why `crane` cannot serve `location` ("x 2 m is beyond the rail [0, 1] m", "y 0.5 m on a crane
+/// without a bridge", "y 2 m is beyond the runway [0, 1.5] m", "cable 0.1 m is shorter than the
+/// crane's shortest 0.2 m", "cable 0.9 m is longer than the crane's longest 0.8 m", or the empty
+/// hook would reach below the floor there), or nullopt when it can.
+std::optional<std::string> unreachable(const Location& location, const CraneConfig& crane);
+
+/// The cranes of `config` that reach `location` (pointers into config.cranes), in file order.
+std::vector<const CraneConfig*> cranes_reaching(const PlantConfig& config, const Location& location);
 
 /// Makes the crane `id` the one `config.crane` names (for a simulator or controller serving one
 /// crane of a multi-crane plant). Error "unknown_crane" when the plant has no such crane.
