@@ -5,6 +5,7 @@ target_include_directories(crane_cranectl_modules PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(crane_cranectl_modules PUBLIC crane_common crane_store nlohmann_json::nlohmann_json
   CLI11::CLI11)
 add_executable(cranectl main.cpp offline.cpp)
+target_sources(cranectl PRIVATE locations.cpp)  # cranectl locations: the plant's floor
 target_link_libraries(cranectl PRIVATE crane_cranectl_modules crane_common crane_store
   nlohmann_json::nlohmann_json CLI11::CLI11)
 if(TARGET crane_client)

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "history.h"
+#include "locations.h"
 #include "offline.h"
 #if CRANECTL_WITH_DDS
 #include "dds_commands.h"
@@ -56,6 +57,7 @@ int main(int argc, char** argv) {
   cranectl::HistoryOptions history;
   CLI::App* history_cmd = nullptr;
   cranectl::add_history_command(app, history, &history_cmd);
+  const auto run_locations = cranectl::add_locations_command(app);
 
 #if CRANECTL_WITH_DDS
   const auto run_dds = cranectl::add_dds_commands(app);
@@ -73,6 +75,7 @@ int main(int argc, char** argv) {
   if (*sim_cmd) return cranectl::run_simulate(sim);
   if (*cmp_cmd) return cranectl::run_compare(cmp);
   if (*history_cmd) return cranectl::run_history(history);
+  if (const int code = run_locations(); code >= 0) return code;
 #if CRANECTL_WITH_DDS
   if (const int code = run_dds(); code >= 0) return code;
 #endif
