@@ -127,8 +127,11 @@ void print_table(const PlantConfig& plant) {
   if (!floor.regions.empty()) {
     std::printf("\n%-*s  %18s  %18s  %8s\n", width, "REGION", "X_M", "Y_M", "TOP_M");
     for (const auto& r : floor.regions) {
+      // A region without y_m in the plant file: across the whole runway.
+      const bool across =
+          r.y_min_m <= -crane::config::kAcrossRunwayM && r.y_max_m >= crane::config::kAcrossRunwayM;
       const std::string x = fixed(r.x_min_m) + ".." + fixed(r.x_max_m),
-                        y = fixed(r.y_min_m) + ".." + fixed(r.y_max_m);
+                        y = across ? "all" : fixed(r.y_min_m) + ".." + fixed(r.y_max_m);
       std::printf("%-*s  %18s  %18s  %8s\n", width, r.name.c_str(), x.c_str(), y.c_str(),
                   fixed(r.top_m).c_str());
     }

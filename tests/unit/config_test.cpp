@@ -554,8 +554,8 @@ TEST(Config, LocationsAndRegionsAreRead) {
   EXPECT_EQ(press.y_max_m, 1.0);
   EXPECT_EQ(press.top_m, 0.3);
   const plan::BlockedRegion& wall = c->floor.regions[1];
-  EXPECT_LE(wall.y_min_m, -1e4) << "y_m left out: across the whole runway";
-  EXPECT_GE(wall.y_max_m, 1e4);
+  EXPECT_EQ(wall.y_min_m, -kAcrossRunwayM) << "y_m left out: across the whole runway";
+  EXPECT_EQ(wall.y_max_m, kAcrossRunwayM);
   EXPECT_EQ(c->crane.hoist_height_m, 1.2);
   const plan::Floor floor = floor_of(*c, c->crane);
   EXPECT_EQ(floor.clearance_m, 0.1);

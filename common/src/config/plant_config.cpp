@@ -378,7 +378,7 @@ std::vector<Section> read_locations(Section& top, std::vector<Location>& out) {
 }
 
 /// blocked_regions: entries {name, x_m: [min, max], y_m: [min, max], top_m}, names unique. A
-/// region without y_m spans every y the bus can carry (a wall across the whole runway).
+/// region without y_m spans ±kAcrossRunwayM (a wall across the whole runway).
 void read_regions(Section& top, std::vector<plan::BlockedRegion>& out) {
   for (Section entry : top.list("blocked_regions")) {
     plan::BlockedRegion r;
@@ -388,8 +388,8 @@ void read_regions(Section& top, std::vector<plan::BlockedRegion>& out) {
     }
     for (const char* key : {"x_m", "top_m"}) entry.need(key, "missing: a blocked region has x_m and top_m");
     entry.range("x_m", r.x_min_m, r.x_max_m, kMaxPositionM);
-    r.y_min_m = -kMaxPositionM;
-    r.y_max_m = kMaxPositionM;
+    r.y_min_m = -kAcrossRunwayM;
+    r.y_max_m = kAcrossRunwayM;
     entry.range("y_m", r.y_min_m, r.y_max_m, kMaxPositionM);
     entry.positive("top_m", r.top_m, kMaxPositionM);
     entry.finish();

@@ -96,6 +96,10 @@ struct Location {
   double cable_m = 0.0;  ///< cable length to pick or set down there (> 0)
 };
 
+/// A blocked region without y_m spans this far either side of y = 0 [m]: across the whole runway
+/// of any plant the bus can describe (a wall across the hall).
+inline constexpr double kAcrossRunwayM = 1e4;
+
 /// What stands on the floor of the plant and where loads are handled (top-level YAML keys).
 struct FloorConfig {
   /// The load keeps at least this above every region it passes over [m] (clearance_m, ≥ 0).
