@@ -11,6 +11,7 @@ add_library(crane_common
   src/plan/planner.cpp
   src/plan/path_plan.cpp
   src/plan/baselines.cpp
+  src/plan/floor_stub.cpp  # TEMPORARY: helper A's floor.cpp replaces it at the merge
   src/sim/crane_dynamics.cpp
   src/sim/crane_dynamics_3d.cpp
   src/sim/crane_drive.cpp

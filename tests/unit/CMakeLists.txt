@@ -14,6 +14,7 @@ add_executable(crane_unit_tests
   config_test.cpp
   controller_core_test.cpp
   controller_bridge_test.cpp
+  controller_route_test.cpp
   dispatcher_core_test.cpp
   dispatcher_parts_test.cpp
   store_records_test.cpp

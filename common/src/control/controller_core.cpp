@@ -21,6 +21,13 @@ constexpr double kHoldAccelMaxMps2 = 0.5;
 /// kSwingReturnPeriods / swing_return_radps after the settle window (from 25 mm that is 1 mm).
 constexpr double kSwingReturnedM = 0.001;
 constexpr double kSwingReturnPeriods = 6.0;
+/// A leg of a route starts this close to where the legs before it end, and to the cable the leg
+/// before it ends with [m].
+constexpr double kLegJoinM = 0.001;
+/// The plan check samples a route's overlapping legs and the whole move for the floor this often
+/// [s], in at most kMaxCheckSamples samples (a longer move more coarsely).
+constexpr double kCheckPeriodS = 0.01;
+constexpr double kMaxCheckSamples = 100000.0;
 
 std::string num(double v) { return text::number(v); }
 
@@ -47,6 +54,29 @@ std::optional<PlanarPdController> planar_law(const ControllerSettings& pd,
                                              const std::optional<BridgeAxisSettings>& bridge) {
   if (!bridge) return std::nullopt;
   return PlanarPdController(pd, bridge->model);
+}
+
+/// A reference sample at rest where it is: no speed, no swing, the hoist still.
+void hanging_still(plan::TrajectorySample& s) {
+  s.xd_mps = s.xdd_mps2 = 0.0;
+  s.theta_rad = s.thetad_radps = s.thetadd_radps2 = 0.0;
+  s.cabled_mps = s.cabledd_mps2 = 0.0;
+}
+
+/// The crane's limits for the bridge's axis alone (a stop ramp along y): the runway as the rail,
+/// the bridge's speed limit.
+plan::CraneLimits runway_axis(plan::CraneLimits limits, const plan::RunwayLimits& runway) {
+  limits.rail_min_m = runway.runway_min_m;
+  limits.rail_max_m = runway.runway_max_m;
+  limits.trolley_speed_max_mps = runway.bridge_speed_max_mps;
+  return limits;
+}
+
+/// Limits whose cable range is in pendulum lengths (the cable + `offset_m`), for a stop ramp.
+plan::CraneLimits in_pendulum_lengths(plan::CraneLimits limits, double offset_m) {
+  limits.cable_min_m += offset_m;
+  limits.cable_max_m += offset_m;
+  return limits;
 }
 
 Reported reported(Mode mode) {
@@ -294,28 +324,25 @@ ControllerCore::Reference ControllerCore::on_axes(const plan::TrajectorySample& 
 
 ControllerCore::Reference ControllerCore::move_reference(const Measurement* m, double clock,
                                                          StepOutput& out) {
-  const plan::Trajectory& trajectory = move_->trajectory;
   status_.move_time_s = clock - move_->start_s;
-  plan::TrajectorySample along = trajectory.at(status_.move_time_s);
+  const double duration_s = move_->duration_s;
+  Reference ref = move_at(*move_, status_.move_time_s);
   if (mode_ == Mode::kSettling) {
     // After the planned end the reference is the target at rest, with the payload hanging
     // still: what a plan of another method (a trapezoid) has left swinging is not wanted.
-    along.xd_mps = along.xdd_mps2 = 0.0;
-    along.theta_rad = along.thetad_radps = along.thetadd_radps2 = 0.0;
-    along.cabled_mps = along.cabledd_mps2 = 0.0;
+    hanging_still(ref.trolley);
+    hanging_still(ref.bridge);
   }
-  Reference ref = on_axes(along, move_->path);
   if (m) {
     status_.max_swing_rad = std::max(status_.max_swing_rad, swing_rad(*m));
     if (mode_ == Mode::kSettling) {
       status_.residual_swing_rad = std::max(status_.residual_swing_rad, swing_rad(*m));
     }
   }
-  if (mode_ == Mode::kTracking && status_.move_time_s >= trajectory.duration_s()) {
+  if (mode_ == Mode::kTracking && status_.move_time_s >= duration_s) {
     set_mode(Mode::kSettling, out);
-  } else if (mode_ == Mode::kSettling && status_.move_time_s >= trajectory.duration_s() + settings_.settle_s &&
-             (swing_returned() ||
-              status_.move_time_s >= trajectory.duration_s() + settings_.settle_s + swing_return_bound_s())) {
+  } else if (mode_ == Mode::kSettling && status_.move_time_s >= duration_s + settings_.settle_s &&
+             (swing_returned() || status_.move_time_s >= duration_s + settings_.settle_s + swing_return_bound_s())) {
     reset_hold(ref.trolley.x_m, ref.bridge.x_m, ref.trolley.cable_m);
     // The idle hold takes over the swing correction where it stands (no jump in the reference).
     hold_trolley_.ref_m += swing_trolley_.x_m;
@@ -341,14 +368,16 @@ void ControllerCore::stop_reference(Reference& ref, const Measurement* m, double
     begin_brake(m, true, "emergency stop (telemetry back)", Severity::kWarn, out);
   }
   if (stop_) {
-    ref = on_axes(stop_->at(clock), stop_->path);
+    ref = stop_at(*stop_, clock);
     status_.move_time_s = clock - stop_->start_s;
   } else if (brake_) {
     ref = brake_->at(clock);
     status_.move_time_s = clock - brake_->start_s;
   }
   if (m) status_.max_swing_rad = std::max(status_.max_swing_rad, swing_rad(*m));
-  const double end_s = stop_ ? stop_->end_s + (shutting_down_ ? 0.0 : settings_.stop_hold_s)
+  // A stop ramp is held stop_hold_s before the stop is complete; a hold at a corner (already at
+  // rest) is complete as soon as the crane is at rest.
+  const double end_s = stop_ ? stop_->end_s + (shutting_down_ || stop_->hold ? 0.0 : settings_.stop_hold_s)
                              : (brake_ ? brake_->end_s() : clock);
   const bool still = m && at_rest(*m);
   if (!(clock >= end_s && still && (stop_ || brake_) && !(mode_ == Mode::kEmergencyStop && brake_reached_rest_))) {
@@ -510,30 +539,94 @@ void ControllerCore::begin_move(MoveOrder order, const Measurement& m, StepOutpu
     refuse(order.job_id, "plan_rejected_by_controller", *why, out);
     return;
   }
-  // The feedforward assumes the job's load from now on (0: the model's payload).
-  const ControllerSettings pd = with_payload(settings_.pd, order.payload_mass_kg);
+  // The feedforward assumes the job's load and the move's pendulum from now on, until the next
+  // order (0 / none: the model's).
+  ControllerSettings pd = with_payload(settings_.pd, order.payload_mass_kg);
+  if (order.pendulum_offset_m) pd.model.pendulum_offset_m = *order.pendulum_offset_m;
   pd_ = PdController(pd);
   planar_pd_ = planar_law(pd, settings_.bridge);
+  Move move = move_of(order, crane_now_s_);
   status_.job_id = order.job_id;
   status_.move_time_s = 0.0;
-  status_.move_duration_s = order.trajectory.duration_s();
+  status_.move_duration_s = move.duration_s;
   status_.tracking_error_m = status_.max_tracking_error_m = 0.0;
   status_.max_swing_rad = status_.residual_swing_rad = 0.0;
-  const plan::Task& task = order.trajectory.task();
-  std::string line =
-      "job '" + order.job_id + "': tracking " + num(order.trajectory.duration_s()) + " s move ";
-  if (order.path) {
-    const plan::PlanarSample from = order.path->map(order.trajectory.at(0.0));
-    const plan::PlanarSample to = order.path->map(order.trajectory.at(order.trajectory.duration_s()));
-    line += position_text(from.x_m, from.y_m) + " -> " + position_text(to.x_m, to.y_m);
+  std::string line = "job '" + order.job_id + "': tracking " + num(move.duration_s) + " s ";
+  const Leg& first = move.legs.front();
+  if (move.legs.size() > 1) {
+    const Reference to = move_at(move, move.duration_s);
+    line += "route of " + std::to_string(move.legs.size()) + " legs " + position_text(first.from_x_m, first.from_y_m) +
+            " -> " + position_text(to.trolley.x_m, to.bridge.x_m);
+  } else if (first.path) {
+    line += "move " + position_text(first.from_x_m, first.from_y_m) + " -> " +
+            position_text(first.to_x_m, first.to_y_m);
   } else {
-    line += num(task.start_m) + " -> " + num(task.target_m) + " m";
+    const plan::Task& task = first.trajectory.task();
+    line += "move " + num(task.start_m) + " -> " + num(task.target_m) + " m";
   }
   out.log.push_back({Severity::kInfo, line});
-  const plan::CraneLimits limits =
-      order.path ? order.path->limits_along(settings_.limits, settings_.bridge->runway) : settings_.limits;
-  move_ = Move{order.job_id, std::move(order.trajectory), crane_now_s_, order.path, limits};
+  move_ = std::move(move);
   set_mode(Mode::kTracking, out);
+}
+
+ControllerCore::Move ControllerCore::move_of(const MoveOrder& order, double start_s) const {
+  Move move;
+  move.job_id = order.job_id;
+  move.start_s = start_s;
+  move.load_height_m = order.load_height_m;
+  for (const MoveLeg& leg : order.legs) {
+    Leg l{leg.trajectory, leg.path, leg.start_s, settings_.limits};
+    l.limits = leg.path && settings_.bridge ? leg.path->limits_along(settings_.limits, settings_.bridge->runway)
+                                            : settings_.limits;
+    const Reference from = on_axes(leg.trajectory.at(0.0), leg.path);
+    const Reference to = on_axes(leg.trajectory.at(leg.trajectory.duration_s()), leg.path);
+    l.from_x_m = from.trolley.x_m;
+    l.to_x_m = to.trolley.x_m;
+    if (leg.path) {
+      l.from_y_m = from.bridge.x_m;
+      l.to_y_m = to.bridge.x_m;
+    }
+    move.duration_s = std::max(move.duration_s, l.end_s());
+    move.legs.push_back(std::move(l));
+  }
+  return move;
+}
+
+ControllerCore::Reference ControllerCore::move_at(const Move& move, double t) const {
+  // The latest leg started gives the cable and the base of the sample; every other leg started
+  // adds its displacement so far, and while it runs its speeds, accelerations and swing.
+  std::size_t latest = 0;
+  for (std::size_t i = 1; i < move.legs.size(); ++i) {
+    if (move.legs[i].start_s <= t) latest = i;
+  }
+  const Leg& base = move.legs[latest];
+  Reference ref = on_axes(base.trajectory.at(t - base.start_s), base.path);
+  if (latest == 0) return ref;  // the first leg alone: its own sample (a one-leg move exactly)
+  // Where the first leg starts, less where this one does: the legs between add their part.
+  double dx = move.legs.front().from_x_m - base.from_x_m;
+  double dy = move.legs.front().from_y_m - base.from_y_m;
+  for (std::size_t j = 0; j < move.legs.size(); ++j) {
+    const Leg& leg = move.legs[j];
+    if (j == latest || leg.start_s > t) continue;
+    if (t >= leg.end_s()) {
+      dx += leg.to_x_m - leg.from_x_m;
+      dy += leg.to_y_m - leg.from_y_m;
+      continue;
+    }
+    const Reference r = on_axes(leg.trajectory.at(t - leg.start_s), leg.path);
+    dx += r.trolley.x_m - leg.from_x_m;
+    dy += leg.path ? r.bridge.x_m - leg.from_y_m : 0.0;
+    for (auto [sum, add] : {std::pair{&ref.trolley, &r.trolley}, std::pair{&ref.bridge, &r.bridge}}) {
+      sum->xd_mps += add->xd_mps;
+      sum->xdd_mps2 += add->xdd_mps2;
+      sum->theta_rad += add->theta_rad;
+      sum->thetad_radps += add->thetad_radps;
+      sum->thetadd_radps2 += add->thetadd_radps2;
+    }
+  }
+  ref.trolley.x_m += dx;
+  ref.bridge.x_m += dy;
+  return ref;
 }
 
 std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, const Measurement& m) const {
@@ -542,86 +635,138 @@ std::optional<std::string> ControllerCore::check_order(const MoveOrder& order, c
   if (shutting_down_) return std::string("the controller is shutting down");
   if (mode_ == Mode::kFault) return std::string("fault: no fresh telemetry from the crane");
   if (mode_ != Mode::kIdle) return "busy with job '" + status_.job_id + "'";
-  if (settings_.bridge && !order.path) {
-    return std::string(
-        "the plan moves the trolley alone; this crane has a bridge: a move needs its path in the plane");
+  if (order.legs.empty()) return std::string("the plan has no leg");
+  if (!(order.payload_mass_kg >= 0.0 && order.payload_mass_kg <= settings_.payload_max_kg)) {
+    return "the plan's payload " + num(order.payload_mass_kg) + " kg is beyond the crane's rated load " +
+           num(settings_.payload_max_kg) + " kg";
   }
-  if (!settings_.bridge && order.path) {
-    return std::string("the plan is a move in the plane; this crane has no bridge");
+  if (order.pendulum_offset_m &&
+      !(std::isfinite(*order.pendulum_offset_m) && settings_.limits.cable_min_m + *order.pendulum_offset_m >= 0.0)) {
+    return "the move's pendulum offset " + num(*order.pendulum_offset_m) + " m gives no pendulum";
   }
-  const plan::Trajectory& trajectory = order.trajectory;
+  if (!(std::isfinite(order.load_height_m) && order.load_height_m >= 0.0)) {
+    return "the load's height " + num(order.load_height_m) + " m is not a height";
+  }
+  // Each leg, and where it starts: the first where the crane is, each later one where the legs
+  // before it end, at the cable the leg before it ends with.
+  double x = m.x_m, y = settings_.bridge ? m.y_m : 0.0, cable = m.cable_m;
+  for (std::size_t i = 0; i < order.legs.size(); ++i) {
+    const MoveLeg& leg = order.legs[i];
+    if (i == 0 ? leg.start_s != 0.0 : !(std::isfinite(leg.start_s) && leg.start_s >= order.legs[i - 1].start_s)) {
+      return "leg " + std::to_string(i + 1) + " starts at " + num(leg.start_s) + " s" +
+             (i == 0 ? std::string(": the first leg starts the move, at 0")
+                     : ", before the leg before it (" + num(order.legs[i - 1].start_s) + " s)");
+    }
+    if (auto why = check_leg(order, i, x, y, cable)) return why;
+    // The next leg starts where this one ends, displaced as the legs before put the trolley
+    // (the first leg's own start, not the measured trolley: it was within the tolerance).
+    const plan::TrajectorySample from = leg.trajectory.at(0.0), to = leg.trajectory.at(leg.trajectory.duration_s());
+    const plan::PlanarSample a = leg.path ? leg.path->map(from) : plan::PlanarSample{};
+    const plan::PlanarSample b = leg.path ? leg.path->map(to) : plan::PlanarSample{};
+    const double ax = leg.path ? a.x_m : from.x_m, bx = leg.path ? b.x_m : to.x_m;
+    if (i == 0) {
+      x = ax;
+      y = a.y_m;
+    }
+    x += bx - ax;
+    y += b.y_m - a.y_m;
+    cable = to.cable_m;
+  }
+  const Move move = move_of(order, 0.0);
+  if (auto why = check_overlaps(move)) return why;
+  const auto violation = floor_violation([&](double t) { return move_at(move, t); }, 0.0, move.duration_s,
+                                         order.load_height_m);
+  if (violation) return "the load does not clear the floor: " + violation->text();
+  return std::nullopt;
+}
+
+std::optional<std::string> ControllerCore::check_leg(const MoveOrder& order, std::size_t index, double from_x_m,
+                                                     double from_y_m, double from_cable_m) const {
+  const MoveLeg& leg = order.legs[index];
+  // A route names its legs; a plain job's messages are as they always were.
+  const std::string prefix =
+      order.legs.size() > 1 ? "leg " + std::to_string(index + 1) + " of " + std::to_string(order.legs.size()) + ": "
+                            : std::string();
+  const auto fail = [&](const std::string& text) { return std::optional<std::string>(prefix + text); };
+  if (settings_.bridge && !leg.path) {
+    return fail("the plan moves the trolley alone; this crane has a bridge: a move needs its path in the plane");
+  }
+  if (!settings_.bridge && leg.path) return fail("the plan is a move in the plane; this crane has no bridge");
+  const plan::Trajectory& trajectory = leg.trajectory;
   const plan::Task& task = trajectory.task();
   const double d = task.direction();
   const plan::RampShape& a = trajectory.accel_ramp().shape();
   const plan::RampShape& b = trajectory.decel_ramp().shape();
   if (!(std::isfinite(trajectory.duration_s()) && trajectory.duration_s() >= 0.0)) {
-    return "the plan's duration is " + num(trajectory.duration_s()) + " s";
+    return fail("the plan's duration is " + num(trajectory.duration_s()) + " s");
   }
   if (task.travels() && !trajectory.tabulated() && (a.direction != d || b.direction != d)) {
-    return std::string("the plan's ramps do not travel in the direction of its target");
+    return fail("the plan's ramps do not travel in the direction of its target");
   }
   if (task.travels() && !trajectory.tabulated() &&
       (a.cable_from_m != task.pendulum(task.cable_start_m) || a.cable_to_m != task.pendulum(task.cable_travel_m) ||
        b.cable_from_m != task.pendulum(task.cable_end_m) || b.cable_to_m != task.pendulum(task.cable_travel_m))) {
-    return std::string("the plan's cable profile does not match its task");
+    return fail("the plan's cable profile does not match its task");
   }
-  if (!(order.payload_mass_kg >= 0.0 && order.payload_mass_kg <= settings_.payload_max_kg)) {
-    return "the plan's payload " + num(order.payload_mass_kg) + " kg is beyond the crane's rated load " +
-           num(settings_.payload_max_kg) + " kg";
+  if (order.pendulum_offset_m && task.travels() && !trajectory.tabulated() &&
+      std::abs(task.pendulum_offset_m - *order.pendulum_offset_m) > 1e-9) {
+    return fail("the plan is designed for a pendulum of the cable + " + num(task.pendulum_offset_m) +
+                " m, the move's pendulum is the cable + " + num(*order.pendulum_offset_m) + " m");
   }
-  if (order.path) return check_path_order(order, m);
-  if (std::abs(task.start_m - m.x_m) > settings_.start_tolerance_m) {
-    return "the plan starts at " + num(task.start_m) + " m, the trolley is at " + num(m.x_m) + " m";
+  // Where it starts: the first leg within start_tolerance_m of the crane, a later one within
+  // kLegJoinM of where the legs before it end.
+  const bool first = index == 0;
+  const double tolerance_m = first ? settings_.start_tolerance_m : kLegJoinM;
+  const std::string cable_is = first ? "the cable is " + num(from_cable_m) + " m"
+                                     : "the leg before it ends with a " + num(from_cable_m) + " m cable";
+  if (!leg.path) {
+    if (std::abs(task.start_m - from_x_m) > tolerance_m) {
+      return fail("the plan starts at " + num(task.start_m) + " m, " +
+                  (first ? "the trolley is at " : "the legs before it end at ") + num(from_x_m) + " m");
+    }
+    if (std::abs(task.cable_start_m - from_cable_m) > tolerance_m) {
+      return fail("the plan starts with a " + num(task.cable_start_m) + " m cable, " + cable_is);
+    }
+    const auto violations = plan::check_trajectory(trajectory, settings_.limits);
+    if (!violations.empty()) {
+      std::string text = "fails " + violations.front().name + ": " + violations.front().message;
+      if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
+      return fail(text);
+    }
+    return std::nullopt;
   }
-  if (std::abs(task.cable_start_m - m.cable_m) > settings_.start_tolerance_m) {
-    return "the plan starts with a " + num(task.cable_start_m) + " m cable, the cable is " + num(m.cable_m) + " m";
-  }
-  const auto violations = plan::check_trajectory(trajectory, settings_.limits);
-  if (!violations.empty()) {
-    std::string text = "fails " + violations.front().name + ": " + violations.front().message;
-    if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
-    return text;
-  }
-  return std::nullopt;
-}
-
-std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& order,
-                                                            const Measurement& m) const {
-  const plan::Trajectory& trajectory = order.trajectory;
-  const plan::Task& task = trajectory.task();
-  const plan::PathFrame& path = *order.path;
+  const plan::PathFrame& path = *leg.path;
   if (!(std::isfinite(path.x0_m) && std::isfinite(path.y0_m) &&
         std::abs(path.cos_psi * path.cos_psi + path.sin_psi * path.sin_psi - 1.0) <= 1e-9)) {
-    return "the plan's path (" + num(path.x0_m) + ", " + num(path.y0_m) + ") m heading (" +
-           num(path.cos_psi) + ", " + num(path.sin_psi) + ") is not a point and a unit direction";
+    return fail("the plan's path (" + num(path.x0_m) + ", " + num(path.y0_m) + ") m heading (" + num(path.cos_psi) +
+                ", " + num(path.sin_psi) + ") is not a point and a unit direction");
   }
   if (std::abs(task.start_m) > plan::kPathRoundingM || task.target_m < task.start_m) {
-    return "the plan along its path runs from s = " + num(task.start_m) + " m to " + num(task.target_m) +
-           " m; it must start at 0 and run forwards";
+    return fail("the plan along its path runs from s = " + num(task.start_m) + " m to " + num(task.target_m) +
+                " m; it must start at 0 and run forwards");
   }
   const plan::PlanarSample start = path.map(trajectory.at(0.0));
   const plan::PlanarSample end = path.map(trajectory.at(trajectory.duration_s()));
-  if (std::hypot(start.x_m - m.x_m, start.y_m - m.y_m) > settings_.start_tolerance_m) {
-    return "the plan starts at " + position_text(start.x_m, start.y_m) + ", the trolley and bridge are at " +
-           position_text(m.x_m, m.y_m);
+  if (std::hypot(start.x_m - from_x_m, start.y_m - from_y_m) > tolerance_m) {
+    return fail("the plan starts at " + position_text(start.x_m, start.y_m) + ", " +
+                (first ? "the trolley and bridge are at " : "the legs before it end at ") +
+                position_text(from_x_m, from_y_m));
   }
-  if (std::abs(task.cable_start_m - m.cable_m) > settings_.start_tolerance_m) {
-    return "the plan starts with a " + num(task.cable_start_m) + " m cable, the cable is " + num(m.cable_m) +
-           " m";
+  if (std::abs(task.cable_start_m - from_cable_m) > tolerance_m) {
+    return fail("the plan starts with a " + num(task.cable_start_m) + " m cable, " + cable_is);
   }
   // Both ends on the rail and the runway (then so is the straight path between them), named in the
-  // plane; check_trajectory below checks the whole move in the path's coordinate.
+  // plane; check_trajectory below checks the whole leg in the path's coordinate.
   const plan::CraneLimits& rail = settings_.limits;
   const plan::RunwayLimits& runway = settings_.bridge->runway;
   for (const plan::PlanarSample* p : {&start, &end}) {
     if (p->x_m < rail.rail_min_m - plan::kPathRoundingM || p->x_m > rail.rail_max_m + plan::kPathRoundingM) {
-      return "the plan's path reaches x = " + num(p->x_m) + " m, beyond the rail [" + num(rail.rail_min_m) +
-             ", " + num(rail.rail_max_m) + "] m";
+      return fail("the plan's path reaches x = " + num(p->x_m) + " m, beyond the rail [" + num(rail.rail_min_m) +
+                  ", " + num(rail.rail_max_m) + "] m");
     }
-    if (p->y_m < runway.runway_min_m - plan::kPathRoundingM ||
-        p->y_m > runway.runway_max_m + plan::kPathRoundingM) {
-      return "the plan's path reaches y = " + num(p->y_m) + " m, beyond the runway [" +
-             num(runway.runway_min_m) + ", " + num(runway.runway_max_m) + "] m";
+    if (p->y_m < runway.runway_min_m - plan::kPathRoundingM || p->y_m > runway.runway_max_m + plan::kPathRoundingM) {
+      return fail("the plan's path reaches y = " + num(p->y_m) + " m, beyond the runway [" + num(runway.runway_min_m) +
+                  ", " + num(runway.runway_max_m) + "] m");
     }
   }
   const plan::CraneLimits along = path.limits_along(rail, runway);
@@ -629,13 +774,94 @@ std::optional<std::string> ControllerCore::check_path_order(const MoveOrder& ord
   if (!violations.empty()) {
     std::string text = "fails " + violations.front().name + " along its path: " + violations.front().message;
     if (violations.front().name == "speed_limit") {
-      text += " (the path's speed limit: the trolley's " + num(rail.trolley_speed_max_mps) +
-              " m/s and the bridge's " + num(runway.bridge_speed_max_mps) + " m/s)";
+      text += " (the path's speed limit: the trolley's " + num(rail.trolley_speed_max_mps) + " m/s and the bridge's " +
+              num(runway.bridge_speed_max_mps) + " m/s)";
     }
     if (violations.size() > 1) text += " (and " + std::to_string(violations.size() - 1) + " more)";
-    return text;
+    return fail(text);
   }
   return std::nullopt;
+}
+
+std::optional<std::string> ControllerCore::check_overlaps(const Move& move) const {
+  // Where two legs or more run at once, their sum is what the crane does: each axis within its
+  // speed limit, on the rail and the runway, the swing within the swing limit.
+  const plan::CraneLimits& limits = settings_.limits;
+  const auto running_at = [&](double t) {
+    int n = 0;
+    for (const Leg& leg : move.legs) n += leg.start_s <= t && t < leg.end_s();
+    return n;
+  };
+  const double period = std::max(kCheckPeriodS, move.duration_s / kMaxCheckSamples);
+  const long steps = std::lround(std::ceil(move.duration_s / period));
+  for (long i = 0; i <= steps; ++i) {
+    const double t = std::min(i * period, move.duration_s);
+    if (running_at(t) < 2) continue;
+    const Reference r = move_at(move, t);
+    const std::string when = " at t = " + num(t) + " s, where legs overlap";
+    if (std::abs(r.trolley.xd_mps) > limits.trolley_speed_max_mps * (1.0 + 1e-9)) {
+      return "the trolley's speed " + num(r.trolley.xd_mps) + " m/s is beyond its limit " +
+             num(limits.trolley_speed_max_mps) + " m/s" + when;
+    }
+    if (r.trolley.x_m < limits.rail_min_m - plan::kPathRoundingM || r.trolley.x_m > limits.rail_max_m + plan::kPathRoundingM) {
+      return "the trolley at " + num(r.trolley.x_m) + " m is beyond the rail" + when;
+    }
+    double swing = std::abs(r.trolley.theta_rad);
+    if (settings_.bridge) {
+      const plan::RunwayLimits& runway = settings_.bridge->runway;
+      if (std::abs(r.bridge.xd_mps) > runway.bridge_speed_max_mps * (1.0 + 1e-9)) {
+        return "the bridge's speed " + num(r.bridge.xd_mps) + " m/s is beyond its limit " +
+               num(runway.bridge_speed_max_mps) + " m/s" + when;
+      }
+      if (r.bridge.x_m < runway.runway_min_m - plan::kPathRoundingM ||
+          r.bridge.x_m > runway.runway_max_m + plan::kPathRoundingM) {
+        return "the bridge at " + num(r.bridge.x_m) + " m is beyond the runway" + when;
+      }
+      swing = sim::total_swing(r.trolley.theta_rad, r.bridge.theta_rad);
+    }
+    if (swing > limits.swing_limit_rad * (1.0 + 1e-9)) {
+      return "the swing " + num(swing) + " rad is beyond the swing limit " + num(limits.swing_limit_rad) + " rad" + when;
+    }
+  }
+  return std::nullopt;
+}
+
+std::optional<plan::ClearanceViolation> ControllerCore::floor_violation(const std::function<Reference(double)>& at,
+                                                                        double from_s, double to_s,
+                                                                        double load_height_m) const {
+  if (settings_.floor.empty()) return std::nullopt;
+  // Sampled every kCheckPeriodS (coarser for a very long move: check_clearance takes the load
+  // anywhere between two samples at the lower of their heights, so a coarser sampling can only
+  // refuse more).
+  const double span = std::max(0.0, to_s - from_s);
+  const double period = std::max(kCheckPeriodS, span / kMaxCheckSamples);
+  const long steps = std::lround(std::ceil(span / period));
+  std::vector<plan::PlanarSample> samples;
+  samples.reserve(static_cast<std::size_t>(steps) + 1);
+  for (long i = 0; i <= steps; ++i) {
+    const double t = std::min(from_s + i * period, to_s);
+    const Reference r = at(t);
+    plan::PlanarSample p;
+    p.time_s = t - from_s;
+    p.x_m = r.trolley.x_m;
+    p.xd_mps = r.trolley.xd_mps;
+    p.xdd_mps2 = r.trolley.xdd_mps2;
+    p.theta_x_rad = r.trolley.theta_rad;
+    p.theta_xd_radps = r.trolley.thetad_radps;
+    if (settings_.bridge) {
+      p.y_m = r.bridge.x_m;
+      p.yd_mps = r.bridge.xd_mps;
+      p.ydd_mps2 = r.bridge.xdd_mps2;
+      p.theta_y_rad = r.bridge.theta_rad;
+      p.theta_yd_radps = r.bridge.thetad_radps;
+    }
+    p.swing_rad = sim::total_swing(p.theta_x_rad, p.theta_y_rad);
+    p.cable_m = r.trolley.cable_m;
+    p.cabled_mps = r.trolley.cabled_mps;
+    p.cabledd_mps2 = r.trolley.cabledd_mps2;
+    samples.push_back(p);
+  }
+  return plan::check_clearance(settings_.floor, samples, load_height_m);
 }
 
 void ControllerCore::refuse(const std::string& job_id, const std::string& code, const std::string& text,
@@ -653,45 +879,22 @@ void ControllerCore::refuse(const std::string& job_id, const std::string& code, 
 // --------------------------------------------------------------------------------- stops
 
 void ControllerCore::begin_stop(const char* why, Severity severity, StepOutput& out) {
-  const plan::Trajectory& trajectory = move_->trajectory;
-  const double t = crane_now_s_ - move_->start_s;
-  Stop stop;
-  stop.start_s = crane_now_s_;
-  if (mode_ == Mode::kTracking && t < trajectory.tf2_s()) {
-    // Accelerating or cruising: a swing-free stop ramp from the reference's state now.
-    const plan::TrajectorySample r = trajectory.at(t);
-    plan::StopStart start;
-    start.x_m = r.x_m;
-    start.xd_mps = r.xd_mps;
-    start.theta_rad = r.theta_rad;
-    start.thetad_radps = r.thetad_radps;
-    start.thetadd_radps2 = r.thetadd_radps2;
-    start.cable_m = r.cable_m;
-    start.cabled_mps = r.cabled_mps;
-    start.cabledd_mps2 = r.cabledd_mps2;
-    // The limits in the move's coordinate: the crane's on one axis, the path's on a path.
-    const plan::CraneLimits& limits = move_->limits;
-    auto ramp = plan::StopRamp::plan(start, limits);
-    const double d = trajectory.task().direction();
-    if (ramp && d * (ramp->stop_position_m() - trajectory.task().target_m) <= 1e-9 &&
-        ramp->stop_position_m() >= limits.rail_min_m && ramp->stop_position_m() <= limits.rail_max_m) {
-      stop.end_s = crane_now_s_ + ramp->duration_s();
-      stop.ramp = std::move(ramp).value();
-    }
-  }
-  if (!stop.ramp) {
-    stop.plan_tail = move_;  // already decelerating (or no shorter stop): the plan itself stops
-    stop.end_s = move_->start_s + trajectory.duration_s();
-  }
-  stop.path = move_->path;
+  const Stop stop = plan_stop(crane_now_s_ - move_->start_s);
   std::string where = " (the plan's own deceleration)";
-  if (stop.ramp && stop.path) {
+  if (stop.hold) {
+    where = " where it is, at a corner of its route";
+  } else if (stop.bridge_ramp) {
+    where = " at " + position_text(stop.ramp->stop_position_m(), stop.bridge_ramp->stop_position_m()) +
+            " (legs overlapping: each axis stops on its own)";
+  } else if (stop.ramp && stop.path) {
     plan::TrajectorySample at_stop;
     at_stop.x_m = stop.ramp->stop_position_m();
     const plan::PlanarSample p = stop.path->map(at_stop);
-    where = " at " + position_text(p.x_m, p.y_m) + " along the path";
+    where = " at " + position_text(p.x_m + stop.offset_x_m, p.y_m + stop.offset_y_m) + " along the path";
   } else if (stop.ramp) {
-    where = " at " + num(stop.ramp->stop_position_m()) + " m";
+    where = " at " + num(stop.ramp->stop_position_m() + stop.offset_x_m) + " m";
+  } else if (move_->legs.size() > 1) {
+    where = " (the running legs' own deceleration; no further leg starts)";
   }
   out.log.push_back({severity, "job '" + move_->job_id + "': " + why + ": swing-free stop, at rest in " +
                                    num(std::max(0.0, stop.end_s - crane_now_s_)) + " s" + where});
@@ -699,9 +902,135 @@ void ControllerCore::begin_stop(const char* why, Severity severity, StepOutput& 
   remember(move_->job_id);
   status_.move_duration_s = stop.end_s - stop.start_s;
   move_.reset();
-  stop_ = std::move(stop);
+  stop_ = stop;
   brake_.reset();
   set_mode(Mode::kStopping, out);
+}
+
+ControllerCore::Stop ControllerCore::plan_stop(double t) const {
+  const Move& move = *move_;
+  Stop stop;
+  stop.start_s = crane_now_s_;
+  // A stop ramp swings the pendulum: it is planned in pendulum lengths (the move's pendulum).
+  stop.pendulum_offset_m = pd_.settings().model.pendulum_offset_m;
+  // The plan itself as the stop: the legs started so far finish, no further one starts.
+  Move tail = move;
+  tail.legs.clear();
+  tail.duration_s = 0.0;
+  for (const Leg& leg : move.legs) {
+    if (leg.start_s > t) continue;
+    tail.legs.push_back(leg);
+    tail.duration_s = std::max(tail.duration_s, leg.end_s());
+  }
+  Stop plan_tail = stop;
+  plan_tail.end_s = move.start_s + tail.duration_s;
+  plan_tail.plan_tail = std::move(tail);
+  // A stop that leaves the plan is taken only when it clears the floor (a stop ramp may lower the
+  // load short of where the plan lowers it).
+  const auto clears = [&](const Stop& s) {
+    return !floor_violation([&](double clock) { return stop_at(s, clock); }, s.start_s, s.end_s, move.load_height_m);
+  };
+  std::vector<std::size_t> running;
+  for (std::size_t i = 0; i < move.legs.size(); ++i) {
+    if (move.legs[i].start_s <= t && t < move.legs[i].end_s()) running.push_back(i);
+  }
+  if (mode_ != Mode::kTracking || running.empty()) {
+    // Settling, or at a corner of a route (every leg started is over, the next not begun): at rest
+    // there already, held where it is.
+    if (mode_ != Mode::kTracking || move.legs.size() == 1) return plan_tail;
+    Reference hold = move_at(move, t);
+    hanging_still(hold.trolley);
+    hanging_still(hold.bridge);
+    stop.hold = hold;
+    stop.end_s = crane_now_s_;
+    return stop;
+  }
+  if (running.size() == 1) {
+    // One leg runs: as a plain move, along its path, displaced by the legs before it.
+    const Leg& leg = move.legs[running.front()];
+    const plan::Trajectory& trajectory = leg.trajectory;
+    const double tl = t - leg.start_s;
+    if (tl >= trajectory.tf2_s()) return plan_tail;  // already decelerating
+    // Accelerating or cruising: a swing-free stop ramp from the reference's state now.
+    const plan::TrajectorySample r = trajectory.at(tl);
+    plan::StopStart start;
+    start.x_m = r.x_m;
+    start.xd_mps = r.xd_mps;
+    start.theta_rad = r.theta_rad;
+    start.thetad_radps = r.thetad_radps;
+    start.thetadd_radps2 = r.thetadd_radps2;
+    start.cable_m = r.cable_m + stop.pendulum_offset_m;
+    start.cabled_mps = r.cabled_mps;
+    start.cabledd_mps2 = r.cabledd_mps2;
+    // The limits in the leg's coordinate: the crane's on one axis, the path's on a path.
+    const plan::CraneLimits limits = in_pendulum_lengths(leg.limits, stop.pendulum_offset_m);
+    auto ramp = plan::StopRamp::plan(start, limits);
+    const double d = trajectory.task().direction();
+    if (!(ramp && d * (ramp->stop_position_m() - trajectory.task().target_m) <= 1e-9 &&
+          ramp->stop_position_m() >= limits.rail_min_m && ramp->stop_position_m() <= limits.rail_max_m)) {
+      return plan_tail;
+    }
+    stop.end_s = crane_now_s_ + ramp->duration_s();
+    stop.ramp = std::move(ramp).value();
+    stop.path = leg.path;
+    // The ramp's reference is on the leg's own axes; the legs before it moved the trolley on from
+    // the first leg's start (the offset move_at adds).
+    const Reference base = on_axes(trajectory.at(tl), leg.path);
+    const Reference sum = move_at(move, t);
+    stop.offset_x_m = sum.trolley.x_m - base.trolley.x_m;
+    stop.offset_y_m = sum.bridge.x_m - base.bridge.x_m;
+    return clears(stop) ? stop : plan_tail;
+  }
+  // Legs overlap (a corner passed without stopping): a stop ramp on each axis from the superposed
+  // reference, each axis with its own swing (small swings decouple: L·θ̈x + ẍ + g·θx = 0,
+  // L·θ̈y + ÿ + g·θy = 0). It needs the hoist at rest (overlapping legs are at one travel cable);
+  // otherwise, or when a ramp does not fit, the running legs finish.
+  const Reference r = move_at(move, t);
+  if (std::abs(r.trolley.cabled_mps) > 1e-9 || std::abs(r.trolley.cabledd_mps2) > 1e-9) return plan_tail;
+  const auto fits = [](const Expected<plan::StopRamp>& ramp, const plan::CraneLimits& limits) {
+    return ramp && (ramp->fit() == plan::StopFit::kStrict || ramp->fit() == plan::StopFit::kAtRest) &&
+           ramp->stop_position_m() >= limits.rail_min_m && ramp->stop_position_m() <= limits.rail_max_m;
+  };
+  const plan::CraneLimits rail = in_pendulum_lengths(settings_.limits, stop.pendulum_offset_m);
+  plan::StopStart x = plan::stop_start(r.trolley);
+  x.cable_m += stop.pendulum_offset_m;
+  auto trolley = plan::StopRamp::plan(x, rail);
+  if (!fits(trolley, rail)) return plan_tail;
+  stop.end_s = crane_now_s_ + trolley->duration_s();
+  stop.ramp = std::move(trolley).value();
+  if (settings_.bridge) {
+    const plan::CraneLimits runway = runway_axis(rail, settings_.bridge->runway);
+    plan::StopStart y = plan::stop_start(r.bridge);
+    y.cable_m = x.cable_m;
+    y.cabled_mps = x.cabled_mps;
+    y.cabledd_mps2 = x.cabledd_mps2;
+    auto bridge = plan::StopRamp::plan(y, runway);
+    if (!fits(bridge, runway)) return plan_tail;
+    stop.end_s = std::max(stop.end_s, crane_now_s_ + bridge->duration_s());
+    stop.bridge_ramp = std::move(bridge).value();
+  }
+  return clears(stop) ? stop : plan_tail;
+}
+
+ControllerCore::Reference ControllerCore::stop_at(const Stop& stop, double clock) const {
+  if (stop.hold) return *stop.hold;
+  if (stop.plan_tail) return move_at(*stop.plan_tail, clock - stop.plan_tail->start_s);
+  const double tau = clock - stop.start_s;
+  if (stop.bridge_ramp) {
+    Reference ref{stop.ramp->at(tau), stop.bridge_ramp->at(tau)};
+    // One hoist: the trolley's ramp's (both keep the cable where it is).
+    ref.trolley.cable_m -= stop.pendulum_offset_m;
+    ref.bridge.cable_m = ref.trolley.cable_m;
+    ref.bridge.cabled_mps = ref.trolley.cabled_mps;
+    ref.bridge.cabledd_mps2 = ref.trolley.cabledd_mps2;
+    return ref;
+  }
+  plan::TrajectorySample along = stop.ramp->at(tau);
+  along.cable_m -= stop.pendulum_offset_m;
+  Reference ref = on_axes(along, stop.path);
+  ref.trolley.x_m += stop.offset_x_m;
+  ref.bridge.x_m += stop.offset_y_m;
+  return ref;
 }
 
 void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::string& why, Severity severity,
@@ -744,14 +1073,6 @@ void ControllerCore::begin_brake(const Measurement* m, bool latch, const std::st
   set_mode(latch ? Mode::kEmergencyStop : Mode::kStopping, out);
 }
 
-plan::TrajectorySample ControllerCore::Stop::at(double clock) const {
-  if (ramp) {
-    plan::TrajectorySample s = ramp->at(clock - start_s);
-    return s;
-  }
-  return plan_tail->trajectory.at(clock - plan_tail->start_s);
-}
-
 double ControllerCore::BrakeAxis::end_s(double start_s) const {
   return start_s + std::abs(v0_mps) / decel_mps2;
 }
@@ -785,8 +1106,8 @@ ControllerCore::Reference ControllerCore::Brake::at(double clock) const {
 void ControllerCore::enter_fault(StepOutput& out) {
   std::string line = "telemetry stale for " + num(settings_.telemetry_timeout_s) + " s: fault, zero trolley force";
   fault_cable_m_ = hold_cable_m_;
-  if (move_) fault_cable_m_ = move_->trajectory.at(crane_now_s_ - move_->start_s).cable_m;
-  if (stop_) fault_cable_m_ = stop_->at(crane_now_s_).cable_m;
+  if (move_) fault_cable_m_ = move_at(*move_, crane_now_s_ - move_->start_s).trolley.cable_m;
+  if (stop_) fault_cable_m_ = stop_at(*stop_, crane_now_s_).trolley.cable_m;
   if (brake_) fault_cable_m_ = brake_->cable_m;
   std::string job = move_ ? move_->job_id : stopping_job_;
   if (!job.empty()) {

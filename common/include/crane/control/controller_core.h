@@ -87,8 +87,10 @@
 //   - "at rest" is both axes below rest_speed_mps; the status's tracking error is the distance in
 //     the plane from the reference, its swings the total swing φ = acos(cos θx·cos θy).
 
+#include <algorithm>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <set>
 #include <string>
@@ -96,6 +98,7 @@
 
 #include "crane/control/pd_controller.h"
 #include "crane/model/crane_states.h"
+#include "crane/plan/floor.h"
 #include "crane/plan/path_plan.h"
 #include "crane/plan/stop_ramp.h"
 #include "crane/plan/task.h"
@@ -121,20 +124,46 @@ struct Measurement {
   int end_stop_y = 0;
 };
 
-/// A plan handed over for execution: the trajectory rebuilt from the plan's parameters.
+/// One straight leg of a move (a route: plan/route.h's RouteLeg): a plan from rest to rest.
+struct MoveLeg {
+  plan::Trajectory trajectory;          ///< along x (a one-axis crane) or along `path`
+  /// A crane with a bridge: the leg's straight path in the plane; `trajectory` is then the plan
+  /// along it (its x is the path coordinate s, from 0 to the path's length; its θ the swing φ in
+  /// the path's vertical plane). None: a leg of the trolley alone (a one-axis crane).
+  std::optional<plan::PathFrame> path;
+  double start_s = 0.0;                 ///< when the leg starts, from the start of the move [s]
+};
+
+/// A plan handed over for execution: the trajectories rebuilt from the plan's parameters, one per
+/// leg (a plain job is one leg at 0; a route several, one after the other or overlapping).
 struct MoveOrder {
+  /// One leg at 0: a plain job.
   MoveOrder(std::string job_id, plan::Trajectory trajectory, double payload_mass_kg = 0.0,
             std::optional<plan::PathFrame> path = std::nullopt)
-      : job_id(std::move(job_id)), trajectory(std::move(trajectory)), payload_mass_kg(payload_mass_kg), path(path) {}
+      : job_id(std::move(job_id)), payload_mass_kg(payload_mass_kg) {
+    legs.push_back(MoveLeg{std::move(trajectory), path, 0.0});
+  }
+  /// A route: its legs in the order they start (the first at 0).
+  MoveOrder(std::string job_id, std::vector<MoveLeg> legs, double payload_mass_kg = 0.0)
+      : job_id(std::move(job_id)), legs(std::move(legs)), payload_mass_kg(payload_mass_kg) {}
   std::string job_id;
-  plan::Trajectory trajectory;
+  std::vector<MoveLeg> legs;
   /// The load [kg] the feedforward assumes for this move and after it (the load is still on the
   /// hook); 0 = the model's payload.
   double payload_mass_kg = 0.0;
-  /// A crane with a bridge: the move's straight path in the plane; `trajectory` is then the plan
-  /// along it (its x is the path coordinate s, from 0 to the path's length; its θ the swing φ in
-  /// the path's vertical plane). None: a move of the trolley alone (a one-axis crane).
-  std::optional<plan::PathFrame> path;
+  /// The move's pendulum is the cable plus this [m] (the empty hook's, or the load's); none: the
+  /// model's pendulum_offset_m. It replaces the model's for this move and the idle hold after it,
+  /// until the next order: in the feedforward, the swing feedback and wherever the model's
+  /// pendulum is used. A plan of ramps must then be designed for it (its task's pendulum_offset_m).
+  std::optional<double> pendulum_offset_m;
+  /// From the hook to the load's lowest point [m], for the floor check (plan/floor.h).
+  double load_height_m = 0.0;
+  /// When the latest leg ends, from the start of the move [s] (0 without legs).
+  double duration_s() const {
+    double end = 0.0;
+    for (const MoveLeg& leg : legs) end = std::max(end, leg.start_s + leg.trajectory.duration_s());
+    return end;
+  }
 };
 
 /// The bridge axis of a crane that has one (ControllerCoreSettings::bridge).
@@ -170,6 +199,9 @@ struct ControllerCoreSettings {
   std::size_t remembered_jobs = 1024;   ///< job ids kept to refuse a repeat
   /// The bridge (none: a one-axis crane, every figure as before).
   std::optional<BridgeAxisSettings> bridge;
+  /// What stands on the floor (plant file): a plan whose load comes closer to a region than the
+  /// clearance is refused. Empty (the default): no floor check.
+  plan::Floor floor;
 };
 
 /// The actuator command of one tick.
@@ -250,22 +282,37 @@ class ControllerCore {
   struct Reference {
     plan::TrajectorySample trolley, bridge;
   };
+  /// One leg of the running move, with what the core derives from it once.
+  struct Leg {
+    plan::Trajectory trajectory;          ///< along x, or along the path
+    std::optional<plan::PathFrame> path;  ///< a crane with a bridge: the leg's path
+    double start_s = 0.0;                 ///< from the start of the move
+    plan::CraneLimits limits;             ///< the crane's limits in the trajectory's coordinate
+    double from_x_m = 0.0, from_y_m = 0.0;  ///< where the leg starts (the trolley, the bridge)
+    double to_x_m = 0.0, to_y_m = 0.0;      ///< where it ends
+    double end_s() const { return start_s + trajectory.duration_s(); }
+  };
   struct Move {
     std::string job_id;
-    plan::Trajectory trajectory;          ///< along x, or along the path
+    std::vector<Leg> legs;                ///< in the order they start; the first at 0
     double start_s = 0.0;                 ///< crane clock at t = 0
-    std::optional<plan::PathFrame> path;  ///< a crane with a bridge: the move's path
-    plan::CraneLimits limits;             ///< the crane's limits in the trajectory's coordinate
+    double duration_s = 0.0;              ///< the latest leg's end
+    double load_height_m = 0.0;           ///< the order's, for the floor check of a stop
   };
-  /// The reference of a stop: a StopRamp, or the tail of the move's own plan (along the move's
-  /// coordinate: x, or s on its path).
+  /// The reference of a stop: a StopRamp along the running leg (displaced by the legs before
+  /// it), a StopRamp per axis (legs overlapping), the tail of the move's own plan (the running
+  /// legs finish, no further leg starts), or a hold where the reference is (at a corner).
   struct Stop {
     double start_s = 0.0;       ///< crane clock when it began
     std::optional<plan::StopRamp> ramp;
+    std::optional<plan::PathFrame> path;  ///< the path `ramp` runs along (a crane with a bridge)
+    double offset_x_m = 0.0, offset_y_m = 0.0;  ///< added to `ramp`'s reference on the axes
+    std::optional<plan::StopRamp> bridge_ramp;  ///< per axis: `ramp` the trolley's x, this the bridge's y
+    /// The ramps' cable is the pendulum: the hoist's set-point is theirs less this [m].
+    double pendulum_offset_m = 0.0;
     std::optional<Move> plan_tail;  ///< the plan itself is the stop (already decelerating)
-    std::optional<plan::PathFrame> path;  ///< the path the stop runs along (a crane with a bridge)
+    std::optional<Reference> hold;  ///< at a corner: held at rest where it is
     double end_s = 0.0;         ///< crane clock the reference is at rest
-    plan::TrajectorySample at(double clock) const;
   };
   /// One axis braking at constant deceleration from its measured speed, then held.
   struct BrakeAxis {
@@ -325,11 +372,31 @@ class ControllerCore {
   double swing_rad(const Measurement& m) const;
   /// A position for the log: "x m", or "(x, y) m" on a crane with a bridge.
   std::string position_text(double x_m, double y_m) const;
+  /// The reference of the move at move time t: the legs superposed (see the header).
+  Reference move_at(const Move& move, double t) const;
+  /// The reference of the stop at `clock`.
+  Reference stop_at(const Stop& stop, double clock) const;
+  /// The move of `order` (its legs with their ends and limits), starting at crane clock `start_s`.
+  Move move_of(const MoveOrder& order, double start_s) const;
+  /// The swing-free stop of the running move at move time t (see begin_stop).
+  Stop plan_stop(double t) const;
+  /// The first place the reference `at` (from `from_s` to `to_s`, crane clock or move time)
+  /// comes too close to a region of the floor; none with an empty floor.
+  std::optional<plan::ClearanceViolation> floor_violation(const std::function<Reference(double)>& at,
+                                                          double from_s, double to_s,
+                                                          double load_height_m) const;
   void begin_move(MoveOrder order, const Measurement& m, StepOutput& out);
   std::optional<std::string> check_order(const MoveOrder& order, const Measurement& m) const;
-  /// The part of check_order particular to a move along a path: where it starts, its ends on
-  /// the rail and the runway, check_trajectory in the path's coordinate.
-  std::optional<std::string> check_path_order(const MoveOrder& order, const Measurement& m) const;
+  /// The part of check_order for leg `index` of the order: its trajectory (and path: its ends on
+  /// the rail and the runway, check_trajectory in the path's coordinate), and that it starts at
+  /// (from_x_m, from_y_m) with the cable from_cable_m: the first leg where the trolley (and the
+  /// bridge) and the cable are (start_tolerance_m), a later one where the legs before it end and
+  /// at the cable of the leg before it (kLegJoinM).
+  std::optional<std::string> check_leg(const MoveOrder& order, std::size_t index, double from_x_m,
+                                       double from_y_m, double from_cable_m) const;
+  /// A route's legs overlapping: the superposed reference within each axis's speed limit, the rail
+  /// and the runway, and the swing limit.
+  std::optional<std::string> check_overlaps(const Move& move) const;
   void refuse(const std::string& job_id, const std::string& code, const std::string& text, StepOutput& out);
   void begin_stop(const char* why, Severity severity, StepOutput& out);
   void begin_brake(const Measurement* m, bool latch, const std::string& why, Severity severity,
