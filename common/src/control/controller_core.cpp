@@ -1177,7 +1177,7 @@ void ControllerCore::correct_for_swing(Reference& ref, const Measurement& m, dou
   if (!settings_.pd.swing_feedback()) return;
   const double dt = swing_clock_s_ < 0.0 ? 0.0 : std::clamp(clock - swing_clock_s_, 0.0, 0.01);
   swing_clock_s_ = clock;
-  const sim::CraneParams& model = settings_.pd.model;
+  const sim::CraneParams& model = pd_.settings().model;
   const double length = pendulum_length_m(model, m.cable_m);
   const double c = 2.0 * fb.damping_ratio * std::sqrt(model.gravity_mps2 * length);
   // Each axis corrects for the swing in its own plane (θx the trolley, θy the bridge).
@@ -1223,7 +1223,7 @@ bool ControllerCore::swing_returned() const {
 bool ControllerCore::hold_settled(const Measurement& m) const {
   // The swing the hold has yet to damp, as the payload's horizontal excursion L·A: damping it
   // moves the trolley by about as much.
-  const sim::CraneParams& model = settings_.pd.model;
+  const sim::CraneParams& model = pd_.settings().model;
   const double length = pendulum_length_m(model, m.cable_m);
   const double omega = std::sqrt(model.gravity_mps2 / length);
   if (!settings_.bridge) {

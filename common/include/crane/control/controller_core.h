@@ -26,7 +26,8 @@
 //   Stopping       a cancel (or shutdown, or loss of supervision under policy "stop"): a
 //                  swing-free stop ramp from the reference's current speed, swing angle and its
 //                  first two derivatives (plan::StopRamp), or the plan's own deceleration when it
-//                  is already decelerating; then Stopped -> Idle once the trolley is at rest
+//                  is already decelerating (a route: see "A route" below); then Stopped -> Idle
+//                  once the trolley is at rest
 //   EmergencyStop  latched: braking at emergency_decel_mps2 from the measured speed, the hoist
 //                  held, then holding the trolley at rest; overrides every other mode (tracking,
 //                  settling, a stop ramp, fault, supervision loss, a plan just arrived); left only
@@ -38,8 +39,13 @@
 //
 // A plan is executed only after the core has checked it against this crane's limits
 // (plan::check_trajectory: rail, Vmax, cable range, hoist speed, swing limit, the sign and
-// boundary conditions) and found that it starts where the trolley and the cable are. A refused
-// plan leaves the mode as it was and is reported (refusals, refused_job_id, refusal_*).
+// boundary conditions) and found that it starts where the trolley and the cable are, and, when
+// settings.floor names blocked regions, that the load clears them: the whole move's reference
+// (every leg, superposed, with its planned swing) sampled every 10 ms as plan::PlanarSample and
+// checked by plan::check_clearance with the order's load_height_m (a load closer to a region's top
+// than floor.clearance_m is refused, the text naming the region: ClearanceViolation::text()). A
+// refused plan leaves the mode as it was and is reported (refusals, refused_job_id, refusal_*,
+// code "plan_rejected_by_controller").
 // Soft limits: whatever the reference, the commanded reference stays on the rail and within
 // Vmax·(1 + speed_margin); a measured trolley beyond the rail by rail_margin_m or faster than
 // that bound during a move triggers a protective stop (braking as for an emergency stop, not
@@ -86,6 +92,40 @@
 //     axis's speed bound Vmax·(1 + speed_margin);
 //   - "at rest" is both axes below rest_speed_mps; the status's tracking error is the distance in
 //     the plane from the reference, its swings the total swing φ = acos(cos θx·cos θy).
+//
+// A route (MoveOrder::legs, plan/route.h): a move of several straight legs, each a plan from rest
+// to rest (along x on a one-axis crane, along its own path on a crane with a bridge), leg i
+// starting start_s after the start of the move (the first at 0; a plain job is one leg at 0).
+//   - the reference at move time t is the legs superposed: where the first leg starts, plus each
+//     started leg's displacement so far (a finished leg its whole displacement); the speeds,
+//     accelerations and swing (θx, θy and their rates, per axis) summed over the running legs;
+//     the cable that of the latest leg started (overlapping legs are at one travel cable where
+//     they overlap). With the legs one after the other (a stop at every corner) that is the
+//     running leg's own sample, and a move of one leg is exactly that leg. The move ends when its
+//     latest leg ends (Status::move_duration_s); then settling and Done as for one leg;
+//   - the check: every leg as a plain move (its limits, its path's ends on the rail and the
+//     runway); the first leg starts at 0 where the crane is (start_tolerance_m), each later one
+//     no earlier than the one before it, within 1 mm of where the legs before it end and of the
+//     cable the leg before it ends with; where legs overlap, the superposed reference (every
+//     10 ms) keeps each axis's speed limit, the rail and the runway and the swing limit; then the
+//     floor, over the whole move. A refusal of a leg names it ("leg 2 of 3: ...");
+//   - a cancel: one leg running, that leg's stop as for a plain move (its StopRamp along its
+//     path, or its own deceleration), displaced by the legs before it, and no further leg starts;
+//     at a corner (no leg running, the next not begun) the crane is held where it is, and the
+//     stop is complete (Stopped) as soon as it is at rest; legs overlapping (a corner passed
+//     without stopping), a StopRamp on each axis from the superposed reference, each with its own
+//     swing (small swings decouple per axis), the hoist at rest (the legs' travel cable); where
+//     that ramp does not fit strictly, or the hoist moves, the running legs finish (their own
+//     deceleration) and no further leg starts. A stop that leaves the plan (a ramp) is taken only
+//     when it clears the floor, else the plan's own deceleration is the stop. An emergency or
+//     protective stop brakes each axis as for a plain move.
+//
+// The move's pendulum (MoveOrder::pendulum_offset_m: the empty hook's, or the load's): the cable
+// plus that offset replaces the model's pendulum_offset_m for the move and the idle hold after it,
+// until the next order: in the feedforward, the swing feedback's c, the idle hold's check that the
+// swing is damped, and a cancel's stop ramp (planned in pendulum lengths, as the plan's ramps are).
+// A plan of ramps must be designed for that pendulum (its task's pendulum_offset_m), or it is
+// refused. The idle hold's own damping coefficient uses the cable (as before).
 
 #include <algorithm>
 #include <cstdint>
