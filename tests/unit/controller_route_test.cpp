@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -121,20 +122,25 @@ struct Events {
   std::optional<double> cancel_at_s, estop_at_s;
 };
 
-/// The core tracking `order` on the simulated crane (starting at rest where the first leg starts),
-/// each command reaching the crane at once, until settle_s after the planned end (and the core
-/// done settling) or after a stop's rest.
+/// The core tracking `order` on the simulated crane (starting at rest where the first leg starts;
+/// a one-axis crane when `settings` has no bridge), each command reaching the crane at once, until
+/// settle_s after the planned end (and the core done settling) or after a stop's rest.
 RouteRun run_route(const MoveOrder& order, const ControllerCoreSettings& settings, const Events& events = {},
                    const sim::CraneParams& crane = sim::CraneParams{}, double settle_s = 3.0) {
   const MoveLeg& first = order.legs.front();
-  const plan::PlanarSample start = first.path->map(first.trajectory.at(0.0));
+  const plan::TrajectorySample along = first.trajectory.at(0.0);
+  const plan::PlanarSample start = first.path ? first.path->map(along) : plan::PlanarSample{};
   sim::CraneState3D initial;
-  initial.x_m = start.x_m;
+  initial.x_m = first.path ? start.x_m : along.x_m;
   initial.y_m = start.y_m;
-  initial.cable_m = start.cable_m;
-  sim::CraneDrive drive(crane, lab_bridge(), initial,
-                        sim::drive_settings(crane, lab_bridge(), settings.limits, settings.bridge->runway, 0.02, 0.02,
-                                            0.1, 2.5e-4));
+  initial.cable_m = along.cable_m;
+  sim::CraneDrive drive =
+      settings.bridge
+          ? sim::CraneDrive(crane, lab_bridge(), initial,
+                            sim::drive_settings(crane, lab_bridge(), settings.limits, settings.bridge->runway, 0.02,
+                                                0.02, 0.1, 2.5e-4))
+          : sim::CraneDrive(crane, sim::CraneState{initial.x_m, 0.0, 0.0, 0.0, initial.cable_m},
+                            sim::drive_settings(crane, settings.limits, 0.02, 0.1, 2.5e-4));
   std::optional<sim::ReceivedCommand> accepted;
   sim::DriveStep drive_step;
   drive_step.braked = true;
@@ -238,6 +244,36 @@ TEST(ControllerRoute, ATwoLegRouteStopsAtItsCornerAndEndsOnTargetWithoutSwing) {
   EXPECT_NEAR(r.final_crane.cable_m, 0.6, 1e-6);
 }
 
+TEST(ControllerRoute, AOneAxisRouteRunsItsLegsAlongTheRail) {
+  // A crane without a bridge: lift while travelling 0.1 -> 0.5 m, then on to 0.9 m lowering.
+  ControllerCoreSettings settings = bridge_controller();
+  settings.bridge.reset();
+  const plan::Task a{0.1, 0.5, 0.6, 0.4, 0.4}, b{0.5, 0.9, 0.4, 0.4, 0.6};
+  auto pa = plan::plan_move(a, lab_rail(), plan::PlannerSettings{});
+  auto pb = plan::plan_move(b, lab_rail(), plan::PlannerSettings{});
+  ASSERT_TRUE(pa.ok() && pb.ok());
+  const plan::Trajectory ta = plan::make_trajectory(a, pa.value()), tb = plan::make_trajectory(b, pb.value());
+  const RouteRun r = run_route(MoveOrder{"rail", {MoveLeg{ta, std::nullopt, 0.0}, MoveLeg{tb, std::nullopt, ta.duration_s()}}},
+                               settings);
+  std::printf("one-axis route 0.1 -> 0.5 -> 0.9 m: %.2f s, residual %.3g deg, final error %.3g mm\n", r.planned_end_s,
+              r.residual_swing_deg, 1e3 * std::abs(r.final_crane.x_m - 0.9));
+  EXPECT_EQ(r.refusal, "");
+  EXPECT_EQ(r.last_job_end, MoveEnd::kCompleted);
+  EXPECT_LT(r.residual_swing_deg, 0.01);
+  EXPECT_LT(std::abs(r.final_crane.x_m - 0.9), 1e-3);
+  // The second leg from elsewhere on the rail is refused.
+  const plan::Task c{0.55, 0.9, 0.4, 0.4, 0.6};
+  auto pc = plan::plan_move(c, lab_rail(), plan::PlannerSettings{});
+  ASSERT_TRUE(pc.ok());
+  const Status s = after_order(settings,
+                               MoveOrder{"off", {MoveLeg{ta, std::nullopt, 0.0},
+                                                 MoveLeg{plan::make_trajectory(c, pc.value()), std::nullopt, 9.0}}},
+                               0.1, 0.0, 0.6);
+  EXPECT_NE(s.refusal_text.find("leg 2 of 2: the plan starts at 0.55 m, the legs before it end at 0.5 m"),
+            std::string::npos)
+      << s.refusal_text;
+}
+
 TEST(ControllerRoute, ARouteReportsItsWholeDuration) {
   const LRoute route;
   const Status s = after_order(bridge_controller(), route.order(0.5), 0.2, 0.2, 0.6);
@@ -338,6 +374,27 @@ TEST(ControllerRoute, APlanThroughABlockedRegionIsRefusedAndOneHighEnoughOverItI
   const RouteRun r = run_route(high_order, settings);
   EXPECT_EQ(r.last_job_end, MoveEnd::kCompleted) << r.refusal;
   EXPECT_LT(r.residual_swing_deg, 0.01);
+}
+
+TEST(ControllerRoute, TheCheckOfARouteOverAFloorIsQuick) {
+  // What a plan's arrival costs the control loop: the check of the two-leg route with a region on
+  // the floor (printed, not asserted: the machine's speed varies).
+  ControllerCoreSettings settings = bridge_controller();
+  settings.floor = hall(0.3, 0.5, 0.6, 0.9, 0.3);
+  const LRoute route;
+  ControllerCore core(settings);
+  Measurement m;
+  m.x_m = m.y_m = 0.2;
+  m.cable_m = 0.6;
+  core.step(0.0, m);
+  core.execute(route.order(0.0));
+  m.crane_time_s = m.received_s = 0.001;
+  const auto t0 = std::chrono::steady_clock::now();
+  core.step(0.001, m);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("check of the two-leg route (%.2f s) with a floor: %.2f ms\n", route.order(0.0).duration_s(), ms);
+  EXPECT_EQ(core.status().refusals, 0u) << core.status().refusal_text;
+  EXPECT_EQ(core.mode(), Mode::kTracking);
 }
 
 TEST(ControllerRoute, AHeavierLoadHangingLowerIsRefusedOverTheSameRegion) {
