@@ -542,6 +542,34 @@ TEST(ControllerRoute, ACancelWhereLegsOverlapStopsEachAxisWithoutSwing) {
   EXPECT_LT(r.residual_swing_deg, 0.01);
 }
 
+TEST(ControllerRoute, AStopRampThatWouldNotClearTheFloorGivesWayToThePlansOwnEnd) {
+  // Lowering 0.3 -> 0.6 m while accelerating, cancelled at 0.94 s: the stop ramp's hoist coasts on
+  // to 0.66 m, the load 0.44 m above the floor where the trolley comes to rest (x 0.31 m); the
+  // plan itself never lowers it below 0.5 m. Over a stack 0.42 m high there (clearance 5 cm) the
+  // ramp does not clear: the plan's own deceleration is the stop, to its end.
+  const plan::PathPlan p = path(0.1, 0.5, 0.9, 0.5, 0.3, 0.6, 0.6);
+  MoveOrder order{"j", p.trajectory(), 0.0, p.frame()};
+  order.load_height_m = 0.1;
+  Events cancel;
+  cancel.cancel_at_s = 0.5 * p.trajectory().tf1_s();
+  const RouteRun free = run_route(order, bridge_controller(), cancel);
+  ControllerCoreSettings settings = bridge_controller();
+  settings.floor = hall(0.28, 0.34, 0.4, 0.6, 0.42);
+  const RouteRun stacked = run_route(order, settings, cancel);
+  std::printf("cancel lowering at %.2f s: nothing on the floor, at rest at x %.4f m with a %.4f m cable; over the "
+              "stack at x %.4f m with %.4f m\n",
+              *cancel.cancel_at_s, free.final_crane.x_m, free.final_crane.cable_m, stacked.final_crane.x_m,
+              stacked.final_crane.cable_m);
+  EXPECT_NE(free.log.find("along the path"), std::string::npos) << free.log;
+  EXPECT_GT(free.final_crane.cable_m, 0.62);
+  EXPECT_LT(free.final_crane.x_m, 0.34);
+  EXPECT_EQ(stacked.refusal, "");
+  EXPECT_NE(stacked.log.find("(the plan's own deceleration)"), std::string::npos) << stacked.log;
+  EXPECT_EQ(stacked.last_job_end, MoveEnd::kStopped);
+  EXPECT_NEAR(stacked.final_crane.x_m, 0.9, 1e-3);
+  EXPECT_LT(stacked.residual_swing_deg, 0.01);
+}
+
 TEST(ControllerRoute, AnEmergencyStopInTheSecondLegBrakesAndLatches) {
   const LRoute route;
   Events events;
