@@ -138,8 +138,7 @@ void refuse(crane_dds::Plan& out, const Error& error) {
 
 /// The answer for a crane with a bridge: the move in the plane along its straight path.
 void plan_in_plane(crane_dds::Plan& out, const crane_dds::PlanRequest& request, const config::CraneConfig& crane,
-                   const plan::CraneLimits& limits, const plan::PlannerSettings& settings,
-                   const config::PlantConfig& config) {
+                   const plan::CraneLimits& limits, const plan::PlannerSettings& settings) {
   plan::RunwayLimits runway = crane.bridge->runway;
   if (request.bridge_speed_max_mps() > runway.bridge_speed_max_mps) {
     refuse(out, Error{"bad_speed_limit", "bridge speed limit " + text::number(request.bridge_speed_max_mps()) +
@@ -245,7 +244,7 @@ crane_dds::Plan PlannerNode::answer(const crane_dds::PlanRequest& request,
     } else if (request.cable_travel_m() == 0.0 || !config::floor_of(config, *crane).empty()) {
       plan_over_floor(out, request, *crane, limits, settings, config);
     } else if (bridge_move) {
-      plan_in_plane(out, request, *crane, limits, settings, config);
+      plan_in_plane(out, request, *crane, limits, settings);
     } else if (const auto result = plan::plan_move(task, limits, settings)) {
       dds::fill_plan(out, task, *result, kSamplePeriodS);
     } else {

@@ -1,6 +1,8 @@
 #include "simulator_node.h"
 #include "crane/dds/log_line.h"
 
+#include <asio/post.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>

@@ -181,7 +181,9 @@ TEST_F(OrderSystemTest, CancelInEveryStepEndsTheOrderAndHoldsTheLoad) {
       ASSERT_TRUE(at_step(c.id, crane_dds::STEP_ATTACH, 60.0)) << c.id;
       if (c.step != crane_dds::STEP_ATTACH) confirm(c.id, true);
     }
-    if (c.step == crane_dds::STEP_RELEASE) ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
+    if (c.step == crane_dds::STEP_RELEASE) {
+      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
+    }
     if (c.step == crane_dds::STEP_TO_PICK || c.step == crane_dds::STEP_CARRY) {
       ASSERT_TRUE(at_step(c.id, c.step, 30.0)) << c.id;
       ASSERT_TRUE(moving(30.0)) << c.id << ": the crane never moved";
@@ -229,7 +231,9 @@ TEST_F(OrderSystemTest, EmergencyStopInEveryStepLatchesAndHoldsTheLoad) {
       ASSERT_TRUE(at_step(c.id, crane_dds::STEP_ATTACH, 60.0)) << c.id;
       if (c.step != crane_dds::STEP_ATTACH) confirm(c.id, true);
     }
-    if (c.step == crane_dds::STEP_RELEASE) ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
+    if (c.step == crane_dds::STEP_RELEASE) {
+      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
+    }
     if (c.step == crane_dds::STEP_TO_PICK || c.step == crane_dds::STEP_CARRY) {
       ASSERT_TRUE(at_step(c.id, c.step, 30.0)) << c.id;
       ASSERT_TRUE(moving(30.0)) << c.id << ": the crane never moved";

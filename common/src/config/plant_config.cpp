@@ -792,6 +792,8 @@ control::ControllerCoreSettings controller_core_settings(const PlantConfig& conf
   if (const auto& bridge = config.crane.bridge) {
     s.bridge = control::BridgeAxisSettings{bridge->runway, bridge->model, bridge->emergency_decel_mps2};
   }
+  // The floor every plan is checked against (empty on a plant without blocked regions).
+  s.floor = floor_of(config, config.crane);
   return s;
 }
 
