@@ -1384,7 +1384,9 @@ TEST(DispatcherOrders, ACancelOrAnEmergencyStopEndsAnOrderInEveryStepAndHoldsThe
   h.controller("a", ControllerState::kTracking, "c1/to_pick", false);
   h.stop(StopKind::kCancelJob, "", "c1");
   EXPECT_EQ(h.core().phase("c1"), Phase::kStopping);
+  // The controller knows the move by its own id: the dispatcher passes the cancel on at once.
   ASSERT_FALSE(h.stops().empty());
+  EXPECT_EQ(h.stops().back().job_id, "c1/to_pick");
   h.controller("a", ControllerState::kStopped, "c1/to_pick", true);
   EXPECT_EQ(h.status("c1").state, JobState::kCancelled);
   EXPECT_EQ(h.status("c1").step, OrderStep::kToPick);

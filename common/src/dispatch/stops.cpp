@@ -89,6 +89,17 @@ void DispatcherCore::stop_job(Lane& lane, Job& job, StopKind kind, const std::st
       if (!stronger) return;
       const double at = job.stop ? job.stop->at_s : now.mono_s;
       job.stop = StopRequest{kind, code, text, at, now.mono_s};
+      if (kind == StopKind::kCancelJob && job.move_id != job.request.job_id) {
+        // An order's move runs under its own id at the controller, which a cancel of the order's
+        // id does not name: the dispatcher passes the cancel on at once.
+        StopCommand stop;
+        stop.crane_id = lane.id();
+        stop.kind = StopKind::kCancelJob;
+        stop.job_id = job.move_id;
+        stop.submitter = "crane-dispatcher";
+        stop.issued_ns = now.wall_ns;
+        out.push_back({lane.id(), SendStop{std::move(stop)}});
+      }
       if (job.phase == Phase::kExecuting) set_phase(job, Phase::kStopping, now.mono_s, out);
       if (job.phase == Phase::kStopping) {
         job.status.reason_code = "stopping";
