@@ -144,16 +144,25 @@ TEST(Route, EmptyFloorIsOneLegEqualToPlanPath) {
 }
 
 TEST(Route, ARegionLowEnoughIsClearedByLifting) {
-  // Needs 0.45 m: the load clears it at cable ≤ 1.2 − 0.1 − 0.45 = 0.65 m (the ends are at 0.7 m).
+  // Needs 0.45 m, planned with the 5 mm height margin: the load clears it at cable
+  // ≤ 1.2 − 0.1 − 0.455 = 0.645 m (the ends are at 0.7 m).
   const Floor floor = hall({{"stack", 0.4, 0.6, 0.1, 0.3, 0.4}});
   auto route = plan::plan_route(move(0.05, 0.2, 0.95, 0.2), floor, lab_trolley(), kRunway, planner());
   ASSERT_TRUE(route) << route.error().message;
-  EXPECT_NEAR(route->travel_cable_m(), 0.65, 1e-5);
-  EXPECT_LE(route->travel_cable_m(), 0.65);
-  // A longer cable would not clear: 1.2 − (Lf + 1 mm) − 0.1 < 0.45.
-  EXPECT_LT(1.2 - (route->travel_cable_m() + 1e-3) - kLoadHeightM, 0.45);
+  EXPECT_NEAR(route->travel_cable_m(), 0.645, 1e-5);
+  EXPECT_LE(route->travel_cable_m(), 0.645);
+  // A longer cable would not keep the margin: 1.2 − (Lf + 1 mm) − 0.1 < 0.455.
+  EXPECT_LT(1.2 - (route->travel_cable_m() + 1e-3) - kLoadHeightM, 0.455);
   expect_clears(*route, floor);
-  EXPECT_LT(route->min_clearance_m(), 0.05 + 1e-3);  // it does pass over the stack
+  // It does pass over the stack, the clearance and the margin above it.
+  EXPECT_GE(route->min_clearance_m(), 0.055 - 1e-6);
+  EXPECT_LT(route->min_clearance_m(), 0.055 + 1e-3);
+  // Without the margin it lifts exactly as far as the clearance asks.
+  RouteSettings no_margin;
+  no_margin.height_margin_m = 0.0;
+  const auto exact = plan::plan_route(move(0.05, 0.2, 0.95, 0.2), floor, lab_trolley(), kRunway, planner(), no_margin);
+  ASSERT_TRUE(exact) << exact.error().message;
+  EXPECT_NEAR(exact->travel_cable_m(), 0.65, 1e-5);
   EXPECT_EQ(route->waypoints().size(), 2u);
   // Asked to travel at 0.7 m, the stack is too tall there: the route goes round it instead.
   RouteTask at_end_cable = move(0.05, 0.2, 0.95, 0.2);

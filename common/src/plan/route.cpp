@@ -341,9 +341,14 @@ bool hoist_only(const RouteLeg& leg) { return !leg.trajectory.task().travels(); 
 
 }  // namespace
 
-Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const CraneLimits& limits,
+Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& given_floor, const CraneLimits& limits,
                                const std::optional<RunwayLimits>& runway, const PlannerSettings& planner,
                                const RouteSettings& settings) {
+  // Planned with the clearance widened by the height margin: the crane tracks its plan to within
+  // millimetres (the hoist's servo, the swing), and the controller's check and the measured load
+  // then keep the clearance itself.
+  Floor floor = given_floor;
+  floor.clearance_m += settings.height_margin_m;
   for (double v : {task.start_x_m, task.start_y_m, task.target_x_m, task.target_y_m, task.start_cable_m,
                    task.target_cable_m, task.travel_cable_m, task.load_height_m, task.pendulum_offset_m}) {
     if (!std::isfinite(v))

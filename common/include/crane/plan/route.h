@@ -65,6 +65,9 @@ struct RouteSettings {
   int max_legs = 12;           ///< a route needing more legs is "no_route"
   /// Horizontal margin kept from a too-tall region beyond the load's swing excursion [m].
   double margin_m = 0.02;
+  /// Height kept above the floor's clearance in planning [m]: a route clears every region by the
+  /// clearance plus this, so the crane that tracks it within millimetres still keeps the clearance.
+  double height_margin_m = 0.005;
 };
 
 /// Residual swing a blended route may end with in the exact 3-D model [rad] (0.002°).
