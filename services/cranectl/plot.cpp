@@ -14,6 +14,7 @@
 #include <csignal>
 #include <cstring>
 #include <filesystem>
+#include <initializer_list>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -68,7 +69,10 @@ class TempFile {
 
 std::variant<Format, std::string> format_of(const std::string& path);
 std::optional<std::string> check(const Figure& figure);
+std::optional<std::string> check(const FloorFigure& figure);
 std::string script(const Figure& figure, Format format);
+std::string floor_script(const FloorFigure& figure, Format format);
+std::optional<std::string> draw(const std::string& script_text, const std::string& path, const std::string& gnuplot);
 std::variant<TempFile, std::string> make_temp(const std::string& what);
 std::variant<TempFile, std::string> make_output_temp(const fs::path& destination);
 std::optional<std::string> write_all(const TempFile& file, const std::string& text);
@@ -86,7 +90,24 @@ std::optional<std::string> render(const Figure& figure, const std::string& path,
   auto format = format_of(path);
   if (auto* problem = std::get_if<std::string>(&format)) return *problem;
   if (auto problem = check(figure)) return problem;
+  return draw(script(figure, std::get<Format>(format)), path, gnuplot);
+}
 
+std::optional<std::string> render(const FloorFigure& figure, const std::string& path) {
+  return render(figure, path, "gnuplot");
+}
+
+std::optional<std::string> render(const FloorFigure& figure, const std::string& path, const std::string& gnuplot) {
+  auto format = format_of(path);
+  if (auto* problem = std::get_if<std::string>(&format)) return *problem;
+  if (auto problem = check(figure)) return problem;
+  return draw(floor_script(figure, std::get<Format>(format)), path, gnuplot);
+}
+
+namespace {
+
+/// Runs gnuplot on `script_text` into a temporary file next to `path`, renamed onto it on success.
+std::optional<std::string> draw(const std::string& script_text, const std::string& path, const std::string& gnuplot) {
   auto script_file = make_temp("gnuplot script");
   if (auto* problem = std::get_if<std::string>(&script_file)) return *problem;
   auto stderr_file = make_temp("gnuplot stderr");
@@ -96,7 +117,7 @@ std::optional<std::string> render(const Figure& figure, const std::string& path,
   TempFile& script_tmp = std::get<TempFile>(script_file);
   TempFile& output_tmp = std::get<TempFile>(output_file);
 
-  if (auto problem = write_all(script_tmp, script(figure, std::get<Format>(format)))) return problem;
+  if (auto problem = write_all(script_tmp, script_text)) return problem;
   if (auto problem =
           run_gnuplot(gnuplot, script_tmp.path(), output_tmp.path(), std::get<TempFile>(stderr_file))) {
     return problem;
@@ -111,8 +132,6 @@ std::optional<std::string> render(const Figure& figure, const std::string& path,
   output_tmp.release();
   return std::nullopt;
 }
-
-namespace {
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -263,6 +282,146 @@ std::string script(const Figure& figure, Format format) {
     gp << "\n";
   }
   gp << "unset multiplot\nunset output\n";
+  return gp.str();
+}
+
+std::optional<std::string> check(const FloorFigure& figure) {
+  const auto finite = [](std::initializer_list<double> values) {
+    return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
+  };
+  const auto check_box = [&](const Box& box, const std::string& name) -> std::optional<std::string> {
+    if (!finite({box.x_min_m, box.x_max_m, box.y_min_m, box.y_max_m})) return name + " has a non-finite corner";
+    if (box.x_min_m > box.x_max_m || box.y_min_m > box.y_max_m) return name + " has min > max";
+    return std::nullopt;
+  };
+  if (auto problem = check_box(figure.plan.reach, "the floor plan's reach")) return problem;
+  for (const Box& region : figure.plan.regions) {
+    if (auto problem = check_box(region, "region '" + clean(region.label) + "'")) return problem;
+  }
+  for (const Mark& mark : figure.plan.marks) {
+    if (!finite({mark.x_m, mark.y_m})) return "point '" + clean(mark.label) + "' is not finite";
+  }
+  for (std::size_t i = 0; i < figure.plan.paths.size(); ++i) {
+    const Path& path = figure.plan.paths[i];
+    const std::string name = "floor plan, path " + std::to_string(i + 1) +
+                             (path.title.empty() ? std::string() : " ('" + clean(path.title) + "')");
+    if (path.x_m.size() != path.y_m.size()) {
+      return name + ": " + std::to_string(path.x_m.size()) + " x values but " + std::to_string(path.y_m.size()) +
+             " y values";
+    }
+    if (path.x_m.empty()) return name + " has no points";
+    for (std::size_t k = 0; k < path.x_m.size(); ++k) {
+      if (!finite({path.x_m[k], path.y_m[k]})) return name + ": point " + std::to_string(k) + " is not finite";
+    }
+  }
+  return check(Figure{"", {figure.time_panel}});
+}
+
+/// The data block of line `index` of the floor plan.
+std::string path_block(std::size_t index) { return "$fp" + std::to_string(index); }
+
+std::string floor_script(const FloorFigure& figure, Format format) {
+  // The floor plan on top, kFloorHeight_px tall, its scales equal; the time panel below.
+  constexpr int kFloorHeight_px = 600;
+  const int title_px = figure.title.empty() ? 0 : kTitleHeight_px;
+  const int height_px = kFloorHeight_px + kPanelHeight_px + title_px;
+  const std::string size = std::to_string(kWidth_px) + "," + std::to_string(height_px);
+  const auto num = [](double v) { return crane::text::number(v, kDataDigits); };
+  std::ostringstream gp;
+  if (format == Format::kPng) {
+    gp << "set terminal pngcairo size " << size << " noenhanced font 'sans,10' background rgb 'white'\n";
+  } else {
+    gp << "set terminal svg size " << size << " dynamic noenhanced font 'sans,10' background rgb 'white'\n";
+  }
+  gp << "set output ARG1\n";
+  const FloorPlan& plan = figure.plan;
+  for (std::size_t i = 0; i < plan.paths.size(); ++i) {
+    const Path& path = plan.paths[i];
+    gp << path_block(i) << " << EOD\n";
+    for (std::size_t k : kept_points(path.x_m.size())) gp << num(path.x_m[k]) << ' ' << num(path.y_m[k]) << '\n';
+    gp << "EOD\n";
+  }
+  const Panel& panel = figure.time_panel;
+  double t_min = INFINITY, t_max = -INFINITY;
+  for (std::size_t s = 0; s < panel.series.size(); ++s) {
+    const Series& series = panel.series[s];
+    gp << block_name(0, s) << " << EOD\n";
+    for (std::size_t i : kept_points(series.time_s.size())) {
+      gp << num(series.time_s[i]) << ' ' << num(series.value[i]) << '\n';
+    }
+    gp << "EOD\n";
+    const auto [lo, hi] = std::minmax_element(series.time_s.begin(), series.time_s.end());
+    t_min = std::min(t_min, *lo);
+    t_max = std::max(t_max, *hi);
+  }
+  if (t_min == t_max) {
+    t_min -= 0.5;
+    t_max += 0.5;
+  }
+
+  // The plan's range: the reach, the regions, the points and the paths, with a margin.
+  double x_lo = plan.reach.x_min_m, x_hi = plan.reach.x_max_m, y_lo = plan.reach.y_min_m, y_hi = plan.reach.y_max_m;
+  const auto extend = [&](double x, double y) {
+    x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x), y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
+  };
+  for (const Box& r : plan.regions) extend(r.x_min_m, r.y_min_m), extend(r.x_max_m, r.y_max_m);
+  for (const Mark& m : plan.marks) extend(m.x_m, m.y_m);
+  for (const Path& p : plan.paths) {
+    for (std::size_t k = 0; k < p.x_m.size(); ++k) extend(p.x_m[k], p.y_m[k]);
+  }
+  const double margin = 0.05 * std::max({x_hi - x_lo, y_hi - y_lo, 1e-3});
+
+  const double time_share = static_cast<double>(kPanelHeight_px) / height_px;
+  const double floor_share = static_cast<double>(kFloorHeight_px) / height_px;
+  gp << "set multiplot";
+  if (!figure.title.empty()) gp << " title " << quoted(figure.title);
+  gp << "\n";
+  gp << "set grid\nset key outside right top opaque box\n";
+  // The floor plan.
+  gp << "set size ratio -1 1," << num(floor_share) << "\nset origin 0," << num(time_share) << "\n";
+  gp << "set xrange [" << num(x_lo - margin) << ":" << num(x_hi + margin) << "]\n";
+  gp << "set yrange [" << num(y_lo - margin) << ":" << num(y_hi + margin) << "]\n";
+  gp << "set xlabel " << quoted(plan.x_label) << "\nset ylabel " << quoted(plan.y_label) << "\n";
+  int object = 1;
+  gp << "set object " << object++ << " rect from " << num(plan.reach.x_min_m) << "," << num(plan.reach.y_min_m)
+     << " to " << num(plan.reach.x_max_m) << "," << num(plan.reach.y_max_m)
+     << " fs empty border lc rgb 'black' lw 2 back\n";
+  int label = 1;
+  for (const Box& r : plan.regions) {
+    gp << "set object " << object++ << " rect from " << num(r.x_min_m) << "," << num(r.y_min_m) << " to "
+       << num(r.x_max_m) << "," << num(r.y_max_m)
+       << " fc rgb '#d95f02' fs transparent solid 0.35 border lc rgb '#d95f02' back\n";
+    if (!r.label.empty()) {
+      gp << "set label " << label++ << " " << quoted(r.label) << " at " << num((r.x_min_m + r.x_max_m) / 2.0)
+         << "," << num((r.y_min_m + r.y_max_m) / 2.0) << " center front\n";
+    }
+  }
+  for (const Mark& m : plan.marks) {
+    gp << "set label " << label++ << " " << quoted(m.label) << " at " << num(m.x_m) << "," << num(m.y_m)
+       << " left offset 0.8,0.8 point pt 7 ps 1.2 lc rgb '#1b9e77' front\n";
+  }
+  gp << "plot ";
+  if (plan.paths.empty()) gp << "NaN notitle";
+  for (std::size_t i = 0; i < plan.paths.size(); ++i) {
+    const Path& path = plan.paths[i];
+    if (i > 0) gp << ", \\\n     ";
+    gp << path_block(i) << " using 1:2 with lines lw 2 dt " << (path.dashed ? 2 : 1) << ' ';
+    gp << (path.title.empty() ? std::string("notitle") : "title " + quoted(path.title));
+  }
+  gp << "\nunset object\nunset label\n";
+  // The time panel.
+  gp << "set size noratio 1," << num(time_share) << "\nset origin 0,0\n";
+  gp << "set key inside top right opaque box\n";
+  gp << "set xrange [" << num(t_min) << ":" << num(t_max) << "]\nset autoscale y\n";
+  gp << "set xlabel 'time [s]'\nset ylabel " << quoted(panel.y_label) << "\n";
+  gp << "plot ";
+  for (std::size_t s = 0; s < panel.series.size(); ++s) {
+    const Series& series = panel.series[s];
+    if (s > 0) gp << ", \\\n     ";
+    gp << block_name(0, s) << " using 1:2 with lines lw 1.5 dt " << (series.dashed ? 2 : 1) << ' ';
+    gp << (series.title.empty() ? std::string("notitle") : "title " + quoted(series.title));
+  }
+  gp << "\nunset multiplot\nunset output\n";
   return gp.str();
 }
 

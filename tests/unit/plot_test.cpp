@@ -230,5 +230,65 @@ TEST_F(PlotTest, EmptyFigurePanelAndSeriesAreErrors) {
   EXPECT_NE(error->find("no points"), std::string::npos) << *error;
 }
 
+/// A route around a tall region of a small hall: two regions, three locations, a planned and a
+/// measured load path, and the load's lowest point against the regions' tops.
+FloorFigure hall_figure() {
+  FloorFigure figure;
+  figure.title = "route bay-a -> press-feed";
+  figure.plan.reach = {"", 0.0, 1.0, 0.0, 1.5};
+  figure.plan.regions = {{"machine (top 0.90 m)", 0.3, 0.7, 0.5, 0.9}, {"pallets (top 0.30 m)", 0.6, 0.9, 1.1, 1.4}};
+  figure.plan.marks = {{"bay-a", 0.5, 0.2}, {"press-feed", 0.5, 1.3}, {"store", 0.1, 1.0}};
+  Path planned{"planned load path", {0.5, 0.8, 0.8, 0.5}, {0.2, 0.45, 0.95, 1.3}, true};
+  Path measured{"simulated load path", {0.5, 0.8, 0.8, 0.5}, {0.2, 0.45, 0.95, 1.3}, false};
+  figure.plan.paths = {planned, measured};
+  figure.time_panel = Panel{"height above floor [m]", {sine("load's lowest point", 100, 0.5), sine("region top", 100, 0.3, true)}};
+  return figure;
+}
+
+TEST_F(PlotTest, FloorFigureHasRegionsLocationsAndPaths) {
+  SKIP_WITHOUT_GNUPLOT();
+  const fs::path out = dir_ / "route.svg";
+  ASSERT_EQ(render(hall_figure(), out.string()), std::nullopt);
+  const std::string svg = read(out);
+  for (const char* text : {"machine (top 0.90 m)", "pallets (top 0.30 m)", "bay-a", "press-feed", "store",
+                           "planned load path", "simulated load path", "load's lowest point", "time [s]",
+                           "trolley x [m]", "bridge y [m]", "height above floor [m]"}) {
+    EXPECT_NE(svg.find(text), std::string::npos) << text;
+  }
+  expect_only({"route.svg"});
+  // A floor plan without paths (a plan refused) still draws the floor.
+  FloorFigure empty = hall_figure();
+  empty.plan.paths.clear();
+  const fs::path png = dir_ / "floor.png";
+  ASSERT_EQ(render(empty, png.string()), std::nullopt);
+  EXPECT_EQ(read(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+}
+
+TEST_F(PlotTest, FloorFigureErrorsAreNamed) {
+  const std::string out = (dir_ / "route.svg").string();
+  FloorFigure figure = hall_figure();
+  figure.plan.regions[1].x_max_m = 0.5;  // below its min
+  auto error = render(figure, out, "/nonexistent/gnuplot");
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->find("region 'pallets (top 0.30 m)' has min > max"), std::string::npos) << *error;
+  figure = hall_figure();
+  figure.plan.paths[1].y_m.pop_back();
+  error = render(figure, out, "/nonexistent/gnuplot");
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->find("('simulated load path'): 4 x values but 3 y values"), std::string::npos) << *error;
+  figure = hall_figure();
+  figure.plan.marks[0].x_m = std::numeric_limits<double>::quiet_NaN();
+  error = render(figure, out, "/nonexistent/gnuplot");
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->find("'bay-a' is not finite"), std::string::npos) << *error;
+  figure = hall_figure();
+  figure.time_panel.series.clear();
+  error = render(figure, out, "/nonexistent/gnuplot");
+  ASSERT_TRUE(error.has_value());
+  EXPECT_NE(error->find("no series"), std::string::npos) << *error;
+  EXPECT_NE(render(hall_figure(), (dir_ / "route.pdf").string())->find("'.pdf'"), std::string::npos);
+  expect_only({});
+}
+
 }  // namespace
 }  // namespace cranectl::plot
