@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
-#include <random>
 #include <limits>
 #include <numbers>
+#include <random>
+#include <tuple>
+#include <utility>
+#include <vector>
 
 namespace crane::control {
 
@@ -146,6 +149,99 @@ ClosedLoopResult run_closed_loop(const plan::Trajectory& trajectory, const PdCon
 }  // namespace crane::control
 
 namespace crane::control {
+namespace {
+
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+/// The simulated crane of the planar and route loops: sim::CraneDrive (with a bridge, or one axis)
+/// as the simulator service drives it, what its telemetry tells the controller each tick, and the
+/// figures both loops report of its motion. One tick: measure(), the law's command, apply().
+class OfflineCrane {
+ public:
+  OfflineCrane(const sim::CraneParams& crane, const std::optional<sim::BridgeParams>& bridge,
+               const sim::CraneState3D& initial, const plan::CraneLimits& limits, const plan::RunwayLimits& runway,
+               const ClosedLoopSettings& settings)
+      : drive_(make_drive(crane, bridge, initial, limits, runway, settings)) {
+    step_.braked = true;  // the crane starts braked
+  }
+
+  sim::CraneState3D state() const { return drive_.state3d(); }
+
+  /// The crane's telemetry at the caller's clock `t`: fresh and exact.
+  Measurement measure(double t) const {
+    const sim::CraneState3D state = drive_.state3d();
+    Measurement m;
+    m.crane_time_s = drive_.time_s();
+    m.x_m = state.x_m;
+    m.xd_mps = state.xd_mps;
+    m.y_m = state.y_m;
+    m.yd_mps = state.yd_mps;
+    m.cable_m = state.cable_m;
+    m.cabled_mps = state.cabled_mps;
+    m.theta_rad = state.theta_x_rad;
+    m.thetad_radps = state.theta_xd_radps;
+    m.theta_y_rad = state.theta_y_rad;
+    m.theta_yd_radps = state.theta_yd_radps;
+    m.braked = step_.braked;
+    m.end_stop = step_.end_stop;
+    m.end_stop_y = step_.end_stop_y;
+    m.received_s = t;
+    return m;
+  }
+
+  /// The crane obeys `command` (arriving at once, on the crane's clock `t`) for one `period`;
+  /// `after_end`: the tick counts towards the residual swing. Updates `result`'s maxima.
+  void apply(const Command& command, double period, double t, bool after_end, PlanarClosedLoopResult& result) {
+    const sim::DriveCommand drive_command{command.force_n,
+                                          {command.cable_m, command.cabled_mps, command.cabledd_mps2},
+                                          command.brake,
+                                          command.bridge_force_n};
+    if (!drive_.problem(drive_command)) accepted_ = sim::ReceivedCommand{drive_command, drive_.time_s(), t};
+    step_ = drive_.advance(accepted_, period, t);
+    result.max_trolley_force_n = std::max(result.max_trolley_force_n, std::abs(step_.applied_force_n));
+    result.max_bridge_force_n = std::max(result.max_bridge_force_n, std::abs(step_.applied_bridge_force_n));
+    const sim::CraneState3D next = drive_.state3d();
+    const double swing_deg = sim::total_swing(next.theta_x_rad, next.theta_y_rad) * kDegPerRad;
+    result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
+    result.max_trolley_speed_mps = std::max(result.max_trolley_speed_mps, std::abs(next.xd_mps));
+    result.max_bridge_speed_mps = std::max(result.max_bridge_speed_mps, std::abs(next.yd_mps));
+    if (after_end) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
+  }
+
+  /// The end of the run: the final state, and the distance in the plane from (x, y).
+  void finish(double target_x_m, double target_y_m, PlanarClosedLoopResult& result) const {
+    result.final_crane = drive_.state3d();
+    result.final_position_error_mm =
+        std::hypot(result.final_crane.x_m - target_x_m, result.final_crane.y_m - target_y_m) * 1e3;
+  }
+
+ private:
+  static sim::CraneDrive make_drive(const sim::CraneParams& crane, const std::optional<sim::BridgeParams>& bridge,
+                                    const sim::CraneState3D& initial, const plan::CraneLimits& limits,
+                                    const plan::RunwayLimits& runway, const ClosedLoopSettings& settings) {
+    // The crane obeys as the deployed simulator makes it obey (sim::CraneDrive: brake on both
+    // axes, command age, end stops on the rail and the runway, the hoist's range).
+    if (!bridge) {
+      sim::CraneState one_axis;
+      one_axis.x_m = initial.x_m;
+      one_axis.cable_m = initial.cable_m;
+      one_axis.theta_rad = initial.theta_x_rad;
+      return sim::CraneDrive(crane, one_axis,
+                             sim::drive_settings(crane, limits, settings.end_stop_overtravel_m,
+                                                 settings.command_timeout_s, settings.sim_step_s));
+    }
+    return sim::CraneDrive(crane, *bridge, initial,
+                           sim::drive_settings(crane, *bridge, limits, runway, settings.end_stop_overtravel_m,
+                                               settings.end_stop_overtravel_m, settings.command_timeout_s,
+                                               settings.sim_step_s));
+  }
+
+  sim::CraneDrive drive_;
+  std::optional<sim::ReceivedCommand> accepted_;  // the newest command within the drive's range
+  sim::DriveStep step_;                           // what the crane's telemetry reports of its drive
+};
+
+}  // namespace
 
 PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, const plan::PathFrame& path,
                                               const ControllerCoreSettings& controller,
@@ -159,22 +255,13 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
   initial.y_m = start.y_m;
   initial.cable_m = start.cable_m;
   initial.theta_x_rad = settings.initial_swing_rad;
-  // The crane obeys as the deployed simulator makes a crane with a bridge obey (sim::CraneDrive:
-  // brake on both axes, command age, end stops on the rail and the runway, the hoist's range).
   const plan::RunwayLimits runway = controller.bridge ? controller.bridge->runway : plan::RunwayLimits{};
-  sim::CraneDrive drive(crane, bridge, initial,
-                        sim::drive_settings(crane, bridge, controller.limits, runway, settings.end_stop_overtravel_m,
-                                            settings.end_stop_overtravel_m, settings.command_timeout_s,
-                                            settings.sim_step_s));
-  std::optional<sim::ReceivedCommand> accepted;
-  sim::DriveStep drive_step;
-  drive_step.braked = true;  // the crane starts braked
+  OfflineCrane plant(crane, bridge, initial, controller.limits, runway, settings);
   ControllerCoreSettings core_settings = controller;
   core_settings.rate_hz = settings.control_rate_hz;
   ControllerCore core(core_settings);
   core.execute(MoveOrder{"offline", along, 0.0, path});
 
-  constexpr double kDeg = 180.0 / std::numbers::pi;
   const double period = 1.0 / settings.control_rate_hz;
   const double end = along.duration_s();
   PlanarClosedLoopResult result;
@@ -192,24 +279,8 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
       core.cancel("");
       stop_command_s = t;
     }
-    const sim::CraneState3D state = drive.state3d();
-    Measurement m;
-    m.crane_time_s = drive.time_s();
-    m.x_m = state.x_m;
-    m.xd_mps = state.xd_mps;
-    m.y_m = state.y_m;
-    m.yd_mps = state.yd_mps;
-    m.cable_m = state.cable_m;
-    m.cabled_mps = state.cabled_mps;
-    m.theta_rad = state.theta_x_rad;
-    m.thetad_radps = state.theta_xd_radps;
-    m.theta_y_rad = state.theta_y_rad;
-    m.theta_yd_radps = state.theta_yd_radps;
-    m.braked = drive_step.braked;
-    m.end_stop = drive_step.end_stop;
-    m.end_stop_y = drive_step.end_stop_y;
-    m.received_s = t;
-    const StepOutput out = core.step(t, m);
+    const sim::CraneState3D state = plant.state();
+    const StepOutput out = core.step(t, plant.measure(t));
     for (const Status& s : out.reports) {
       if (s.refusals > 0 && result.refusal.empty()) result.refusal = s.refusal_code + ": " + s.refusal_text;
       const bool at_rest =
@@ -222,29 +293,123 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
     if (!result.refusal.empty()) break;
     const Command command = out.command.value_or(Command{0.0, state.cable_m, 0.0, 0.0, true});
     if (log) log({t, path.map(along.at(t)), state, command.force_n, command.bridge_force_n, command.cable_m});
-    const sim::DriveCommand drive_command{command.force_n,
-                                          {command.cable_m, command.cabled_mps, command.cabledd_mps2},
-                                          command.brake,
-                                          command.bridge_force_n};
-    if (!drive.problem(drive_command)) accepted = sim::ReceivedCommand{drive_command, drive.time_s(), t};
-    drive_step = drive.advance(accepted, period, t);
-    result.max_trolley_force_n = std::max(result.max_trolley_force_n, std::abs(drive_step.applied_force_n));
-    result.max_bridge_force_n = std::max(result.max_bridge_force_n, std::abs(drive_step.applied_bridge_force_n));
-    const sim::CraneState3D next = drive.state3d();
-    const double swing_deg = sim::total_swing(next.theta_x_rad, next.theta_y_rad) * kDeg;
-    result.max_swing_deg = std::max(result.max_swing_deg, swing_deg);
-    result.max_trolley_speed_mps = std::max(result.max_trolley_speed_mps, std::abs(next.xd_mps));
-    result.max_bridge_speed_mps = std::max(result.max_bridge_speed_mps, std::abs(next.yd_mps));
     const bool after = stop_command_s ? rest_s.has_value() : t + period >= end;
-    if (after) result.residual_swing_deg = std::max(result.residual_swing_deg, swing_deg);
+    plant.apply(command, period, t, after, result);
   }
-  result.final_crane = drive.state3d();
-  result.final_position_error_mm =
-      std::hypot(result.final_crane.x_m - target.x_m, result.final_crane.y_m - target.y_m) * 1e3;
+  plant.finish(target.x_m, target.y_m, result);
   if (stop_command_s) {
     result.stop_time_s = rest_s ? *rest_s - *stop_command_s : std::numeric_limits<double>::quiet_NaN();
   }
   result.final_state = core.status().state;
+  return result;
+}
+
+namespace {
+
+/// The reference of each travel axis for the route's sample `p` (the law's inputs): position,
+/// speed, acceleration and swing of the axis, the cable, and the swing's second derivatives by
+/// the 3-D model (E1)/(E2) on the model's pendulum, as ControllerCore maps a plan along a path.
+std::pair<plan::TrajectorySample, plan::TrajectorySample> on_axes(const plan::PlanarSample& p,
+                                                                  const sim::CraneParams& model) {
+  plan::TrajectorySample trolley;
+  trolley.time_s = p.time_s;
+  trolley.x_m = p.x_m;
+  trolley.xd_mps = p.xd_mps;
+  trolley.xdd_mps2 = p.xdd_mps2;
+  trolley.theta_rad = p.theta_x_rad;
+  trolley.thetad_radps = p.theta_xd_radps;
+  trolley.cable_m = p.cable_m;
+  trolley.cabled_mps = p.cabled_mps;
+  trolley.cabledd_mps2 = p.cabledd_mps2;
+  plan::TrajectorySample bridge = trolley;
+  bridge.x_m = p.y_m;
+  bridge.xd_mps = p.yd_mps;
+  bridge.xdd_mps2 = p.ydd_mps2;
+  bridge.theta_rad = p.theta_y_rad;
+  bridge.thetad_radps = p.theta_yd_radps;
+  const model::Cable pendulum = sim::pendulum(model, {p.cable_m, p.cabled_mps, p.cabledd_mps2});
+  std::tie(trolley.thetadd_radps2, bridge.thetadd_radps2) =
+      sim::swing_accelerations(p.theta_x_rad, p.theta_xd_radps, p.theta_y_rad, p.theta_yd_radps, p.xdd_mps2,
+                               p.ydd_mps2, pendulum, model.gravity_mps2);
+  return {trolley, bridge};
+}
+
+/// The route's reference at `t`, held at rest at the target after the end.
+plan::PlanarSample route_reference(const plan::RoutePlan& route, double t) {
+  plan::PlanarSample p = route.at(std::min(t, route.duration_s()));
+  if (t > route.duration_s()) {
+    p.xd_mps = p.xdd_mps2 = p.yd_mps = p.ydd_mps2 = 0.0;
+    p.theta_x_rad = p.theta_y_rad = p.theta_xd_radps = p.theta_yd_radps = 0.0;
+    p.swing_rad = p.swing_rate_radps = 0.0;
+    p.cabled_mps = p.cabledd_mps2 = 0.0;
+  }
+  p.time_s = t;
+  return p;
+}
+
+/// The simulated state as a sample of the plane, for the floor (plan::min_clearance_m).
+plan::PlanarSample as_sample(const sim::CraneState3D& state, double t) {
+  plan::PlanarSample s;
+  s.time_s = t;
+  s.x_m = state.x_m;
+  s.y_m = state.y_m;
+  s.cable_m = state.cable_m;
+  s.theta_x_rad = state.theta_x_rad;
+  s.theta_y_rad = state.theta_y_rad;
+  return s;
+}
+
+}  // namespace
+
+RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route, const ControllerCoreSettings& controller,
+                                            const sim::CraneParams& crane,
+                                            const std::optional<sim::BridgeParams>& bridge,
+                                            const ClosedLoopSettings& settings, const LoadOverFloor& load,
+                                            const std::function<void(const PlanarClosedLoopRecord&)>& log) {
+  const plan::PlanarSample start = route.at(0.0);
+  const plan::PlanarSample target = route.at(route.duration_s());
+  sim::CraneState3D initial;
+  initial.x_m = start.x_m;
+  initial.y_m = start.y_m;
+  initial.cable_m = start.cable_m;
+  initial.theta_x_rad = settings.initial_swing_rad;
+  const bool planar = controller.bridge && bridge;
+  const plan::RunwayLimits runway = controller.bridge ? controller.bridge->runway : plan::RunwayLimits{};
+  OfflineCrane plant(crane, planar ? bridge : std::optional<sim::BridgeParams>{}, initial, controller.limits, runway, settings);
+  const PdController trolley_law(controller.pd);
+  const std::optional<PlanarPdController> planar_law =
+      planar ? std::optional(PlanarPdController(controller.pd, controller.bridge->model)) : std::nullopt;
+
+  const double period = 1.0 / settings.control_rate_hz;
+  const double end = route.duration_s();
+  RouteClosedLoopResult result;
+  result.duration_s = end;
+  std::vector<plan::PlanarSample> simulated;  // the crane's states, for the measured clearance
+  const long ticks = std::lround(std::ceil((end + settings.settle_s) / period));
+  for (long i = 0; i <= ticks; ++i) {
+    const double t = i * period;
+    const sim::CraneState3D state = plant.state();
+    if (!load.floor.empty()) simulated.push_back(as_sample(state, t));
+    const plan::PlanarSample ref = route_reference(route, t);
+    const auto [trolley_ref, bridge_ref] = on_axes(ref, controller.pd.model);
+    Command command{0.0, ref.cable_m, ref.cabled_mps, ref.cabledd_mps2, false, 0.0};
+    if (planar_law) {
+      const PlanarPdController::Forces f =
+          planar_law->update(trolley_ref, bridge_ref, state.x_m, state.xd_mps, state.y_m, state.yd_mps);
+      command.force_n = f.trolley_n;
+      command.bridge_force_n = f.bridge_n;
+    } else {
+      command.force_n = trolley_law.update(trolley_ref, state.x_m, state.xd_mps);
+    }
+    if (log) log({t, ref, state, command.force_n, command.bridge_force_n, command.cable_m});
+    plant.apply(command, period, t, t + period >= end, result);
+  }
+  if (!load.floor.empty()) {
+    simulated.push_back(as_sample(plant.state(), (ticks + 1) * period));
+    result.min_clearance_m = plan::min_clearance_m(load.floor, simulated, load.load_height_m);
+  }
+  plant.finish(target.x_m, target.y_m, result);
+  result.final_state = Reported::kIdle;
   return result;
 }
 

@@ -10,14 +10,21 @@
 // the controller's model (controller.pd.model) are separate: a model error is a difference
 // between the two. run_planar_closed_loop is the same for a crane with a bridge, on the exact 3-D
 // model (sim::CraneSimulator3D), with a simple brake in place of the drive (see there).
+// run_route_closed_loop tracks a route (plan/route.h: several straight legs, perhaps blended at
+// the corners) with the tracking law alone (PlanarPdController, or PdController on a crane
+// without a bridge) on the same drive, and measures the load's clearance above the floor.
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
+#include <string>
 
 #include "crane/control/controller_core.h"
 #include "crane/control/pd_controller.h"
+#include "crane/plan/floor.h"
 #include "crane/plan/path_plan.h"
+#include "crane/plan/route.h"
 #include "crane/plan/trajectory.h"
 #include "crane/sim/crane_drive.h"
 #include "crane/sim/crane_dynamics.h"
@@ -120,5 +127,40 @@ PlanarClosedLoopResult run_planar_closed_loop(const plan::Trajectory& along, con
                                               const sim::CraneParams& crane, const sim::BridgeParams& bridge,
                                               const ClosedLoopSettings& settings,
                                               const std::function<void(const PlanarClosedLoopRecord&)>& log = {});
+
+/// What a route's closed loop measured: the planar loop's figures (refusal, stop_time_s and
+/// final_state stay empty: no controller core runs, nothing is refused or stopped), and the
+/// load's clearance above the floor, measured on the simulated state.
+struct RouteClosedLoopResult : PlanarClosedLoopResult {
+  /// The lowest the load's lowest point came above a region it was over, minus that region's top,
+  /// measured on the simulated x, y, cable, θx, θy of every control tick (plan::min_clearance_m)
+  /// [m]; +inf when it was over none (or the floor is empty).
+  double min_clearance_m = std::numeric_limits<double>::infinity();
+};
+
+/// The load the route carries over the floor, for the measured clearance.
+struct LoadOverFloor {
+  plan::Floor floor;           ///< hoist height, clearance and regions (empty: nothing measured)
+  double load_height_m = 0.0;  ///< from the hook to the load's lowest point
+};
+
+/// A route (plan::RoutePlan) tracked on the simulated crane: the reference each control tick is
+/// route.at(t) mapped to the two travel axes (the swing's second derivatives from the 3-D model,
+/// sim::swing_accelerations, on controller.pd.model's pendulum), the law controller.pd's
+/// PlanarPdController (controller.bridge's model) or, on a crane without a bridge
+/// (controller.bridge empty, the route on y = 0), its PdController; the hoist follows the route's
+/// cable. The crane (`crane`, and `bridge` when it has one) obeys through sim::CraneDrive as in
+/// run_planar_closed_loop (brake, command age, end stops beyond controller.limits' rail and
+/// controller.bridge's runway, the hoist's range), starting at rest at the route's start
+/// (initial_swing_rad as θx). The run lasts the route's duration plus settle_s, the reference
+/// held at the target after the end. Of `settings` it uses the control rate, the integrator step,
+/// settle_s, initial_swing_rad, command_timeout_s and end_stop_overtravel_m; the telemetry is
+/// fresh and exact, there is no stop. The payload and pendulum are those of `crane` (truth) and
+/// controller.pd.model (belief): an empty hook's travel passes the hook's mass and offset in both.
+RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route, const ControllerCoreSettings& controller,
+                                            const sim::CraneParams& crane,
+                                            const std::optional<sim::BridgeParams>& bridge,
+                                            const ClosedLoopSettings& settings, const LoadOverFloor& load = {},
+                                            const std::function<void(const PlanarClosedLoopRecord&)>& log = {});
 
 }  // namespace crane::control
