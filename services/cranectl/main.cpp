@@ -16,7 +16,11 @@ int main(int argc, char** argv) {
   cranectl::PlanOptions plan;
   auto* plan_cmd = app.add_subcommand("plan", "Plan a move offline and print the plan as JSON");
   cranectl::add_job_flags(*plan_cmd, plan.job);
+  cranectl::add_route_flags(*plan_cmd, plan.route);
   plan_cmd->add_option("--csv", plan.csv_file, "Write the sampled trajectory to this CSV file");
+  plan_cmd->add_option("--plot", plan.plot_file,
+                       "A move between locations: draw the floor plan with the load's path, and its height, to this "
+                       ".png or .svg (gnuplot)");
   plan_cmd->add_option("--csv-rate", plan.csv_rate_hz, "CSV sample rate [Hz]")
       ->check(CLI::Range(1.0, 100000.0));
 
@@ -24,13 +28,15 @@ int main(int argc, char** argv) {
   auto* sim_cmd = app.add_subcommand(
       "simulate", "Plan a move and track it with the controller on the simulated crane (offline)");
   cranectl::add_job_flags(*sim_cmd, sim.job);
+  cranectl::add_route_flags(*sim_cmd, sim.route);
   sim_cmd->add_option("--controller", sim.controller,
                       "pd (PD only), pd-ff (PD + model feedforward) or pd-ff-swing (plus swing feedback); "
                       "default: the plant's controller.mode")
       ->check(CLI::IsMember({"pd", "pd-ff", "pd-ff-swing"}));
   cranectl::add_true_crane_flags(*sim_cmd, sim.crane);
   sim_cmd->add_option("--plot", sim.plot_file,
-                      "Draw position, speed, swing and cable against time to this .png or .svg (gnuplot)");
+                      "Draw position, speed, swing and cable against time to this .png or .svg (gnuplot); a "
+                      "move between locations: the floor plan with the load's paths, and its height");
   sim_cmd->add_option("--settle", sim.settle_s, "Time simulated after the planned end [s]")
       ->check(CLI::Range(0.0, 3600.0));
   sim_cmd->add_option("--sim-step", sim.sim_step_s, "Integrator step [s]")->check(CLI::Range(1e-6, 0.01));

@@ -8,14 +8,20 @@
 #include <initializer_list>
 #include <iostream>
 #include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 #include "crane/config/plant_config.h"
 #include "crane/control/closed_loop.h"
 #include "crane/plan/baselines.h"
 #include "crane/plan/constraints.h"
+#include "crane/plan/floor.h"
 #include "crane/plan/path_plan.h"
 #include "crane/plan/planner.h"
+#include "crane/plan/route.h"
 #include "crane/util/text.h"
 #include "plot.h"
 
@@ -61,7 +67,7 @@ crane::Expected<PreparedJob> prepare(const JobFlags& flags) {
     if (!loaded) return loaded.error();
     job.config = std::move(loaded).value();
   }
-  if (!flags.to_m) return crane::Error{"usage", "--to is required"};
+  if (!flags.to_m) return crane::Error{"usage", "--to (or --from-location and --to-location) is required"};
   job.task.start_m = flags.from_m.value_or(job.config.crane.park_position_m);
   job.task.target_m = *flags.to_m;
   job.task.cable_start_m = flags.cable_start_m.value_or(job.config.crane.park_cable_m);
@@ -163,6 +169,10 @@ struct Planned {
   }
 };
 
+/// plan and simulate of a move between two locations (the end of this file).
+int plan_between_locations(const PlanOptions& options);
+int simulate_between_locations(const SimulateOptions& options);
+
 crane::Expected<Planned> timed_plan(const PreparedJob& job) {
   const auto start = std::chrono::steady_clock::now();
   const auto elapsed_ms = [&] {
@@ -189,7 +199,7 @@ void add_job_flags(CLI::App& cmd, JobFlags& flags) {
   cmd.add_option("--config", flags.config_file, "Plant YAML file (default: built-in lab crane)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--from", flags.from_m, "Start trolley position x0 [m] (default: park position)");
-  cmd.add_option("--to", flags.to_m, "Target trolley position xtot [m]")->required();
+  cmd.add_option("--to", flags.to_m, "Target trolley position xtot [m] (required unless a move between locations)");
   cmd.add_option("--from-y", flags.from_y_m,
                  "Start bridge position y0 on the runway [m] (a crane with a bridge; default: its park position)");
   cmd.add_option("--to-y", flags.to_y_m,
@@ -202,7 +212,24 @@ void add_job_flags(CLI::App& cmd, JobFlags& flags) {
   cmd.add_option("--seed", flags.seed, "PSO random seed");
 }
 
+void add_route_flags(CLI::App& cmd, RouteFlags& flags) {
+  cmd.add_option("--from-location", flags.from_location,
+                 "Start at this location of the plant file (with --to-location: a route over its floor)");
+  cmd.add_option("--to-location", flags.to_location, "Target location of the plant file");
+  cmd.add_option("--crane", flags.crane_id, "Crane that moves (default: the plant's first)");
+  cmd.add_option("--load-height", flags.load_height_m,
+                 "From the hook to the load's lowest point [m] (default: the crane's load_height_m)")
+      ->check(CLI::Range(0.0, 100.0));
+  cmd.add_flag("--order", flags.order,
+               "The whole transport order: the empty travel from the park position to --from-location, then the carry");
+}
+
 int run_plan(const PlanOptions& options) {
+  if (options.route.given()) return plan_between_locations(options);
+  if (!options.plot_file.empty()) {
+    return report_error({"usage", "--plot: plan draws a move between locations (--from-location, --to-location)"},
+                        kUsageError);
+  }
   auto job = prepare(options.job);
   if (!job) return report_error(job.error(), prepare_error_code(job.error()));
   auto planned = timed_plan(*job);
@@ -235,10 +262,11 @@ int run_plan(const PlanOptions& options) {
 namespace {
 
 /// The deployed controller core of the plant's crane in the chosen mode, with the job's limits.
-crane::Expected<crane::control::ControllerCoreSettings> controller_for(const PreparedJob& job,
+crane::Expected<crane::control::ControllerCoreSettings> controller_for(const crane::config::PlantConfig& plant,
+                                                                      const crane::plan::CraneLimits& limits,
                                                                       const std::string& mode_flag) {
-  crane::control::ControllerCoreSettings controller = crane::config::controller_core_settings(job.config);
-  controller.limits = job.limits;
+  crane::control::ControllerCoreSettings controller = crane::config::controller_core_settings(plant);
+  controller.limits = limits;
   if (!mode_flag.empty()) {
     crane::control::ControlMode mode;
     if (!crane::control::parse_control_mode(mode_flag, mode)) {
@@ -249,10 +277,10 @@ crane::Expected<crane::control::ControllerCoreSettings> controller_for(const Pre
   return controller;
 }
 
-crane::Expected<crane::control::ClosedLoopSettings> loop_for(const PreparedJob& job, const TrueCraneFlags& flags,
+crane::Expected<crane::control::ClosedLoopSettings> loop_for(const crane::config::PlantConfig& plant,
+                                                             const TrueCraneFlags& flags,
                                                              std::optional<double> settle_s,
                                                              std::optional<double> sim_step_s) {
-  const auto& plant = job.config;
   crane::control::ClosedLoopSettings loop;
   loop.control_rate_hz = plant.controller.rate_hz;
   loop.sim_step_s = sim_step_s.value_or(plant.simulator.step_s);
@@ -323,8 +351,8 @@ std::optional<ClosedLoopJob> prepare_closed_loop(const JobFlags& flags, const Tr
   }
   // The deployed controller core, as the controller service runs it for this plant's crane, with
   // the job's own speed limit (a plan is checked against it).
-  auto controller = controller_for(*job, mode);
-  auto loop = controller ? loop_for(*job, crane_flags, settle_s, sim_step_s) : controller.error();
+  auto controller = controller_for(job->config, job->limits, mode);
+  auto loop = controller ? loop_for(job->config, crane_flags, settle_s, sim_step_s) : controller.error();
   if (!controller || !loop) {
     exit_code = report_error(controller ? loop.error() : controller.error(), kUsageError);
     return std::nullopt;
@@ -338,9 +366,10 @@ std::optional<ClosedLoopJob> prepare_closed_loop(const JobFlags& flags, const Tr
                        std::move(controller).value(), std::move(loop).value(), crane, bridge};
 }
 
-/// Draws `figure` to `plot_file` (when given) and prints `j`; a figure that cannot be drawn is
-/// the command's error.
-int print_with_plot(json& j, const cranectl::plot::Figure& figure, const std::string& plot_file) {
+/// Draws `figure` (a plot::Figure or plot::FloorFigure) to `plot_file` (when given) and prints
+/// `j`; a figure that cannot be drawn is the command's error.
+template <typename Figure>
+int print_with_plot(json& j, const Figure& figure, const std::string& plot_file) {
   if (!plot_file.empty()) {
     if (auto problem = cranectl::plot::render(figure, plot_file)) {
       return report_error({"plot", "--plot " + plot_file + ": " + *problem}, kUsageError);
@@ -454,6 +483,7 @@ void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags) {
 }
 
 int run_simulate(const SimulateOptions& options) {
+  if (options.route.given()) return simulate_between_locations(options);
   int exit_code = kOk;
   auto prepared = prepare_closed_loop(options.job, options.crane, options.controller, options.settle_s,
                                       options.sim_step_s, exit_code);
@@ -636,5 +666,461 @@ int run_compare(const CompareOptions& options) {
          {"task", plan_json(job, planned.plan, direct, planned.plan_time_ms)["task"]}};
   return print_with_plot(j, figure, options.plot_file);
 }
+
+// ------------------------------------------------------------- moves between named locations
+
+namespace {
+
+/// One move of a job between locations: the carry, or (--order) the empty travel before it.
+struct RouteMove {
+  std::string step;  ///< "to_pick" (the empty hook, park -> pick) or "carry" (the load, pick -> drop)
+  std::string from, to;  ///< location names ("park": the crane's park position)
+  crane::plan::RouteTask task;
+  double payload_mass_kg = 0.0;  ///< what swings on the cable: the hook alone, or the load
+};
+
+/// A job between locations, ready to plan: the plant (config.crane the crane that moves), its
+/// limits with the job's overrides, its floor and the moves.
+struct RouteJob {
+  crane::config::PlantConfig config;
+  crane::plan::CraneLimits limits;
+  crane::plan::PlannerSettings settings;
+  std::optional<crane::plan::RunwayLimits> runway;
+  crane::plan::Floor floor;
+  std::vector<RouteMove> moves;
+};
+
+/// One move planned.
+struct PlannedRoute {
+  crane::plan::RoutePlan route;
+  double plan_time_ms = 0.0;
+};
+
+/// The location `name` of the plant that `crane` reaches; "unknown_location" or
+/// "unreachable_location" (config::unreachable's reason) otherwise.
+crane::Expected<crane::config::Location> find_location(const crane::config::PlantConfig& config,
+                                                       const std::string& name) {
+  if (const crane::config::Location* location = config.floor.find(name)) {
+    if (auto why = crane::config::unreachable(*location, config.crane)) {
+      return crane::Error{"unreachable_location",
+                          "crane '" + config.crane.id + "' cannot reach location '" + name + "': " + *why};
+    }
+    return *location;
+  }
+  std::string known;
+  for (const auto& location : config.floor.locations) known += (known.empty() ? "'" : ", '") + location.name + "'";
+  return crane::Error{"unknown_location", "location '" + name + "' is not in " + config.source +
+                                              (known.empty() ? " (it names no locations)" : " (its locations: " + known + ")")};
+}
+
+/// Loads the plant and builds the moves from the flags.
+crane::Expected<RouteJob> prepare_route(const JobFlags& flags, const RouteFlags& route) {
+  if (route.from_location.empty() || route.to_location.empty()) {
+    return crane::Error{"usage", "--from-location and --to-location go together"};
+  }
+  if (flags.config_file.empty()) {
+    return crane::Error{"usage", "--from-location, --to-location: name the plant file with its locations (--config)"};
+  }
+  for (const auto& [flag, value] : {std::pair{"--from", flags.from_m}, std::pair{"--to", flags.to_m},
+                                    std::pair{"--from-y", flags.from_y_m}, std::pair{"--to-y", flags.to_y_m},
+                                    std::pair{"--cable-start", flags.cable_start_m},
+                                    std::pair{"--cable-end", flags.cable_end_m}}) {
+    if (value) {
+      return crane::Error{"usage", std::string(flag) + ": a move between locations takes its ends from the plant file"};
+    }
+  }
+  auto loaded = crane::config::load_plant_config(flags.config_file);
+  if (!loaded) return loaded.error();
+  RouteJob job;
+  job.config = std::move(loaded).value();
+  if (!route.crane_id.empty()) {
+    auto selected = crane::config::select_crane(std::move(job.config), route.crane_id);
+    if (!selected) return selected.error();
+    job.config = std::move(selected).value();
+  }
+  const crane::config::CraneConfig& crane = job.config.crane;
+  job.limits = crane.limits;
+  job.settings = job.config.planner;
+  crane::plan::JobOverrides overrides;
+  overrides.vmax_mps = flags.vmax_mps;
+  overrides.alpha = flags.alpha;
+  if (flags.seed) overrides.seed = static_cast<std::uint64_t>(*flags.seed);
+  if (auto error = crane::plan::apply_overrides(overrides, job.limits, job.settings, true)) return *error;
+  if (crane.bridge) job.runway = crane.bridge->runway;
+  job.floor = crane::config::floor_of(job.config, crane);
+
+  auto from = find_location(job.config, route.from_location);
+  if (!from) return from.error();
+  auto to = find_location(job.config, route.to_location);
+  if (!to) return to.error();
+  // The travel cable: the flag's for every move, or 0: the planner chooses (plan/route.h).
+  const double travel_cable_m = flags.cable_travel_m.value_or(0.0);
+  if (route.order) {
+    // The empty hook from the park position to the pick: its pendulum, its height, its mass.
+    RouteMove to_pick{"to_pick", "park", from->name, {}, crane.hook.mass_kg};
+    to_pick.task.start_x_m = crane.park_position_m;
+    to_pick.task.start_y_m = crane.bridge ? crane.bridge->park_position_m : 0.0;
+    to_pick.task.start_cable_m = crane.park_cable_m;
+    to_pick.task.target_x_m = from->x_m;
+    to_pick.task.target_y_m = from->y_m;
+    to_pick.task.target_cable_m = from->cable_m;
+    to_pick.task.travel_cable_m = travel_cable_m;
+    to_pick.task.load_height_m = crane.hook.height_m;
+    to_pick.task.pendulum_offset_m = crane.hook.pendulum_offset_m;
+    job.moves.push_back(to_pick);
+  }
+  // The load from the pick to the drop: the model's pendulum and payload.
+  RouteMove carry{"carry", from->name, to->name, {}, job.config.model.payload_mass_kg};
+  carry.task.start_x_m = from->x_m;
+  carry.task.start_y_m = from->y_m;
+  carry.task.start_cable_m = from->cable_m;
+  carry.task.target_x_m = to->x_m;
+  carry.task.target_y_m = to->y_m;
+  carry.task.target_cable_m = to->cable_m;
+  carry.task.travel_cable_m = travel_cable_m;
+  carry.task.load_height_m = route.load_height_m.value_or(crane.load_height_m);
+  carry.task.pendulum_offset_m = job.config.model.pendulum_offset_m;
+  job.moves.push_back(carry);
+  return job;
+}
+
+/// Plans every move of `job`; the first refusal is returned, its message naming the step of an order.
+crane::Expected<std::vector<PlannedRoute>> plan_routes(const RouteJob& job) {
+  std::vector<PlannedRoute> planned;
+  for (const RouteMove& move : job.moves) {
+    const auto start = std::chrono::steady_clock::now();
+    auto route = crane::plan::plan_route(move.task, job.floor, job.limits, job.runway, job.settings, job.config.route);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (!route) {
+      crane::Error error = route.error();
+      if (job.moves.size() > 1) error.message = move.step + " (" + move.from + " -> " + move.to + "): " + error.message;
+      return error;
+    }
+    planned.push_back({std::move(route).value(), ms});
+  }
+  return planned;
+}
+
+/// A clearance for JSON: null when the load passes over no region.
+json clearance_json(double clearance_m) { return std::isfinite(clearance_m) ? json(clearance_m) : json(nullptr); }
+
+/// The JSON of one planned move: the figures of a plan of coordinates that a route has (the legs'
+/// objectives and evaluations summed, the largest peak swing and cruise speed), and the route's.
+json route_json(const RouteJob& job, const RouteMove& move, const PlannedRoute& planned) {
+  const crane::plan::RoutePlan& route = planned.route;
+  json legs = json::array();
+  double objective = 0.0, peak_swing = 0.0, cruise = 0.0;
+  long evaluations = 0;
+  for (const crane::plan::RouteLeg& leg : route.legs()) {
+    const crane::plan::PlanarTask& t = leg.task;
+    legs.push_back({{"start", {{"x_m", t.start_x_m}, {"y_m", t.start_y_m}}},
+                    {"target", {{"x_m", t.target_x_m}, {"y_m", t.target_y_m}}},
+                    {"cable_start_m", t.cable_start_m},
+                    {"cable_travel_m", t.cable_travel_m},
+                    {"cable_end_m", t.cable_end_m},
+                    {"start_s", leg.start_s},
+                    {"duration_s", leg.duration_s()},
+                    {"objective", leg.plan.objective},
+                    {"theta_max_rad", leg.plan.peak_swing_rad},
+                    {"cruise_speed_mps", leg.plan.cruise_speed_mps},
+                    {"k0", leg.plan.accel.k},
+                    {"tf1_s", leg.trajectory.tf1_s()},
+                    {"tf2_s", leg.trajectory.tf2_s()}});
+    objective += leg.plan.objective;
+    peak_swing = std::max(peak_swing, leg.plan.peak_swing_rad);
+    cruise = std::max(cruise, leg.plan.cruise_speed_mps);
+    evaluations += leg.plan.evaluations;
+  }
+  json waypoints = json::array();
+  for (const auto& [x, y] : route.waypoints()) waypoints.push_back({{"x_m", x}, {"y_m", y}});
+  const crane::plan::RouteTask& task = move.task;
+  json task_json{{"from_location", move.from},
+                 {"to_location", move.to},
+                 {"from_m", task.start_x_m},
+                 {"to_m", task.target_x_m},
+                 {"cable_start_m", task.start_cable_m},
+                 {"cable_travel_m", route.travel_cable_m()},
+                 {"cable_end_m", task.target_cable_m},
+                 {"load_height_m", task.load_height_m},
+                 {"pendulum_offset_m", task.pendulum_offset_m},
+                 {"payload_mass_kg", move.payload_mass_kg},
+                 {"vmax_mps", job.limits.trolley_speed_max_mps},
+                 {"alpha", job.settings.alpha}};
+  if (job.runway) {
+    task_json["from_y_m"] = task.start_y_m;
+    task_json["to_y_m"] = task.target_y_m;
+    task_json["bridge_vmax_mps"] = job.runway->bridge_speed_max_mps;
+  }
+  return json{{"feasible", true},
+              {"step", move.step},
+              {"crane_id", job.config.crane.id},
+              {"objective", objective},
+              {"duration_s", route.duration_s()},
+              {"ttot_s", route.duration_s()},
+              {"theta_max_rad", peak_swing},
+              {"cruise_speed_mps", cruise},
+              {"evaluations", evaluations},
+              {"plan_time_ms", planned.plan_time_ms},
+              {"legs", legs},
+              {"waypoints", waypoints},
+              {"travel_cable_m", route.travel_cable_m()},
+              {"min_clearance_m", clearance_json(route.min_clearance_m())},
+              {"clearance_m", job.floor.clearance_m},
+              {"blended", route.blended()},
+              {"stop_at_corners_duration_s", route.stop_at_corners_duration_s()},
+              {"task", task_json}};
+}
+
+/// The report of a job between locations: one move's JSON as it is, or (--order) the moves in
+/// "moves" and the order's totals (durations and plan times summed, the largest residual swing
+/// and the smallest clearance of `worst` keys where the moves have them).
+json job_json(const RouteJob& job, std::vector<json> moves) {
+  if (moves.size() == 1) {
+    moves.front().erase("step");
+    return moves.front();
+  }
+  json j{{"feasible", true},
+         {"crane_id", job.config.crane.id},
+         {"order", {{"from_location", job.moves.back().from}, {"to_location", job.moves.back().to}}}};
+  double duration = 0.0, plan_ms = 0.0;
+  for (const json& m : moves) {
+    duration += m["duration_s"].get<double>();
+    plan_ms += m["plan_time_ms"].get<double>();
+  }
+  j["duration_s"] = duration;
+  j["plan_time_ms"] = plan_ms;
+  j["moves"] = std::move(moves);
+  return j;
+}
+
+/// The region under the load's point (x, y): the highest top + clearance there, 0 over none [m].
+double needed_height_m(const crane::plan::Floor& floor, double x_m, double y_m) {
+  double needed = 0.0;
+  for (const auto& r : floor.regions) {
+    if (x_m >= r.x_min_m && x_m <= r.x_max_m && y_m >= r.y_min_m && y_m <= r.y_max_m) {
+      needed = std::max(needed, r.top_m + floor.clearance_m);
+    }
+  }
+  return needed;
+}
+
+/// The floor figure of a job between locations: the crane's reach, the regions and the
+/// locations; the moves' load paths and heights are added by add_load().
+struct FloorPlot {
+  cranectl::plot::FloorFigure figure;
+  const crane::plan::Floor* floor = nullptr;
+
+  FloorPlot(const RouteJob& job, const std::string& title) : floor(&job.floor) {
+    figure.title = title;
+    const crane::config::CraneConfig& crane = job.config.crane;
+    const auto& limits = crane.limits;
+    double x_lo = limits.rail_min_m, x_hi = limits.rail_max_m;
+    double y_lo = job.runway ? job.runway->runway_min_m : 0.0, y_hi = job.runway ? job.runway->runway_max_m : 0.0;
+    // A reach without ends (a plant file that names none) is drawn around what stands on the floor.
+    if (!std::isfinite(x_lo) || !std::isfinite(x_hi) || !std::isfinite(y_lo) || !std::isfinite(y_hi)) {
+      double a = INFINITY, b = -INFINITY, c = INFINITY, d = -INFINITY;
+      for (const auto& l : job.config.floor.locations) a = std::min(a, l.x_m), b = std::max(b, l.x_m), c = std::min(c, l.y_m), d = std::max(d, l.y_m);
+      for (const auto& r : job.floor.regions) a = std::min(a, r.x_min_m), b = std::max(b, r.x_max_m), c = std::min(c, r.y_min_m), d = std::max(d, r.y_max_m);
+      if (!std::isfinite(x_lo) || !std::isfinite(x_hi)) x_lo = std::isfinite(a) ? a : 0.0, x_hi = std::isfinite(b) ? b : 1.0;
+      if (!std::isfinite(y_lo) || !std::isfinite(y_hi)) y_lo = std::isfinite(c) ? c : 0.0, y_hi = std::isfinite(d) ? d : 0.0;
+    }
+    figure.plan.reach = {"", x_lo, x_hi, y_lo, y_hi};
+    for (const auto& r : job.floor.regions) {
+      figure.plan.regions.push_back(
+          {r.name + " (top " + crane::text::number(r.top_m) + " m)", r.x_min_m, r.x_max_m, r.y_min_m, r.y_max_m});
+    }
+    for (const auto& l : job.config.floor.locations) figure.plan.marks.push_back({l.name, l.x_m, l.y_m});
+    if (job.moves.front().from == "park") {
+      figure.plan.marks.push_back({"park", job.moves.front().task.start_x_m, job.moves.front().task.start_y_m});
+    }
+    figure.time_panel.y_label = "height above floor [m]";
+  }
+
+  /// One move's load (the load's lowest point, plan::load_point) from `samples`, its time from
+  /// `t0_s`: its path on the floor (a line of its own), its height (on the line of the planned or
+  /// the simulated load, the moves one after the other) and, when planned, the regions' top +
+  /// clearance under it.
+  void add_load(const std::string& title, const std::vector<crane::plan::PlanarSample>& samples, double t0_s,
+                double load_height_m, bool planned) {
+    if (samples.empty()) return;
+    auto& series = figure.time_panel.series;
+    if (series.empty()) {
+      series = {{"load's lowest point, planned", {}, {}, true},
+                {"load's lowest point, simulated", {}, {}, false},
+                {"region top + clearance under the planned load", {}, {}, true}};
+    }
+    cranectl::plot::Path path{(planned ? "planned " : "simulated ") + title, {}, {}, planned};
+    cranectl::plot::Series& height = series[planned ? 0 : 1];
+    for (const auto& s : samples) {
+      const crane::plan::LoadPoint p = crane::plan::load_point(s, floor->hoist_height_m, load_height_m);
+      path.x_m.push_back(p.x_m);
+      path.y_m.push_back(p.y_m);
+      height.time_s.push_back(t0_s + s.time_s);
+      height.value.push_back(p.bottom_m);
+      if (planned) {
+        series[2].time_s.push_back(t0_s + s.time_s);
+        series[2].value.push_back(needed_height_m(*floor, p.x_m, p.y_m));
+      }
+    }
+    figure.plan.paths.push_back(std::move(path));
+  }
+
+  /// The figure to draw: without series that have no points (a plan has no simulated load).
+  const cranectl::plot::FloorFigure& done() {
+    auto& series = figure.time_panel.series;
+    std::erase_if(series, [](const cranectl::plot::Series& s) { return s.time_s.empty(); });
+    return figure;
+  }
+};
+
+std::string job_title(const std::string& command, const RouteJob& job) {
+  return "cranectl " + command + ": " + (job.moves.size() > 1 ? "order " : "") + job.moves.back().from + " -> " +
+         job.moves.back().to + ", crane " + job.config.crane.id;
+}
+
+/// Writes the planned moves as a CSV of a plan of coordinates on this crane, one move after the
+/// other (an order's carry starts when its empty travel ends).
+std::optional<crane::Error> write_route_csv(const std::string& file, const RouteJob& job,
+                                            const std::vector<PlannedRoute>& planned, double rate_hz) {
+  std::ofstream csv(file);
+  if (!csv) return crane::Error{"io", "cannot write " + file};
+  const bool bridge = job.runway.has_value();
+  csv << (bridge ? "t,x,xd,xdd,L,Ld,theta,thetad,y,yd,ydd,theta_y,theta_yd\n" : "t,x,xd,xdd,L,Ld,theta,thetad\n");
+  double t0 = 0.0;
+  for (std::size_t m = 0; m < planned.size(); ++m) {
+    const auto samples = planned[m].route.samples(1.0 / rate_hz);
+    // The second move's first sample is the first's last: written once.
+    for (std::size_t i = m == 0 ? 0 : 1; i < samples.size(); ++i) {
+      const auto& s = samples[i];
+      if (bridge) {
+        csv << csv_row({t0 + s.time_s, s.x_m, s.xd_mps, s.xdd_mps2, s.cable_m, s.cabled_mps, s.theta_x_rad,
+                        s.theta_xd_radps, s.y_m, s.yd_mps, s.ydd_mps2, s.theta_y_rad, s.theta_yd_radps});
+      } else {
+        csv << csv_row({t0 + s.time_s, s.x_m, s.xd_mps, s.xdd_mps2, s.cable_m, s.cabled_mps, s.theta_x_rad,
+                        s.theta_xd_radps});
+      }
+    }
+    t0 += planned[m].route.duration_s();
+  }
+  return std::nullopt;
+}
+
+constexpr double kPlotPeriodS = 0.005;  // the planned routes sampled for a figure [s]
+
+int plan_between_locations(const PlanOptions& options) {
+  auto job = prepare_route(options.job, options.route);
+  if (!job) return report_error(job.error(), prepare_error_code(job.error()));
+  auto planned = plan_routes(*job);
+  if (!planned) return report_error(planned.error(), kJobRejected);
+  if (!options.csv_file.empty()) {
+    if (auto error = write_route_csv(options.csv_file, *job, *planned, options.csv_rate_hz)) {
+      return report_error(*error, kUsageError);
+    }
+  }
+  std::vector<json> moves;
+  FloorPlot plot(*job, job_title("plan", *job));
+  double t0 = 0.0;
+  for (std::size_t m = 0; m < planned->size(); ++m) {
+    const RouteMove& move = job->moves[m];
+    const crane::plan::RoutePlan& route = (*planned)[m].route;
+    moves.push_back(route_json(*job, move, (*planned)[m]));
+    if (!options.plot_file.empty()) {
+      plot.add_load(move.step, route.samples(kPlotPeriodS), t0, move.task.load_height_m, true);
+    }
+    t0 += route.duration_s();
+  }
+  json j = job_json(*job, std::move(moves));
+  return print_with_plot(j, plot.done(), options.plot_file);
+}
+
+int simulate_between_locations(const SimulateOptions& options) {
+  for (const auto& [flag, given] : {std::pair{"--cancel-at", options.cancel_at_s.has_value()},
+                                    std::pair{"--estop-at", options.estop_at_s.has_value()},
+                                    std::pair{"--csv", !options.csv_file.empty()},
+                                    std::pair{"--sensor-noise", options.crane.sensor_noise_rad > 0.0},
+                                    std::pair{"--telemetry-delay", options.crane.telemetry_delay_s > 0.0}}) {
+    if (given) {
+      return report_error({"usage", std::string(flag) + ": not (yet) for a move between locations"}, kUsageError);
+    }
+  }
+  auto job = prepare_route(options.job, options.route);
+  if (!job) return report_error(job.error(), prepare_error_code(job.error()));
+  auto planned = plan_routes(*job);
+  if (!planned) return report_error(planned.error(), kJobRejected);
+  const crane::config::PlantConfig& plant = job->config;
+  auto controller = controller_for(plant, job->limits, options.controller);
+  auto loop = controller ? loop_for(plant, options.crane, options.settle_s, options.sim_step_s) : controller.error();
+  if (!controller || !loop) return report_error(controller ? loop.error() : controller.error(), kUsageError);
+  if (controller->bridge && job->runway) controller->bridge->runway = *job->runway;
+  const crane::sim::CraneParams load_crane = crane::config::true_crane(plant, options.crane.model_error);
+  const auto bridge = crane::config::true_bridge(plant.crane, options.crane.model_error);
+
+  std::vector<json> moves;
+  FloorPlot plot(*job, job_title("simulate", *job));
+  double t0 = 0.0, residual = 0.0, measured_clearance = INFINITY;
+  for (std::size_t m = 0; m < planned->size(); ++m) {
+    const RouteMove& move = job->moves[m];
+    const crane::plan::RoutePlan& route = (*planned)[m].route;
+    // What swings: the load (the true crane's and the model's payload and pendulum), or the empty
+    // hook (its mass and pendulum, in both).
+    crane::sim::CraneParams crane = load_crane;
+    crane::control::ControllerCoreSettings law = *controller;
+    if (move.step == "to_pick") {
+      crane.payload_mass_kg = law.pd.model.payload_mass_kg = plant.crane.hook.mass_kg;
+      crane.pendulum_offset_m = law.pd.model.pendulum_offset_m = plant.crane.hook.pendulum_offset_m;
+    }
+    std::vector<crane::plan::PlanarSample> simulated;
+    double next_plot_s = 0.0;
+    const auto result = crane::control::run_route_closed_loop(
+        route, law, crane, bridge, *loop, {job->floor, move.task.load_height_m},
+        [&](const crane::control::PlanarClosedLoopRecord& r) {
+          if (options.plot_file.empty() || r.time_s < next_plot_s) return;
+          next_plot_s = r.time_s + kPlotPeriodS;
+          crane::plan::PlanarSample s;
+          s.time_s = r.time_s;
+          s.x_m = r.state.x_m;
+          s.y_m = r.state.y_m;
+          s.cable_m = r.state.cable_m;
+          s.theta_x_rad = r.state.theta_x_rad;
+          s.theta_y_rad = r.state.theta_y_rad;
+          simulated.push_back(s);
+        });
+    json j = route_json(*job, move, (*planned)[m]);
+    j["settle_s"] = loop->settle_s;
+    j["payload_mass_kg"] = crane.payload_mass_kg;
+    j["max_swing_deg"] = result.max_swing_deg;
+    j["residual_swing_deg"] = result.residual_swing_deg;
+    j["final_position_error_mm"] = result.final_position_error_mm;
+    j["max_speed_mps"] = result.max_trolley_speed_mps;
+    j["max_bridge_speed_mps"] = result.max_bridge_speed_mps;
+    j["max_force_n"] = result.max_trolley_force_n;
+    j["max_bridge_force_n"] = result.max_bridge_force_n;
+    j["final_position_m"] = result.final_crane.x_m;
+    j["final_bridge_position_m"] = result.final_crane.y_m;
+    j["measured_min_clearance_m"] = clearance_json(result.min_clearance_m);
+    j["measured_clears"] = !(result.min_clearance_m < job->floor.clearance_m);
+    moves.push_back(std::move(j));
+    residual = std::max(residual, result.residual_swing_deg);
+    measured_clearance = std::min(measured_clearance, result.min_clearance_m);
+    if (!options.plot_file.empty()) {
+      plot.add_load(move.step, route.samples(kPlotPeriodS), t0, move.task.load_height_m, true);
+      plot.add_load(move.step, simulated, t0, move.task.load_height_m, false);
+    }
+    t0 += route.duration_s() + loop->settle_s;
+  }
+  json j = job_json(*job, std::move(moves));
+  j["controller"] = crane::control::to_string(controller->pd.mode);
+  // The route's closed loop runs the tracking law alone: no core, so no swing feedback.
+  j["law"] = controller->bridge ? "planar_pd" : "pd";
+  j["true_crane"] = true_crane_json(options.crane);
+  if (job->moves.size() > 1) {
+    j["residual_swing_deg"] = residual;
+    j["measured_min_clearance_m"] = clearance_json(measured_clearance);
+    j["measured_clears"] = !(measured_clearance < job->floor.clearance_m);
+  }
+  return print_with_plot(j, plot.done(), options.plot_file);
+}
+
+}  // namespace
 
 }  // namespace cranectl

@@ -1,6 +1,15 @@
 #pragma once
 // The offline subcommands of cranectl: `plan` and `simulate` run the core in this process,
 // with no DDS. Both print one JSON object on stdout.
+//
+// A move between two named locations of the plant file (--from-location A --to-location B, the
+// plant's floor: plan/route.h) is planned with plan::plan_route around and over the blocked
+// regions; --order plans the whole transport order from the crane's park position: the empty
+// travel to A (the hook's pendulum and height) and the carry A -> B (the load's). `simulate`
+// tracks each move's route on the simulated crane (control::run_route_closed_loop) and reports
+// the residual swing and the load's clearance measured on the simulated state; `--plot` draws
+// the floor plan with the regions, the locations and the load's paths, and the load's lowest
+// point against the regions' tops.
 
 #include <optional>
 #include <string>
@@ -25,10 +34,25 @@ struct JobFlags {
 
 void add_job_flags(CLI::App& cmd, JobFlags& flags);
 
+/// A move between two locations of the plant file (plan and simulate), instead of --from/--to.
+struct RouteFlags {
+  std::string from_location, to_location;  ///< names in the plant file's `locations:`
+  std::string crane_id;                    ///< the crane that moves (default: the plant's first)
+  std::optional<double> load_height_m;     ///< default: the crane's load_height_m
+  /// The whole transport order: the empty travel from the crane's park position to the pick
+  /// location, then the carry.
+  bool order = false;
+  bool given() const { return !from_location.empty() || !to_location.empty(); }
+};
+
+void add_route_flags(CLI::App& cmd, RouteFlags& flags);
+
 struct PlanOptions {
   JobFlags job;
+  RouteFlags route;
   std::string csv_file;
   double csv_rate_hz = 1000.0;
+  std::string plot_file;  ///< a move between locations: the floor plan and the load's height (gnuplot)
 };
 int run_plan(const PlanOptions& options);
 
@@ -46,6 +70,7 @@ void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags);
 
 struct SimulateOptions {
   JobFlags job;
+  RouteFlags route;
   TrueCraneFlags crane;
   std::string controller;  ///< "pd", "pd-ff" or "pd-ff-swing"; empty: the plant's controller.mode
   std::string plot_file;   ///< draw the run (.png or .svg) with gnuplot

@@ -392,8 +392,9 @@ std::string floor_script(const FloorFigure& figure, Format format) {
        << num(r.x_max_m) << "," << num(r.y_max_m)
        << " fc rgb '#d95f02' fs transparent solid 0.35 border lc rgb '#d95f02' back\n";
     if (!r.label.empty()) {
+      // At the top of its box, inside it, clear of the locations' labels (beside their points).
       gp << "set label " << label++ << " " << quoted(r.label) << " at " << num((r.x_min_m + r.x_max_m) / 2.0)
-         << "," << num((r.y_min_m + r.y_max_m) / 2.0) << " center front\n";
+         << "," << num(r.y_max_m) << " center offset 0,-1 front\n";
     }
   }
   for (const Mark& m : plan.marks) {
@@ -411,7 +412,7 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   gp << "\nunset object\nunset label\n";
   // The time panel.
   gp << "set size noratio 1," << num(time_share) << "\nset origin 0,0\n";
-  gp << "set key inside top right opaque box\n";
+  gp << "set key outside right top opaque box\n";
   gp << "set xrange [" << num(t_min) << ":" << num(t_max) << "]\nset autoscale y\n";
   gp << "set xlabel 'time [s]'\nset ylabel " << quoted(panel.y_label) << "\n";
   gp << "plot ";
