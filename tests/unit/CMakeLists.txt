@@ -22,6 +22,7 @@ add_executable(crane_unit_tests
   fair_queue_test.cpp
   numeric_test.cpp
   text_test.cpp
+  route_closed_loop_test.cpp
 )
 target_link_libraries(crane_unit_tests PRIVATE crane_common crane_store GTest::gtest_main)
 target_include_directories(crane_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
