@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <functional>
 #include <limits>
 #include <utility>
 
@@ -21,9 +22,19 @@ constexpr double kCheckPeriodS = 0.01;
 constexpr double kSearchStepS = 0.004;
 constexpr double kExactStepS = 0.001;
 /// Bisection steps on one corner's overlap.
-constexpr int kOverlapSteps = 9;
+constexpr int kOverlapSteps = 8;
+/// Times the overlaps of a blended route that fails its final check are halved before it stops
+/// at its corners.
+constexpr int kOverlapHalvings = 2;
 /// The travel cable stays this much shorter than the longest that clears [m] (rounding).
 constexpr double kCableRoundingM = 1e-6;
+/// The swing bound φb of the widening: a peak swing φ taken as kSwingReserve·φ + kSwingReserveRad;
+/// so many routes tried with a wider bound before the last, at the crane's swing limit.
+constexpr double kSwingReserve = 1.25;
+constexpr double kSwingReserveRad = 0.005;
+constexpr int kSwingBoundAttempts = 4;
+/// A region's widening stops this short of a start or target beside it [m].
+constexpr double kEndRoomM = 1e-6;
 
 struct Point {
   double x = 0.0, y = 0.0;
@@ -90,9 +101,19 @@ struct Obstacles {
 /// The shortest path start → target around the widened obstacles within reach (a visibility
 /// graph on their corners, Dijkstra by length), or the error naming the region in the way.
 Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacles& obstacles, const Reach& reach,
-                                       bool one_axis, int max_legs, const std::string& why_tall) {
+                                       bool one_axis, int max_legs,
+                                       const std::function<std::string(const BlockedRegion&)>& why_tall) {
+  // A region's widening shrinks to leave out a start or target that lies within it (a location
+  // beside a machine): the whole route's clearance check then tells whether the swing fits.
   std::vector<Box> boxes;
-  for (const BlockedRegion* r : obstacles.regions) boxes.push_back(widened(*r, obstacles.widening_m));
+  for (const BlockedRegion* r : obstacles.regions) {
+    double w = obstacles.widening_m;
+    for (Point p : {start, target}) {
+      const double outside = std::max({r->x_min_m - p.x, p.x - r->x_max_m, r->y_min_m - p.y, p.y - r->y_max_m});
+      if (outside < w) w = std::max(0.0, outside - kEndRoomM);
+    }
+    boxes.push_back(widened(*r, w));
+  }
   const auto blocked = [&](Point a, Point b) {
     for (const Box& box : boxes) {
       if (crosses_interior(box, a, b)) return true;
@@ -113,19 +134,19 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
     return first ? first : obstacles.regions.front();
   };
   const auto no_route = [&](const BlockedRegion& r, const std::string& detail) {
-    return Error{"no_route", "region '" + r.name + "' is in the way: " + why_tall + r.name + "'" + detail};
+    return Error{"no_route", "region '" + r.name + "' is in the way: " + why_tall(r) + detail};
   };
   if (!blocked(start, target)) return std::vector<Point>{start, target};
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     for (Point p : {start, target}) {
       if (inside(boxes[i], p)) {
-        return no_route(*obstacles.regions[i], ", and the " + std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
-                                                   " lies within " + text::number(obstacles.widening_m, 3) +
-                                                   " m of it (the load's swing and the margin)");
+        return no_route(*obstacles.regions[i], "; the " +
+                                                   std::string(p.x == start.x && p.y == start.y ? "start" : "target") +
+                                                   " lies over it");
       }
     }
   }
-  if (one_axis) return no_route(*in_the_way(), ", and a crane without a bridge cannot go round it");
+  if (one_axis) return no_route(*in_the_way(), "; a crane without a bridge cannot go round it");
 
   std::vector<Point> nodes{start, target};
   for (const Box& box : boxes) {
@@ -156,19 +177,53 @@ Expected<std::vector<Point>> find_path(Point start, Point target, const Obstacle
       }
     }
   }
-  if (!(distance[1] < kInf)) return no_route(*in_the_way(), ", and there is no way round it within the crane's reach");
+  if (!(distance[1] < kInf)) return no_route(*in_the_way(), "; there is no way round it within the crane's reach");
   std::vector<Point> path;
   for (std::size_t v = 1; v != n; v = previous[v]) path.push_back(nodes[v]);
   std::reverse(path.begin(), path.end());
   if (static_cast<int>(path.size()) - 1 > max_legs) {
-    return no_route(*in_the_way(), ", and the way round it takes " + std::to_string(path.size() - 1) +
+    return no_route(*in_the_way(), "; the way round it takes " + std::to_string(path.size() - 1) +
                                        " legs, more than the " + std::to_string(max_legs) + " a route may have");
   }
   return path;
 }
 
-/// The route's kinematics at `t` from its legs (each at its start_s): positions, speeds,
-/// accelerations superposed, the cable of the latest leg started, the swing of that leg.
+double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
+
+/// The route's axes and cable at `t` from its legs (each at its start_s): positions, speeds,
+/// accelerations superposed, the cable of the latest leg started; no swing (what the exact
+/// model is driven by, without the legs' own swing mapped to the plane).
+PlanarSample drive(const std::vector<RouteLeg>& legs, double t) {
+  PlanarSample out;
+  out.time_s = t;
+  out.x_m = legs.front().task.start_x_m;
+  out.y_m = legs.front().task.start_y_m;
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    const RouteLeg& leg = legs[i];
+    if (i > 0 && leg.start_s > t) break;
+    const double c = leg.frame.cos_psi, sn = leg.frame.sin_psi;
+    if (t >= end_of(leg)) {  // done: its whole displacement
+      out.x_m += leg.task.target_x_m - leg.task.start_x_m;
+      out.y_m += leg.task.target_y_m - leg.task.start_y_m;
+      out.cable_m = leg.task.cable_end_m;
+      out.cabled_mps = out.cabledd_mps2 = 0.0;
+      continue;
+    }
+    const TrajectorySample p = leg.trajectory.at(t - leg.start_s);
+    out.x_m += p.x_m * c;
+    out.y_m += p.x_m * sn;
+    out.xd_mps += p.xd_mps * c;
+    out.yd_mps += p.xd_mps * sn;
+    out.xdd_mps2 += p.xdd_mps2 * c;
+    out.ydd_mps2 += p.xdd_mps2 * sn;
+    out.cable_m = p.cable_m;
+    out.cabled_mps = p.cabled_mps;
+    out.cabledd_mps2 = p.cabledd_mps2;
+  }
+  return out;
+}
+
+/// drive() and the swing of the latest leg started, mapped to the plane.
 PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   PlanarSample out;
   out.time_s = t;
@@ -197,8 +252,6 @@ PlanarSample superpose(const std::vector<RouteLeg>& legs, double t) {
   return out;
 }
 
-double end_of(const RouteLeg& leg) { return leg.start_s + leg.duration_s(); }
-
 /// The exact 3-D swing (θx, θ̇x, θy, θ̇y) under the route's axis accelerations and cable.
 struct Swing3D {
   double tx = 0.0, txd = 0.0, ty = 0.0, tyd = 0.0;
@@ -212,8 +265,8 @@ class ExactSwing {
   /// One RK4 step from (t, s) with the route's state `at_t` at t; returns the state at t + h
   /// and leaves the route's kinematics there in `at_t`.
   Swing3D step(double t, const Swing3D& s, double h, PlanarSample& at_t) const {
-    const PlanarSample mid = superpose(legs_, t + 0.5 * h);
-    const PlanarSample end = superpose(legs_, t + h);
+    const PlanarSample mid = drive(legs_, t + 0.5 * h);
+    const PlanarSample end = drive(legs_, t + h);
     const Swing3D k1 = rate(s, at_t);
     const Swing3D k2 = rate(add(s, k1, 0.5 * h), mid);
     const Swing3D k3 = rate(add(s, k2, 0.5 * h), mid);
@@ -225,11 +278,13 @@ class ExactSwing {
             s.tyd + h / 6.0 * (k1.tyd + 2.0 * k2.tyd + 2.0 * k3.tyd + k4.tyd)};
   }
 
-  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`:
-  /// hypot over both planes of √(θ² + (θ̇/ω)²), ω = √(g / pendulum).
-  double residual(const Swing3D& s, const PlanarSample& at_t) const {
+  /// The amplitude of the free swing the state `s` would leave at the route's state `at_t`, about
+  /// the swing `planned` (at rest: none): hypot over both planes of √(Δθ² + (Δθ̇/ω)²),
+  /// ω = √(g / pendulum).
+  double residual(const Swing3D& s, const PlanarSample& at_t, const Swing3D& planned = {}) const {
     const double omega = std::sqrt(g_ / (at_t.cable_m + offset_));
-    return std::hypot(std::hypot(s.tx, s.txd / omega), std::hypot(s.ty, s.tyd / omega));
+    return std::hypot(std::hypot(s.tx - planned.tx, (s.txd - planned.txd) / omega),
+                      std::hypot(s.ty - planned.ty, (s.tyd - planned.tyd) / omega));
   }
 
  private:
@@ -247,13 +302,23 @@ class ExactSwing {
   double offset_, g_;
 };
 
+/// φ̇ of the total swing φ = acos(cos θx·cos θy): (sin θx·cos θy·θ̇x + cos θx·sin θy·θ̇y) / sin φ
+/// (0 hanging straight down).
+double total_swing_rate(const PlanarSample& k) {
+  const double sin_phi = std::sin(k.swing_rad);
+  if (!(sin_phi > 0.0)) return 0.0;
+  return (std::sin(k.theta_x_rad) * std::cos(k.theta_y_rad) * k.theta_xd_radps +
+          std::cos(k.theta_x_rad) * std::sin(k.theta_y_rad) * k.theta_yd_radps) /
+         sin_phi;
+}
+
 PlanarSample with_swing(PlanarSample k, const Swing3D& s) {
   k.theta_x_rad = s.tx;
   k.theta_xd_radps = s.txd;
   k.theta_y_rad = s.ty;
   k.theta_yd_radps = s.tyd;
   k.swing_rad = sim::total_swing(s.tx, s.ty);
-  k.swing_rate_radps = 0.0;
+  k.swing_rate_radps = total_swing_rate(k);
   return k;
 }
 
@@ -313,28 +378,60 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
   const bool chosen = task.travel_cable_m == 0.0;
   // The cable a region must be cleared at, or it is too tall; the longest travel cable considered.
   const double cable_tall = chosen ? std::max(limits.cable_min_m, 0.0) : task.travel_cable_m;
-  const double cable_cap = chosen ? std::min(limits.cable_max_m, std::max(L0, L1)) : task.travel_cable_m;
+  // (A chosen travel cable stays kCableRoundingM short of the crane's longest: a ramp that ends
+  // exactly there can round past it, and the plan's check refuses it.)
+  const double cable_cap =
+      chosen ? std::max(limits.cable_min_m, std::min(limits.cable_max_m - kCableRoundingM, std::max(L0, L1)))
+             : task.travel_cable_m;
   const auto needed = [&](const BlockedRegion& r) { return r.top_m + floor.clearance_m; };
   const auto too_tall = [&](const BlockedRegion& r) { return H - cable_tall - h < needed(r); };
-  const std::string why_tall = "the load's lowest point at the " + std::string(chosen ? "shortest" : "travel") +
-                               " cable " + text::number(cable_tall, 3) + " m would be " +
-                               text::number(H - cable_tall - h, 3) + " m above the floor, too low for region '";
-  const auto plan_leg = [&](const PlanarTask& leg) { return plan_path(leg, limits, reach_y, planner); };
+  const auto why_tall = [&](const BlockedRegion& r) {
+    return "at the " + std::string(chosen ? "crane's shortest" : "travel") + " cable of " +
+           text::number(cable_tall, 3) + " m the load's lowest point is " + text::number(H - cable_tall - h, 3) +
+           " m above the floor, and the region needs " + text::number(needed(r), 3) + " m (its top " +
+           text::number(r.top_m, 3) + " m plus the clearance)";
+  };
+  // Legs planned once: a retry with a hoist-only end, or a wider swing bound on the same route,
+  // plans the legs it shares with the last attempt again (an asymmetric leg takes milliseconds).
+  std::vector<std::pair<PlanarTask, Expected<PathPlan>>> planned_legs;
+  const auto plan_leg = [&](const PlanarTask& leg) -> const Expected<PathPlan>& {
+    const auto same = [&](const auto& entry) {
+      const PlanarTask& a = entry.first;
+      return a.start_x_m == leg.start_x_m && a.start_y_m == leg.start_y_m && a.target_x_m == leg.target_x_m &&
+             a.target_y_m == leg.target_y_m && a.cable_start_m == leg.cable_start_m &&
+             a.cable_travel_m == leg.cable_travel_m && a.cable_end_m == leg.cable_end_m &&
+             a.pendulum_offset_m == leg.pendulum_offset_m;
+    };
+    if (const auto hit = std::find_if(planned_legs.begin(), planned_legs.end(), same); hit != planned_legs.end()) {
+      return hit->second;
+    }
+    planned_legs.emplace_back(leg, plan_path(leg, limits, reach_y, planner));
+    return planned_legs.back().second;
+  };
 
-  // The swing the widening allows for: first the straight move's own peak swing with a reserve,
-  // then the crane's swing limit when the legs swing more or the route does not clear.
-  std::vector<double> swing_bounds;
-  {
-    PlanarTask straight{start.x, start.y, target.x, target.y, L0, cable_cap, L1, task.pendulum_offset_m};
-    auto straight_plan = plan_leg(straight);
-    if (!straight_plan) return straight_plan.error();
-    const double estimate = 1.5 * straight_plan->plan().peak_swing_rad + 0.005;
-    if (estimate < limits.swing_limit_rad) swing_bounds.push_back(estimate);
-    swing_bounds.push_back(limits.swing_limit_rad);
+  // The swing the widening allows for, φb: first the peak swing of a move as long as the straight
+  // one at the fastest heading (both axes at their limits, √(Vx² + Vy²): a leg of the route may
+  // run diagonally) at the longest cable considered, without hoisting (a quick symmetric plan),
+  // with a reserve; when a leg swings more, that leg's peak with a reserve; when the route does
+  // not clear, twice as much; never more than the crane's swing limit, where the search ends.
+  const auto with_reserve = [&](double peak) {
+    return std::min(limits.swing_limit_rad, kSwingReserve * peak + kSwingReserveRad);
+  };
+  double swing_bound = limits.swing_limit_rad;
+  if (const double length = std::hypot(target.x - start.x, target.y - start.y); length >= kMinTravelM) {
+    CraneLimits fastest = limits;
+    fastest.rail_min_m = -CraneLimits::kNone;
+    fastest.rail_max_m = CraneLimits::kNone;
+    if (runway) fastest.trolley_speed_max_mps = std::hypot(limits.trolley_speed_max_mps, runway->bridge_speed_max_mps);
+    const auto probe = plan_move(Task{0.0, length, cable_cap, cable_cap, cable_cap, task.pendulum_offset_m},
+                                 fastest, planner);
+    if (probe) swing_bound = with_reserve(probe->peak_swing_rad);
   }
 
   Error last_error{"no_route", "no route clears the floor"};
-  for (double swing_bound : swing_bounds) {
+  for (int bound_attempt = 0; bound_attempt < kSwingBoundAttempts; ++bound_attempt) {
+    if (bound_attempt > 0 && swing_bound >= limits.swing_limit_rad) break;  // the widest tried
+    if (bound_attempt + 1 == kSwingBoundAttempts) swing_bound = limits.swing_limit_rad;
     const double excursion_cable = std::max({L0, L1, cable_cap});
     Obstacles obstacles;
     obstacles.widening_m = (excursion_cable + h) * std::sin(swing_bound) + settings.margin_m;
@@ -382,7 +479,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       if (tasks.empty()) tasks.push_back(leg_task(start, target, L0, L1));  // no travel: hoist only
       double t = 0.0;
       for (const PlanarTask& leg_spec : tasks) {
-        auto planned = plan_leg(leg_spec);
+        const Expected<PathPlan>& planned = plan_leg(leg_spec);
         if (!planned) return planned.error();
         RouteLeg leg{leg_spec, planned->plan(), planned->trajectory(), planned->frame(), t};
         t += leg.duration_s();
@@ -393,25 +490,37 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const auto first_travel = std::find_if(legs.begin(), legs.end(), [](const RouteLeg& l) { return !hoist_only(l); });
       const auto last_travel = std::find_if(legs.rbegin(), legs.rend(), [](const RouteLeg& l) { return !hoist_only(l); });
       if (first_travel != legs.end()) {
-        for (const RouteLeg* leg : {&*first_travel, &*last_travel}) {
+        std::vector<const RouteLeg*> ends{&*first_travel};
+        if (&*last_travel != &*first_travel) ends.push_back(&*last_travel);
+        for (const RouteLeg* leg : ends) {
           const auto v = check_clearance(floor, leg_samples(*leg), h);
           if (!v) continue;
+          // The first violation: in the lift (stage 1 of the first travel leg) or the lowering
+          // (stage 3 of the last); anywhere else the hoist is not to blame.
           const bool lifting = leg == &*first_travel && !hoist_first && v->time_s <= leg->trajectory.tf1_s();
           const bool lowering = leg == &*last_travel && !hoist_last && v->time_s >= leg->trajectory.tf2_s();
-          if (lifting) hoist_first = retry = true;
-          if (lowering) hoist_last = retry = true;
-          if (!lifting && !lowering) failed = Error{"no_route", "the route does not clear the floor: " + v->text()};
+          if (lifting) {
+            hoist_first = retry = true;
+          } else if (lowering) {
+            hoist_last = retry = true;
+          } else {
+            failed = Error{"no_route", "the route does not clear the floor: " + v->text()};
+          }
         }
       }
       if (!retry) break;
     }
     if (failed) {
       last_error = *failed;
+      swing_bound = std::min(limits.swing_limit_rad, 2.0 * swing_bound);
       continue;
     }
     double peak = 0.0;
     for (const RouteLeg& leg : legs) peak = std::max(peak, leg.plan.peak_swing_rad);
-    if (peak > swing_bound * (1.0 + 1e-9) && swing_bound < limits.swing_limit_rad) continue;
+    if (peak > swing_bound * (1.0 + 1e-9) && swing_bound < limits.swing_limit_rad) {
+      swing_bound = with_reserve(peak);
+      continue;
+    }
 
     RoutePlan route;
     route.legs_ = std::move(legs);
@@ -422,6 +531,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       const auto samples = route.samples(kCheckPeriodS);
       if (const auto v = check_clearance(floor, samples, h)) {
         last_error = Error{"no_route", "the route does not clear the floor: " + v->text()};
+        swing_bound = std::min(limits.swing_limit_rad, 2.0 * swing_bound);
         continue;
       }
       route.min_clearance_m_ = min_clearance_m(floor, samples, h);
@@ -443,7 +553,7 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     const double vy_max = runway ? runway->bridge_speed_max_mps * (1.0 + 1e-9) : kInf;
     double t_now = 0.0;
     Swing3D s_now;
-    PlanarSample k_now = superpose(blended, 0.0);
+    PlanarSample k_now = drive(blended, 0.0);
     const auto shift_after = [&](std::size_t k) {
       for (std::size_t j = k + 1; j < blended.size(); ++j) blended[j].start_s = end_of(blended[j - 1]);
     };
@@ -461,10 +571,13 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
       }
       const double allowed = budget * static_cast<double>(c + 1);
       const double end_before = end_of(before);
+      // An overlap is judged over the overlap itself: the speeds, the swing and the floor while
+      // both legs run, and at its end the deviation of the exact swing from the next leg's own
+      // (exact on its own, so what is left of the deviation then swings on freely).
       const auto feasible = [&](double overlap) {
         blended[k + 1].start_s = end_before - overlap;
         shift_after(k + 1);
-        const double until = end_of(blended[k + 1]);
+        const double until = end_before;
         double t = t_now;
         Swing3D s = s_now;
         PlanarSample kin = k_now;
@@ -479,7 +592,10 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
           }
           window.push_back(with_swing(kin, s));
         }
-        return exact.residual(s, kin) <= allowed && !check_clearance(floor, window, h);
+        const RouteLeg& next = blended[k + 1];
+        const PlanarSample own = next.frame.map(next.trajectory.at(until - next.start_s));
+        const Swing3D planned{own.theta_x_rad, own.theta_xd_radps, own.theta_y_rad, own.theta_yd_radps};
+        return exact.residual(s, kin, planned) <= allowed && !check_clearance(floor, window, h);
       };
       double lo = 0.0, hi = overlap_max;
       if (overlap_max > 0.0 && !feasible(hi)) {
@@ -495,27 +611,36 @@ Expected<RoutePlan> plan_route(const RouteTask& task, const Floor& floor, const 
     }
 
     // 5. The blended route sampled in the exact model; kept when it still clears and ends within
-    //    kBlendResidualRad (else the route stops at its corners).
-    const double duration = end_of(blended.back());
-    std::vector<PlanarSample> samples;
-    samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
-    Swing3D s;
-    PlanarSample kin = superpose(blended, 0.0);
-    samples.push_back(with_swing(kin, s));
-    const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
-    const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
-    for (std::size_t i = 0; i < steps; ++i) {
-      s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+    //    kBlendResidualRad. Else the overlaps are halved, and halved again, before the route
+    //    stops at its corners.
+    std::vector<double> overlaps(blended.size(), 0.0);  // leg j starts overlaps[j] before leg j − 1 ends
+    for (std::size_t j = 1; j < blended.size(); ++j) overlaps[j] = end_of(blended[j - 1]) - blended[j].start_s;
+    for (int halving = 0; halving <= kOverlapHalvings; ++halving) {
+      for (std::size_t j = 1; j < blended.size(); ++j) {
+        blended[j].start_s = end_of(blended[j - 1]) - overlaps[j] * std::ldexp(1.0, -halving);
+      }
+      const double duration = end_of(blended.back());
+      if (!(duration < route.duration_s_)) break;
+      std::vector<PlanarSample> samples;
+      samples.reserve(static_cast<std::size_t>(duration / kExactStepS) + 2);
+      Swing3D s;
+      PlanarSample kin = drive(blended, 0.0);
       samples.push_back(with_swing(kin, s));
-    }
-    if (duration < route.duration_s_ && exact.residual(s, kin) < kBlendResidualRad &&
-        !check_clearance(floor, samples, h)) {
-      route.min_clearance_m_ = min_clearance_m(floor, samples, h);
-      route.legs_ = std::move(blended);
-      route.duration_s_ = duration;
-      route.blended_ = true;
-      route.exact_ = std::move(samples);
-      route.exact_dt_s_ = dt;
+      const std::size_t steps = static_cast<std::size_t>(std::ceil(duration / kExactStepS - 1e-9));
+      const double dt = steps > 0 ? duration / static_cast<double>(steps) : 0.0;
+      for (std::size_t i = 0; i < steps; ++i) {
+        s = exact.step(static_cast<double>(i) * dt, s, dt, kin);
+        samples.push_back(with_swing(kin, s));
+      }
+      if (exact.residual(s, kin) < kBlendResidualRad && !check_clearance(floor, samples, h)) {
+        route.min_clearance_m_ = min_clearance_m(floor, samples, h);
+        route.legs_ = std::move(blended);
+        route.duration_s_ = duration;
+        route.blended_ = true;
+        route.exact_ = std::move(samples);
+        route.exact_dt_s_ = dt;
+        break;
+      }
     }
     return route;
   }
@@ -540,7 +665,7 @@ PlanarSample RoutePlan::at(double time_s) const {
   out.theta_xd_radps = lerp(a.theta_xd_radps, b.theta_xd_radps);
   out.theta_yd_radps = lerp(a.theta_yd_radps, b.theta_yd_radps);
   out.swing_rad = sim::total_swing(out.theta_x_rad, out.theta_y_rad);
-  out.swing_rate_radps = 0.0;
+  out.swing_rate_radps = total_swing_rate(out);
   return out;
 }
 
