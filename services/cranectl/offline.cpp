@@ -173,6 +173,16 @@ struct Planned {
 int plan_between_locations(const PlanOptions& options);
 int simulate_between_locations(const SimulateOptions& options);
 
+/// A flag of a move between locations given for a move of coordinates (`plot`: plan's --plot).
+std::optional<std::string> route_flag_without_locations(const RouteFlags& flags, bool plot) {
+  if (flags.order) return "--order";
+  if (!flags.crane_id.empty()) return "--crane";
+  if (flags.load_height_m) return "--load-height";
+  if (flags.stop_at_corners) return "--stop-at-corners";
+  if (plot) return "--plot";
+  return std::nullopt;
+}
+
 crane::Expected<Planned> timed_plan(const PreparedJob& job) {
   const auto start = std::chrono::steady_clock::now();
   const auto elapsed_ms = [&] {
@@ -222,12 +232,14 @@ void add_route_flags(CLI::App& cmd, RouteFlags& flags) {
       ->check(CLI::Range(0.0, 100.0));
   cmd.add_flag("--order", flags.order,
                "The whole transport order: the empty travel from the park position to --from-location, then the carry");
+  cmd.add_flag("--stop-at-corners", flags.stop_at_corners,
+               "Stop at every corner of a route (default: the plant's planner.blend_corners)");
 }
 
 int run_plan(const PlanOptions& options) {
   if (options.route.given()) return plan_between_locations(options);
-  if (!options.plot_file.empty()) {
-    return report_error({"usage", "--plot: plan draws a move between locations (--from-location, --to-location)"},
+  if (auto flag = route_flag_without_locations(options.route, !options.plot_file.empty())) {
+    return report_error({"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
                         kUsageError);
   }
   auto job = prepare(options.job);
@@ -484,6 +496,10 @@ void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags) {
 
 int run_simulate(const SimulateOptions& options) {
   if (options.route.given()) return simulate_between_locations(options);
+  if (auto flag = route_flag_without_locations(options.route, false)) {
+    return report_error({"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
+                        kUsageError);
+  }
   int exit_code = kOk;
   auto prepared = prepare_closed_loop(options.job, options.crane, options.controller, options.settle_s,
                                       options.sim_step_s, exit_code);
@@ -748,6 +764,7 @@ crane::Expected<RouteJob> prepare_route(const JobFlags& flags, const RouteFlags&
   if (auto error = crane::plan::apply_overrides(overrides, job.limits, job.settings, true)) return *error;
   if (crane.bridge) job.runway = crane.bridge->runway;
   job.floor = crane::config::floor_of(job.config, crane);
+  if (route.stop_at_corners) job.config.route.blend_corners = false;
 
   auto from = find_location(job.config, route.from_location);
   if (!from) return from.error();

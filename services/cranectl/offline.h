@@ -42,6 +42,8 @@ struct RouteFlags {
   /// The whole transport order: the empty travel from the crane's park position to the pick
   /// location, then the carry.
   bool order = false;
+  /// Stop at every corner of a route (default: the plant's planner.blend_corners).
+  bool stop_at_corners = false;
   bool given() const { return !from_location.empty() || !to_location.empty(); }
 };
 
