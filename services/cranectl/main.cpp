@@ -18,9 +18,10 @@ int main(int argc, char** argv) {
   cranectl::add_job_flags(*plan_cmd, plan.job);
   cranectl::add_route_flags(*plan_cmd, plan.route);
   plan_cmd->add_option("--csv", plan.csv_file, "Write the sampled trajectory to this CSV file");
-  plan_cmd->add_option("--plot", plan.plot_file,
-                       "A move between locations: draw the floor plan with the load's path, and its height, to this "
-                       ".png or .svg (gnuplot)");
+  plan_cmd->add_option(
+      "--plot", plan.plot_file,
+      "A move between locations: draw the floor plan with the load's path, and its height, to this "
+      ".png or .svg (gnuplot)");
   plan_cmd->add_option("--csv-rate", plan.csv_rate_hz, "CSV sample rate [Hz]")
       ->check(CLI::Range(1.0, 100000.0));
 

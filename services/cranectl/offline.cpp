@@ -7,12 +7,11 @@
 #include <fstream>
 #include <initializer_list>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "crane/config/plant_config.h"
 #include "crane/control/closed_loop.h"
@@ -209,7 +208,8 @@ void add_job_flags(CLI::App& cmd, JobFlags& flags) {
   cmd.add_option("--config", flags.config_file, "Plant YAML file (default: built-in lab crane)")
       ->check(CLI::ExistingFile);
   cmd.add_option("--from", flags.from_m, "Start trolley position x0 [m] (default: park position)");
-  cmd.add_option("--to", flags.to_m, "Target trolley position xtot [m] (required unless a move between locations)");
+  cmd.add_option("--to", flags.to_m,
+                 "Target trolley position xtot [m] (required unless a move between locations)");
   cmd.add_option("--from-y", flags.from_y_m,
                  "Start bridge position y0 on the runway [m] (a crane with a bridge; default: its park position)");
   cmd.add_option("--to-y", flags.to_y_m,
@@ -231,7 +231,8 @@ void add_route_flags(CLI::App& cmd, RouteFlags& flags) {
                  "From the hook to the load's lowest point [m] (default: the crane's load_height_m)")
       ->check(CLI::Range(0.0, 100.0));
   cmd.add_flag("--order", flags.order,
-               "The whole transport order: the empty travel from the park position to --from-location, then the carry");
+               "The whole transport order: the empty travel from the park position to --from-location, then "
+               "the carry");
   cmd.add_flag("--stop-at-corners", flags.stop_at_corners,
                "Stop at every corner of a route (default: the plant's planner.blend_corners)");
 }
@@ -239,8 +240,9 @@ void add_route_flags(CLI::App& cmd, RouteFlags& flags) {
 int run_plan(const PlanOptions& options) {
   if (options.route.given()) return plan_between_locations(options);
   if (auto flag = route_flag_without_locations(options.route, !options.plot_file.empty())) {
-    return report_error({"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
-                        kUsageError);
+    return report_error(
+        {"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
+        kUsageError);
   }
   auto job = prepare(options.job);
   if (!job) return report_error(job.error(), prepare_error_code(job.error()));
@@ -274,9 +276,9 @@ int run_plan(const PlanOptions& options) {
 namespace {
 
 /// The deployed controller core of the plant's crane in the chosen mode, with the job's limits.
-crane::Expected<crane::control::ControllerCoreSettings> controller_for(const crane::config::PlantConfig& plant,
-                                                                      const crane::plan::CraneLimits& limits,
-                                                                      const std::string& mode_flag) {
+crane::Expected<crane::control::ControllerCoreSettings> controller_for(
+    const crane::config::PlantConfig& plant, const crane::plan::CraneLimits& limits,
+    const std::string& mode_flag) {
   crane::control::ControllerCoreSettings controller = crane::config::controller_core_settings(plant);
   controller.limits = limits;
   if (!mode_flag.empty()) {
@@ -497,8 +499,9 @@ void add_true_crane_flags(CLI::App& cmd, TrueCraneFlags& flags) {
 int run_simulate(const SimulateOptions& options) {
   if (options.route.given()) return simulate_between_locations(options);
   if (auto flag = route_flag_without_locations(options.route, false)) {
-    return report_error({"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
-                        kUsageError);
+    return report_error(
+        {"usage", *flag + ": only for a move between locations (--from-location, --to-location)"},
+        kUsageError);
   }
   int exit_code = kOk;
   auto prepared = prepare_closed_loop(options.job, options.crane, options.controller, options.settle_s,
@@ -689,7 +692,7 @@ namespace {
 
 /// One move of a job between locations: the carry, or (--order) the empty travel before it.
 struct RouteMove {
-  std::string step;  ///< "to_pick" (the empty hook, park -> pick) or "carry" (the load, pick -> drop)
+  std::string step;      ///< "to_pick" (the empty hook, park -> pick) or "carry" (the load, pick -> drop)
   std::string from, to;  ///< location names ("park": the crane's park position)
   crane::plan::RouteTask task;
   double payload_mass_kg = 0.0;  ///< what swings on the cable: the hook alone, or the load
@@ -724,9 +727,11 @@ crane::Expected<crane::config::Location> find_location(const crane::config::Plan
     return *location;
   }
   std::string known;
-  for (const auto& location : config.floor.locations) known += (known.empty() ? "'" : ", '") + location.name + "'";
-  return crane::Error{"unknown_location", "location '" + name + "' is not in " + config.source +
-                                              (known.empty() ? " (it names no locations)" : " (its locations: " + known + ")")};
+  for (const auto& location : config.floor.locations)
+    known += (known.empty() ? "'" : ", '") + location.name + "'";
+  return crane::Error{"unknown_location",
+                      "location '" + name + "' is not in " + config.source +
+                          (known.empty() ? " (it names no locations)" : " (its locations: " + known + ")")};
 }
 
 /// Loads the plant and builds the moves from the flags.
@@ -735,14 +740,16 @@ crane::Expected<RouteJob> prepare_route(const JobFlags& flags, const RouteFlags&
     return crane::Error{"usage", "--from-location and --to-location go together"};
   }
   if (flags.config_file.empty()) {
-    return crane::Error{"usage", "--from-location, --to-location: name the plant file with its locations (--config)"};
+    return crane::Error{"usage",
+                        "--from-location, --to-location: name the plant file with its locations (--config)"};
   }
-  for (const auto& [flag, value] : {std::pair{"--from", flags.from_m}, std::pair{"--to", flags.to_m},
-                                    std::pair{"--from-y", flags.from_y_m}, std::pair{"--to-y", flags.to_y_m},
-                                    std::pair{"--cable-start", flags.cable_start_m},
-                                    std::pair{"--cable-end", flags.cable_end_m}}) {
+  for (const auto& [flag, value] :
+       {std::pair{"--from", flags.from_m}, std::pair{"--to", flags.to_m},
+        std::pair{"--from-y", flags.from_y_m}, std::pair{"--to-y", flags.to_y_m},
+        std::pair{"--cable-start", flags.cable_start_m}, std::pair{"--cable-end", flags.cable_end_m}}) {
     if (value) {
-      return crane::Error{"usage", std::string(flag) + ": a move between locations takes its ends from the plant file"};
+      return crane::Error{
+          "usage", std::string(flag) + ": a move between locations takes its ends from the plant file"};
     }
   }
   auto loaded = crane::config::load_plant_config(flags.config_file);
@@ -806,11 +813,14 @@ crane::Expected<std::vector<PlannedRoute>> plan_routes(const RouteJob& job) {
   std::vector<PlannedRoute> planned;
   for (const RouteMove& move : job.moves) {
     const auto start = std::chrono::steady_clock::now();
-    auto route = crane::plan::plan_route(move.task, job.floor, job.limits, job.runway, job.settings, job.config.route);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    auto route =
+        crane::plan::plan_route(move.task, job.floor, job.limits, job.runway, job.settings, job.config.route);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (!route) {
       crane::Error error = route.error();
-      if (job.moves.size() > 1) error.message = move.step + " (" + move.from + " -> " + move.to + "): " + error.message;
+      if (job.moves.size() > 1)
+        error.message = move.step + " (" + move.from + " -> " + move.to + "): " + error.message;
       return error;
     }
     planned.push_back({std::move(route).value(), ms});
@@ -819,7 +829,9 @@ crane::Expected<std::vector<PlannedRoute>> plan_routes(const RouteJob& job) {
 }
 
 /// A clearance for JSON: null when the load passes over no region.
-json clearance_json(double clearance_m) { return std::isfinite(clearance_m) ? json(clearance_m) : json(nullptr); }
+json clearance_json(double clearance_m) {
+  return std::isfinite(clearance_m) ? json(clearance_m) : json(nullptr);
+}
 
 /// The JSON of one planned move: the figures of a plan of coordinates that a route has (the legs'
 /// objectives and evaluations summed, the largest peak swing and cruise speed), and the route's.
@@ -932,23 +944,30 @@ struct FloorPlot {
     const crane::config::CraneConfig& crane = job.config.crane;
     const auto& limits = crane.limits;
     double x_lo = limits.rail_min_m, x_hi = limits.rail_max_m;
-    double y_lo = job.runway ? job.runway->runway_min_m : 0.0, y_hi = job.runway ? job.runway->runway_max_m : 0.0;
+    double y_lo = job.runway ? job.runway->runway_min_m : 0.0,
+           y_hi = job.runway ? job.runway->runway_max_m : 0.0;
     // A reach without ends (a plant file that names none) is drawn around what stands on the floor.
     if (!std::isfinite(x_lo) || !std::isfinite(x_hi) || !std::isfinite(y_lo) || !std::isfinite(y_hi)) {
       double a = INFINITY, b = -INFINITY, c = INFINITY, d = -INFINITY;
-      for (const auto& l : job.config.floor.locations) a = std::min(a, l.x_m), b = std::max(b, l.x_m), c = std::min(c, l.y_m), d = std::max(d, l.y_m);
-      for (const auto& r : job.floor.regions) a = std::min(a, r.x_min_m), b = std::max(b, r.x_max_m), c = std::min(c, r.y_min_m), d = std::max(d, r.y_max_m);
-      if (!std::isfinite(x_lo) || !std::isfinite(x_hi)) x_lo = std::isfinite(a) ? a : 0.0, x_hi = std::isfinite(b) ? b : 1.0;
-      if (!std::isfinite(y_lo) || !std::isfinite(y_hi)) y_lo = std::isfinite(c) ? c : 0.0, y_hi = std::isfinite(d) ? d : 0.0;
+      for (const auto& l : job.config.floor.locations)
+        a = std::min(a, l.x_m), b = std::max(b, l.x_m), c = std::min(c, l.y_m), d = std::max(d, l.y_m);
+      for (const auto& r : job.floor.regions)
+        a = std::min(a, r.x_min_m), b = std::max(b, r.x_max_m), c = std::min(c, r.y_min_m),
+        d = std::max(d, r.y_max_m);
+      if (!std::isfinite(x_lo) || !std::isfinite(x_hi))
+        x_lo = std::isfinite(a) ? a : 0.0, x_hi = std::isfinite(b) ? b : 1.0;
+      if (!std::isfinite(y_lo) || !std::isfinite(y_hi))
+        y_lo = std::isfinite(c) ? c : 0.0, y_hi = std::isfinite(d) ? d : 0.0;
     }
     figure.plan.reach = {"", x_lo, x_hi, y_lo, y_hi};
     for (const auto& r : job.floor.regions) {
-      figure.plan.regions.push_back(
-          {r.name + " (top " + crane::text::number(r.top_m) + " m)", r.x_min_m, r.x_max_m, r.y_min_m, r.y_max_m});
+      figure.plan.regions.push_back({r.name + " (top " + crane::text::number(r.top_m) + " m)", r.x_min_m,
+                                     r.x_max_m, r.y_min_m, r.y_max_m});
     }
     for (const auto& l : job.config.floor.locations) figure.plan.marks.push_back({l.name, l.x_m, l.y_m});
     if (job.moves.front().from == "park") {
-      figure.plan.marks.push_back({"park", job.moves.front().task.start_x_m, job.moves.front().task.start_y_m});
+      figure.plan.marks.push_back(
+          {"park", job.moves.front().task.start_x_m, job.moves.front().task.start_y_m});
     }
     figure.time_panel.y_label = "height above floor [m]";
   }
@@ -991,8 +1010,8 @@ struct FloorPlot {
 };
 
 std::string job_title(const std::string& command, const RouteJob& job) {
-  return "cranectl " + command + ": " + (job.moves.size() > 1 ? "order " : "") + job.moves.back().from + " -> " +
-         job.moves.back().to + ", crane " + job.config.crane.id;
+  return "cranectl " + command + ": " + (job.moves.size() > 1 ? "order " : "") + job.moves.back().from +
+         " -> " + job.moves.back().to + ", crane " + job.config.crane.id;
 }
 
 /// Writes the planned moves as a CSV of a plan of coordinates on this crane, one move after the
@@ -1002,7 +1021,8 @@ std::optional<crane::Error> write_route_csv(const std::string& file, const Route
   std::ofstream csv(file);
   if (!csv) return crane::Error{"io", "cannot write " + file};
   const bool bridge = job.runway.has_value();
-  csv << (bridge ? "t,x,xd,xdd,L,Ld,theta,thetad,y,yd,ydd,theta_y,theta_yd\n" : "t,x,xd,xdd,L,Ld,theta,thetad\n");
+  csv << (bridge ? "t,x,xd,xdd,L,Ld,theta,thetad,y,yd,ydd,theta_y,theta_yd\n"
+                 : "t,x,xd,xdd,L,Ld,theta,thetad\n");
   double t0 = 0.0;
   for (std::size_t m = 0; m < planned.size(); ++m) {
     const auto samples = planned[m].route.samples(1.0 / rate_hz);
@@ -1057,7 +1077,8 @@ int simulate_between_locations(const SimulateOptions& options) {
                                     std::pair{"--sensor-noise", options.crane.sensor_noise_rad > 0.0},
                                     std::pair{"--telemetry-delay", options.crane.telemetry_delay_s > 0.0}}) {
     if (given) {
-      return report_error({"usage", std::string(flag) + ": not (yet) for a move between locations"}, kUsageError);
+      return report_error({"usage", std::string(flag) + ": not (yet) for a move between locations"},
+                          kUsageError);
     }
   }
   auto job = prepare_route(options.job, options.route);
@@ -1066,7 +1087,8 @@ int simulate_between_locations(const SimulateOptions& options) {
   if (!planned) return report_error(planned.error(), kJobRejected);
   const crane::config::PlantConfig& plant = job->config;
   auto controller = controller_for(plant, job->limits, options.controller);
-  auto loop = controller ? loop_for(plant, options.crane, options.settle_s, options.sim_step_s) : controller.error();
+  auto loop =
+      controller ? loop_for(plant, options.crane, options.settle_s, options.sim_step_s) : controller.error();
   if (!controller || !loop) return report_error(controller ? loop.error() : controller.error(), kUsageError);
   if (controller->bridge && job->runway) controller->bridge->runway = *job->runway;
   const crane::sim::CraneParams load_crane = crane::config::true_crane(plant, options.crane.model_error);

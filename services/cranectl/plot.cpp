@@ -14,8 +14,8 @@
 #include <csignal>
 #include <cstring>
 #include <filesystem>
-#include <initializer_list>
 #include <fstream>
+#include <initializer_list>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -72,7 +72,8 @@ std::optional<std::string> check(const Figure& figure);
 std::optional<std::string> check(const FloorFigure& figure);
 std::string script(const Figure& figure, Format format);
 std::string floor_script(const FloorFigure& figure, Format format);
-std::optional<std::string> draw(const std::string& script_text, const std::string& path, const std::string& gnuplot);
+std::optional<std::string> draw(const std::string& script_text, const std::string& path,
+                                const std::string& gnuplot);
 std::variant<TempFile, std::string> make_temp(const std::string& what);
 std::variant<TempFile, std::string> make_output_temp(const fs::path& destination);
 std::optional<std::string> write_all(const TempFile& file, const std::string& text);
@@ -97,7 +98,8 @@ std::optional<std::string> render(const FloorFigure& figure, const std::string& 
   return render(figure, path, "gnuplot");
 }
 
-std::optional<std::string> render(const FloorFigure& figure, const std::string& path, const std::string& gnuplot) {
+std::optional<std::string> render(const FloorFigure& figure, const std::string& path,
+                                  const std::string& gnuplot) {
   auto format = format_of(path);
   if (auto* problem = std::get_if<std::string>(&format)) return *problem;
   if (auto problem = check(figure)) return problem;
@@ -107,7 +109,8 @@ std::optional<std::string> render(const FloorFigure& figure, const std::string& 
 namespace {
 
 /// Runs gnuplot on `script_text` into a temporary file next to `path`, renamed onto it on success.
-std::optional<std::string> draw(const std::string& script_text, const std::string& path, const std::string& gnuplot) {
+std::optional<std::string> draw(const std::string& script_text, const std::string& path,
+                                const std::string& gnuplot) {
   auto script_file = make_temp("gnuplot script");
   if (auto* problem = std::get_if<std::string>(&script_file)) return *problem;
   auto stderr_file = make_temp("gnuplot stderr");
@@ -290,7 +293,8 @@ std::optional<std::string> check(const FloorFigure& figure) {
     return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
   };
   const auto check_box = [&](const Box& box, const std::string& name) -> std::optional<std::string> {
-    if (!finite({box.x_min_m, box.x_max_m, box.y_min_m, box.y_max_m})) return name + " has a non-finite corner";
+    if (!finite({box.x_min_m, box.x_max_m, box.y_min_m, box.y_max_m}))
+      return name + " has a non-finite corner";
     if (box.x_min_m > box.x_max_m || box.y_min_m > box.y_max_m) return name + " has min > max";
     return std::nullopt;
   };
@@ -306,12 +310,13 @@ std::optional<std::string> check(const FloorFigure& figure) {
     const std::string name = "floor plan, path " + std::to_string(i + 1) +
                              (path.title.empty() ? std::string() : " ('" + clean(path.title) + "')");
     if (path.x_m.size() != path.y_m.size()) {
-      return name + ": " + std::to_string(path.x_m.size()) + " x values but " + std::to_string(path.y_m.size()) +
-             " y values";
+      return name + ": " + std::to_string(path.x_m.size()) + " x values but " +
+             std::to_string(path.y_m.size()) + " y values";
     }
     if (path.x_m.empty()) return name + " has no points";
     for (std::size_t k = 0; k < path.x_m.size(); ++k) {
-      if (!finite({path.x_m[k], path.y_m[k]})) return name + ": point " + std::to_string(k) + " is not finite";
+      if (!finite({path.x_m[k], path.y_m[k]}))
+        return name + ": point " + std::to_string(k) + " is not finite";
     }
   }
   return check(Figure{"", {figure.time_panel}});
@@ -338,7 +343,8 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   for (std::size_t i = 0; i < plan.paths.size(); ++i) {
     const Path& path = plan.paths[i];
     gp << path_block(i) << " << EOD\n";
-    for (std::size_t k : kept_points(path.x_m.size())) gp << num(path.x_m[k]) << ' ' << num(path.y_m[k]) << '\n';
+    for (std::size_t k : kept_points(path.x_m.size()))
+      gp << num(path.x_m[k]) << ' ' << num(path.y_m[k]) << '\n';
     gp << "EOD\n";
   }
   const Panel& panel = figure.time_panel;
@@ -360,7 +366,8 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   }
 
   // The plan's range: the reach, the regions, the points and the paths, with a margin.
-  double x_lo = plan.reach.x_min_m, x_hi = plan.reach.x_max_m, y_lo = plan.reach.y_min_m, y_hi = plan.reach.y_max_m;
+  double x_lo = plan.reach.x_min_m, x_hi = plan.reach.x_max_m, y_lo = plan.reach.y_min_m,
+         y_hi = plan.reach.y_max_m;
   const auto extend = [&](double x, double y) {
     x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x), y_lo = std::min(y_lo, y), y_hi = std::max(y_hi, y);
   };
@@ -383,8 +390,8 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   gp << "set yrange [" << num(y_lo - margin) << ":" << num(y_hi + margin) << "]\n";
   gp << "set xlabel " << quoted(plan.x_label) << "\nset ylabel " << quoted(plan.y_label) << "\n";
   int object = 1;
-  gp << "set object " << object++ << " rect from " << num(plan.reach.x_min_m) << "," << num(plan.reach.y_min_m)
-     << " to " << num(plan.reach.x_max_m) << "," << num(plan.reach.y_max_m)
+  gp << "set object " << object++ << " rect from " << num(plan.reach.x_min_m) << ","
+     << num(plan.reach.y_min_m) << " to " << num(plan.reach.x_max_m) << "," << num(plan.reach.y_max_m)
      << " fs empty border lc rgb 'black' lw 2 back\n";
   int label = 1;
   for (const Box& r : plan.regions) {

@@ -76,7 +76,7 @@ struct FloorPlan {
 struct FloorFigure {
   std::string title;  ///< above the floor plan; may be empty
   FloorPlan plan;
-  Panel time_panel;   ///< below the plan, its x axis "time [s]"; at least one series
+  Panel time_panel;  ///< below the plan, its x axis "time [s]"; at least one series
 };
 
 /// Series longer than this are thinned to this many points.
@@ -98,6 +98,7 @@ std::optional<std::string> render(const Figure& figure, const std::string& path,
 /// Renders a floor figure to `path` as render() does a Figure: the same formats, file handling,
 /// and errors (a box with min > max or a non-finite coordinate is named).
 std::optional<std::string> render(const FloorFigure& figure, const std::string& path);
-std::optional<std::string> render(const FloorFigure& figure, const std::string& path, const std::string& gnuplot);
+std::optional<std::string> render(const FloorFigure& figure, const std::string& path,
+                                  const std::string& gnuplot);
 
 }  // namespace cranectl::plot

@@ -236,12 +236,14 @@ FloorFigure hall_figure() {
   FloorFigure figure;
   figure.title = "route bay-a -> press-feed";
   figure.plan.reach = {"", 0.0, 1.0, 0.0, 1.5};
-  figure.plan.regions = {{"machine (top 0.90 m)", 0.3, 0.7, 0.5, 0.9}, {"pallets (top 0.30 m)", 0.6, 0.9, 1.1, 1.4}};
+  figure.plan.regions = {{"machine (top 0.90 m)", 0.3, 0.7, 0.5, 0.9},
+                         {"pallets (top 0.30 m)", 0.6, 0.9, 1.1, 1.4}};
   figure.plan.marks = {{"bay-a", 0.5, 0.2}, {"press-feed", 0.5, 1.3}, {"store", 0.1, 1.0}};
   Path planned{"planned load path", {0.5, 0.8, 0.8, 0.5}, {0.2, 0.45, 0.95, 1.3}, true};
   Path measured{"simulated load path", {0.5, 0.8, 0.8, 0.5}, {0.2, 0.45, 0.95, 1.3}, false};
   figure.plan.paths = {planned, measured};
-  figure.time_panel = Panel{"height above floor [m]", {sine("load's lowest point", 100, 0.5), sine("region top", 100, 0.3, true)}};
+  figure.time_panel = Panel{"height above floor [m]",
+                            {sine("load's lowest point", 100, 0.5), sine("region top", 100, 0.3, true)}};
   return figure;
 }
 

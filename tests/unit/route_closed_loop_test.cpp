@@ -111,8 +111,9 @@ TEST(RouteClosedLoop, TheMeasuredClearanceIsThatOfTheSimulatedLoad) {
   EXPECT_NEAR(measure(0.12), measure(0.1) - 0.02, 1e-9);
   EXPECT_LT(measure(0.12), hall().clearance_m);
   // An empty floor measures nothing.
-  EXPECT_EQ(run_route_closed_loop(r, law(), sim::CraneParams{}, lab_bridge(), loop_settings()).min_clearance_m,
-            std::numeric_limits<double>::infinity());
+  EXPECT_EQ(
+      run_route_closed_loop(r, law(), sim::CraneParams{}, lab_bridge(), loop_settings()).min_clearance_m,
+      std::numeric_limits<double>::infinity());
 }
 
 TEST(RouteClosedLoop, TheEmptyHookSwingsItsOwnPendulum) {
@@ -146,8 +147,8 @@ TEST(RouteClosedLoop, ACraneWithoutABridgeTracksItsRouteOnItsRail) {
   plan::Floor floor = hall();
   floor.regions = {{"stand", 0.4, 0.5, -0.1, 0.1, 0.3}};  // on the rail's line, cleared by lifting
   const plan::RoutePlan r = route(task, floor, false, std::nullopt);
-  const RouteClosedLoopResult result = run_route_closed_loop(r, law(false), sim::CraneParams{}, std::nullopt,
-                                                             loop_settings(), {floor, 0.1});
+  const RouteClosedLoopResult result =
+      run_route_closed_loop(r, law(false), sim::CraneParams{}, std::nullopt, loop_settings(), {floor, 0.1});
   EXPECT_LT(result.residual_swing_deg, 0.01);
   EXPECT_LT(result.final_position_error_mm, 1.0);
   EXPECT_EQ(result.final_crane.y_m, 0.0);

@@ -159,8 +159,8 @@ constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 class OfflineCrane {
  public:
   OfflineCrane(const sim::CraneParams& crane, const std::optional<sim::BridgeParams>& bridge,
-               const sim::CraneState3D& initial, const plan::CraneLimits& limits, const plan::RunwayLimits& runway,
-               const ClosedLoopSettings& settings)
+               const sim::CraneState3D& initial, const plan::CraneLimits& limits,
+               const plan::RunwayLimits& runway, const ClosedLoopSettings& settings)
       : drive_(make_drive(crane, bridge, initial, limits, runway, settings)) {
     step_.braked = true;  // the crane starts braked
   }
@@ -191,7 +191,8 @@ class OfflineCrane {
 
   /// The crane obeys `command` (arriving at once, on the crane's clock `t`) for one `period`;
   /// `after_end`: the tick counts towards the residual swing. Updates `result`'s maxima.
-  void apply(const Command& command, double period, double t, bool after_end, PlanarClosedLoopResult& result) {
+  void apply(const Command& command, double period, double t, bool after_end,
+             PlanarClosedLoopResult& result) {
     const sim::DriveCommand drive_command{command.force_n,
                                           {command.cable_m, command.cabled_mps, command.cabledd_mps2},
                                           command.brake,
@@ -216,7 +217,8 @@ class OfflineCrane {
   }
 
  private:
-  static sim::CraneDrive make_drive(const sim::CraneParams& crane, const std::optional<sim::BridgeParams>& bridge,
+  static sim::CraneDrive make_drive(const sim::CraneParams& crane,
+                                    const std::optional<sim::BridgeParams>& bridge,
                                     const sim::CraneState3D& initial, const plan::CraneLimits& limits,
                                     const plan::RunwayLimits& runway, const ClosedLoopSettings& settings) {
     // The crane obeys as the deployed simulator makes it obey (sim::CraneDrive: brake on both
@@ -230,10 +232,10 @@ class OfflineCrane {
                              sim::drive_settings(crane, limits, settings.end_stop_overtravel_m,
                                                  settings.command_timeout_s, settings.sim_step_s));
     }
-    return sim::CraneDrive(crane, *bridge, initial,
-                           sim::drive_settings(crane, *bridge, limits, runway, settings.end_stop_overtravel_m,
-                                               settings.end_stop_overtravel_m, settings.command_timeout_s,
-                                               settings.sim_step_s));
+    return sim::CraneDrive(
+        crane, *bridge, initial,
+        sim::drive_settings(crane, *bridge, limits, runway, settings.end_stop_overtravel_m,
+                            settings.end_stop_overtravel_m, settings.command_timeout_s, settings.sim_step_s));
   }
 
   sim::CraneDrive drive_;
@@ -361,7 +363,8 @@ plan::PlanarSample as_sample(const sim::CraneState3D& state, double t) {
 
 }  // namespace
 
-RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route, const ControllerCoreSettings& controller,
+RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route,
+                                            const ControllerCoreSettings& controller,
                                             const sim::CraneParams& crane,
                                             const std::optional<sim::BridgeParams>& bridge,
                                             const ClosedLoopSettings& settings, const LoadOverFloor& load,
@@ -375,7 +378,8 @@ RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route, const 
   initial.theta_x_rad = settings.initial_swing_rad;
   const bool planar = controller.bridge && bridge;
   const plan::RunwayLimits runway = controller.bridge ? controller.bridge->runway : plan::RunwayLimits{};
-  OfflineCrane plant(crane, planar ? bridge : std::optional<sim::BridgeParams>{}, initial, controller.limits, runway, settings);
+  OfflineCrane plant(crane, planar ? bridge : std::optional<sim::BridgeParams>{}, initial, controller.limits,
+                     runway, settings);
   const PdController trolley_law(controller.pd);
   const std::optional<PlanarPdController> planar_law =
       planar ? std::optional(PlanarPdController(controller.pd, controller.bridge->model)) : std::nullopt;

@@ -157,10 +157,9 @@ struct LoadOverFloor {
 /// settle_s, initial_swing_rad, command_timeout_s and end_stop_overtravel_m; the telemetry is
 /// fresh and exact, there is no stop. The payload and pendulum are those of `crane` (truth) and
 /// controller.pd.model (belief): an empty hook's travel passes the hook's mass and offset in both.
-RouteClosedLoopResult run_route_closed_loop(const plan::RoutePlan& route, const ControllerCoreSettings& controller,
-                                            const sim::CraneParams& crane,
-                                            const std::optional<sim::BridgeParams>& bridge,
-                                            const ClosedLoopSettings& settings, const LoadOverFloor& load = {},
-                                            const std::function<void(const PlanarClosedLoopRecord&)>& log = {});
+RouteClosedLoopResult run_route_closed_loop(
+    const plan::RoutePlan& route, const ControllerCoreSettings& controller, const sim::CraneParams& crane,
+    const std::optional<sim::BridgeParams>& bridge, const ClosedLoopSettings& settings,
+    const LoadOverFloor& load = {}, const std::function<void(const PlanarClosedLoopRecord&)>& log = {});
 
 }  // namespace crane::control
