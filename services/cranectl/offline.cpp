@@ -960,9 +960,14 @@ struct FloorPlot {
         y_lo = std::isfinite(c) ? c : 0.0, y_hi = std::isfinite(d) ? d : 0.0;
     }
     figure.plan.reach = {"", x_lo, x_hi, y_lo, y_hi};
+    // Each region as far as it lies within the reach and a margin round it (a region left
+    // without y_m spans config::kAcrossRunwayM each way, across the runway).
+    const double margin = 0.1 * std::max(x_hi - x_lo, y_hi - y_lo);
     for (const auto& r : job.floor.regions) {
-      figure.plan.regions.push_back({r.name + " (top " + crane::text::number(r.top_m) + " m)", r.x_min_m,
-                                     r.x_max_m, r.y_min_m, r.y_max_m});
+      const cranectl::plot::Box box{r.name + " (top " + crane::text::number(r.top_m) + " m)",
+                                    std::max(r.x_min_m, x_lo - margin), std::min(r.x_max_m, x_hi + margin),
+                                    std::max(r.y_min_m, y_lo - margin), std::min(r.y_max_m, y_hi + margin)};
+      if (box.x_min_m <= box.x_max_m && box.y_min_m <= box.y_max_m) figure.plan.regions.push_back(box);
     }
     for (const auto& l : job.config.floor.locations) figure.plan.marks.push_back({l.name, l.x_m, l.y_m});
     if (job.moves.front().from == "park") {
