@@ -1078,7 +1078,6 @@ int plan_between_locations(const PlanOptions& options) {
 int simulate_between_locations(const SimulateOptions& options) {
   for (const auto& [flag, given] : {std::pair{"--cancel-at", options.cancel_at_s.has_value()},
                                     std::pair{"--estop-at", options.estop_at_s.has_value()},
-                                    std::pair{"--csv", !options.csv_file.empty()},
                                     std::pair{"--sensor-noise", options.crane.sensor_noise_rad > 0.0},
                                     std::pair{"--telemetry-delay", options.crane.telemetry_delay_s > 0.0}}) {
     if (given) {
@@ -1099,6 +1098,16 @@ int simulate_between_locations(const SimulateOptions& options) {
   const crane::sim::CraneParams load_crane = crane::config::true_crane(plant, options.crane.model_error);
   const auto bridge = crane::config::true_bridge(plant.crane, options.crane.model_error);
 
+  // The simulated run as `simulate` writes one of coordinates on this crane, the moves one after
+  // the other (an order's carry from the end of its empty travel's settle window).
+  std::ofstream csv;
+  if (!options.csv_file.empty()) {
+    csv.open(options.csv_file);
+    if (!csv) return report_error({"io", "cannot write " + options.csv_file}, kUsageError);
+    csv << (job->runway ? "t,x_ref,x,xd_ref,xd,theta_ref,theta,L,force,y_ref,y,yd_ref,yd,theta_y_ref,theta_y,"
+                          "bridge_force\n"
+                        : "t,x_ref,x,xd_ref,xd,theta_ref,theta,L,force\n");
+  }
   std::vector<json> moves;
   FloorPlot plot(*job, job_title("simulate", *job));
   double t0 = 0.0, residual = 0.0, measured_clearance = INFINITY;
@@ -1118,6 +1127,17 @@ int simulate_between_locations(const SimulateOptions& options) {
     const auto result = crane::control::run_route_closed_loop(
         route, law, crane, bridge, *loop, {job->floor, move.task.load_height_m},
         [&](const crane::control::PlanarClosedLoopRecord& r) {
+          if (csv.is_open()) {
+            if (job->runway) {
+              csv << csv_row({t0 + r.time_s, r.ref.x_m, r.state.x_m, r.ref.xd_mps, r.state.xd_mps,
+                              r.ref.theta_x_rad, r.state.theta_x_rad, r.state.cable_m, r.force_n, r.ref.y_m,
+                              r.state.y_m, r.ref.yd_mps, r.state.yd_mps, r.ref.theta_y_rad,
+                              r.state.theta_y_rad, r.bridge_force_n});
+            } else {
+              csv << csv_row({t0 + r.time_s, r.ref.x_m, r.state.x_m, r.ref.xd_mps, r.state.xd_mps,
+                              r.ref.theta_x_rad, r.state.theta_x_rad, r.state.cable_m, r.force_n});
+            }
+          }
           if (options.plot_file.empty() || r.time_s < next_plot_s) return;
           next_plot_s = r.time_s + kPlotPeriodS;
           crane::plan::PlanarSample s;
