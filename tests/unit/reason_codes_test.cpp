@@ -147,6 +147,8 @@ const std::map<std::string, std::string> kNotReasonCodes = {
     {"bad_metrics_endpoint", "a bad --metrics value: the service stops"},
     {"metrics_listen", "a --metrics address the service cannot listen on: the service stops"},
     {"rejected", "a sample the DDS layer refused: counted and logged by the reader"},
+    {"bad_load_height", "plan_route's guard on a negative load height: the bus refuses one first (bad_field)"},
+    {"io", "cranectl's output files (a CSV or a plot it cannot write)"},
 };
 
 /// Codes the sources compose at run time instead of writing them out.

@@ -114,11 +114,14 @@ void DispatcherCore::advance_awaiting_load(Lane& lane, Job& job, Now now, Effect
     take_load(lane, job, confirmation, now, out);
     return;
   }
-  if (waited > config_.orders.confirm_timeout_s) {
-    finish(&lane, job, Phase::kFailed, attach ? "attach_timeout" : "release_timeout",
-           std::string("no confirmation that the load was ") + (attach ? "attached" : "released") + " within " +
-               num(config_.orders.confirm_timeout_s) + " s (orders.confirm_timeout_s; crane/load_handling)",
-           now, out);
+  if (waited <= config_.orders.confirm_timeout_s) return;
+  const std::string text = std::string("no confirmation that the load was ") + (attach ? "attached" : "released") +
+                           " within " + num(config_.orders.confirm_timeout_s) +
+                           " s (orders.confirm_timeout_s; crane/load_handling)";
+  if (attach) {
+    finish(&lane, job, Phase::kFailed, "attach_timeout", text, now, out);
+  } else {
+    finish(&lane, job, Phase::kFailed, "release_timeout", text, now, out);
   }
 }
 
