@@ -81,6 +81,31 @@ class OrderSystemTest : public CraneSystemTest {
     ASSERT_TRUE(s.has_value()) << id << ": the load " << (attached ? "attach" : "release") << " was not taken";
   }
 
+  /// An order stopped in one of its steps, and what it must leave on the hook.
+  struct Case {
+    const char* id;
+    const char* from;
+    const char* to;
+    crane_dds::OrderStep step;
+    bool load_on_hook;
+  };
+
+  /// Submits the case's order and brings it to its step: a move under way, or a wait for the load.
+  void bring_to(const Case& c) {
+    ASSERT_TRUE(mes_->submit(order(c.id, c.from, c.to))) << c.id;
+    if (c.step != crane_dds::STEP_TO_PICK) {
+      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_ATTACH, 60.0)) << c.id;
+      if (c.step != crane_dds::STEP_ATTACH) confirm(c.id, true);
+    }
+    if (c.step == crane_dds::STEP_RELEASE) {
+      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
+    }
+    if (c.step == crane_dds::STEP_TO_PICK || c.step == crane_dds::STEP_CARRY) {
+      ASSERT_TRUE(at_step(c.id, c.step, 30.0)) << c.id;
+      ASSERT_TRUE(moving(30.0)) << c.id << ": the crane never moved";
+    }
+  }
+
   /// Releases the emergency-stop latch once the crane is at rest.
   void reset_latch() {
     ASSERT_FALSE(mes_->open_resets());
@@ -164,30 +189,13 @@ TEST_F(OrderSystemTest, OrderBetweenLocationsRunsAroundTheTallRegionWithConfirma
 // status says where), waiting for the release (the load on the hook).
 TEST_F(OrderSystemTest, CancelInEveryStepEndsTheOrderAndHoldsTheLoad) {
   ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
-  struct Case {
-    const char* id;
-    const char* from;
-    const char* to;
-    crane_dds::OrderStep step;
-    bool load_on_hook;
-  };
   const Case cases[] = {{"cancel-to-pick", "press-feed", "bay-a", crane_dds::STEP_TO_PICK, false},
                         {"cancel-attach", "test-stand", "bay-a", crane_dds::STEP_ATTACH, false},
                         {"cancel-carry", "test-stand", "press-feed", crane_dds::STEP_CARRY, true},
                         {"cancel-release", "press-feed", "test-stand", crane_dds::STEP_RELEASE, true}};
   for (const Case& c : cases) {
-    ASSERT_TRUE(mes_->submit(order(c.id, c.from, c.to))) << c.id;
-    if (c.step != crane_dds::STEP_TO_PICK) {
-      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_ATTACH, 60.0)) << c.id;
-      if (c.step != crane_dds::STEP_ATTACH) confirm(c.id, true);
-    }
-    if (c.step == crane_dds::STEP_RELEASE) {
-      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
-    }
-    if (c.step == crane_dds::STEP_TO_PICK || c.step == crane_dds::STEP_CARRY) {
-      ASSERT_TRUE(at_step(c.id, c.step, 30.0)) << c.id;
-      ASSERT_TRUE(moving(30.0)) << c.id << ": the crane never moved";
-    }
+    bring_to(c);
+    if (HasFatalFailure()) return;
     ASSERT_TRUE(mes_->cancel_confirmed(c.id, "integration-test", 3.0)) << c.id << ": the cancel was not confirmed";
     const auto s = mes_->wait_final(c.id, 30.0);
     ASSERT_TRUE(s.has_value()) << c.id;
@@ -214,30 +222,13 @@ TEST_F(OrderSystemTest, EmergencyStopInEveryStepLatchesAndHoldsTheLoad) {
   ASSERT_TRUE(mes_->wait_for_stop_readers(2, 10.0));
   ASSERT_FALSE(mes_->open_resets());
   ASSERT_TRUE(mes_->wait_for_reset_readers(2, 10.0));
-  struct Case {
-    const char* id;
-    const char* from;
-    const char* to;
-    crane_dds::OrderStep step;
-    bool load_on_hook;
-  };
   const Case cases[] = {{"estop-to-pick", "press-feed", "bay-a", crane_dds::STEP_TO_PICK, false},
                         {"estop-attach", "test-stand", "bay-a", crane_dds::STEP_ATTACH, false},
                         {"estop-carry", "test-stand", "press-feed", crane_dds::STEP_CARRY, true},
                         {"estop-release", "press-feed", "test-stand", crane_dds::STEP_RELEASE, true}};
   for (const Case& c : cases) {
-    ASSERT_TRUE(mes_->submit(order(c.id, c.from, c.to))) << c.id;
-    if (c.step != crane_dds::STEP_TO_PICK) {
-      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_ATTACH, 60.0)) << c.id;
-      if (c.step != crane_dds::STEP_ATTACH) confirm(c.id, true);
-    }
-    if (c.step == crane_dds::STEP_RELEASE) {
-      ASSERT_TRUE(at_step(c.id, crane_dds::STEP_RELEASE, 90.0)) << c.id;
-    }
-    if (c.step == crane_dds::STEP_TO_PICK || c.step == crane_dds::STEP_CARRY) {
-      ASSERT_TRUE(at_step(c.id, c.step, 30.0)) << c.id;
-      ASSERT_TRUE(moving(30.0)) << c.id << ": the crane never moved";
-    }
+    bring_to(c);
+    if (HasFatalFailure()) return;
     const auto confirmation = mes_->emergency_stop_confirmed(config_.crane.id, "integration-test", 3.0);
     ASSERT_TRUE(confirmation.confirmed()) << c.id << ": the emergency stop was not confirmed";
     const auto s = mes_->wait_final(c.id, 30.0);

@@ -19,33 +19,19 @@
 #include "crane/plan/planner.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/sim/crane_dynamics_3d.h"
+#include "lab_crane.h"
 
 namespace crane::control {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-/// The lab crane's trolley: rail 0–1 m, Vmax 0.3 m/s, cable 0.2–0.8 m, hoist 0.3 m/s, swing 0.2 rad.
-plan::CraneLimits lab_rail() {
-  plan::CraneLimits l;
-  l.rail_min_m = 0.0;
-  l.rail_max_m = 1.0;
-  l.cable_min_m = 0.2;
-  l.cable_max_m = 0.8;
-  l.trolley_speed_max_mps = 0.3;
-  l.hoist_speed_max_mps = 0.3;
-  l.swing_limit_rad = 0.2;
-  return l;
-}
-
-/// Its bridge: runway 0–1.5 m, Vmax 0.2 m/s.
-plan::RunwayLimits lab_runway(double speed_max_mps = 0.2) { return {0.0, 1.5, speed_max_mps}; }
+using test::lab_bridge;
+using test::lab_rail;
+using test::lab_runway;
 
 /// configs/lab-crane.yaml's simulator (M 7 kg, m 1.025 kg, friction 4.4 N / 0.01 m/s / −0.5).
 sim::CraneParams lab_crane() { return sim::CraneParams{}; }
-
-/// A 20 kg bridge with the rail's friction law.
-sim::BridgeParams lab_bridge() { return sim::BridgeParams{20.0, 4.4, 0.01, -0.5}; }
 
 /// lab-crane.yaml's controller (700 / 200, pd-ff-swing, 1 kHz, swing offset 0.2 m), settle 3 s, on
 /// the bridge.

@@ -25,28 +25,16 @@
 #include "crane/sim/crane_drive.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/sim/crane_dynamics_3d.h"
+#include "lab_crane.h"
 
 namespace crane::control {
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-/// The lab crane's trolley: rail 0–1 m, Vmax 0.3 m/s, cable 0.2–0.8 m, hoist 0.3 m/s, swing 0.2 rad.
-plan::CraneLimits lab_rail() {
-  plan::CraneLimits l;
-  l.rail_min_m = 0.0;
-  l.rail_max_m = 1.0;
-  l.cable_min_m = 0.2;
-  l.cable_max_m = 0.8;
-  l.trolley_speed_max_mps = 0.3;
-  l.hoist_speed_max_mps = 0.3;
-  l.swing_limit_rad = 0.2;
-  return l;
-}
-
-/// Its bridge: runway 0–1.5 m, Vmax 0.2 m/s, 20 kg with the rail's friction law.
-plan::RunwayLimits lab_runway() { return {0.0, 1.5, 0.2}; }
-sim::BridgeParams lab_bridge() { return sim::BridgeParams{20.0, 4.4, 0.01, -0.5}; }
+using test::lab_bridge;
+using test::lab_rail;
+using test::lab_runway;
 
 /// lab-crane.yaml's controller (700 / 200, pd-ff-swing, 1 kHz, swing offset 0.2 m), settle 3 s,
 /// on the bridge.
@@ -65,11 +53,7 @@ ControllerCoreSettings bridge_controller() {
 
 /// A hall 1.2 m high with one region, 'press', on the floor; the load keeps 5 cm above it.
 plan::Floor hall(double x_min, double x_max, double y_min, double y_max, double top_m) {
-  plan::Floor floor;
-  floor.hoist_height_m = 1.2;
-  floor.clearance_m = 0.05;
-  floor.regions.push_back({"press", x_min, x_max, y_min, y_max, top_m});
-  return floor;
+  return test::lab_hall({{"press", x_min, x_max, y_min, y_max, top_m}});
 }
 
 /// One leg from (x0, y0) to (x1, y1), cables start → travel → end, planned with plan_path and the

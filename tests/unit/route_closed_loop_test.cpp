@@ -13,34 +13,20 @@
 #include "crane/plan/route.h"
 #include "crane/sim/crane_dynamics.h"
 #include "crane/sim/crane_dynamics_3d.h"
+#include "lab_crane.h"
 
 namespace crane::control {
 namespace {
 
-/// configs/lab-hall.yaml's crane: rail 0–1 m, Vmax 0.3 m/s, cable 0.2–0.8 m, hoist 0.3 m/s,
-/// swing 0.2 rad; runway 0–1.5 m at 0.2 m/s.
-plan::CraneLimits lab_rail() {
-  plan::CraneLimits l;
-  l.rail_min_m = 0.0;
-  l.rail_max_m = 1.0;
-  l.cable_min_m = 0.2;
-  l.cable_max_m = 0.8;
-  l.trolley_speed_max_mps = 0.3;
-  l.hoist_speed_max_mps = 0.3;
-  l.swing_limit_rad = 0.2;
-  return l;
-}
-plan::RunwayLimits lab_runway() { return {0.0, 1.5, 0.2}; }
-sim::BridgeParams lab_bridge() { return sim::BridgeParams{20.0, 4.4, 0.01, -0.5}; }
+// configs/lab-hall.yaml's crane (tests/support/lab_crane.h).
+using test::lab_bridge;
+using test::lab_rail;
+using test::lab_runway;
 
 /// Its hall: the hoist 1.2 m up, 0.05 m clearance, the pallets (top 0.3 m: cleared by lifting)
 /// and the machine (top 1.0 m: too tall, go round).
 plan::Floor hall() {
-  plan::Floor floor;
-  floor.hoist_height_m = 1.2;
-  floor.clearance_m = 0.05;
-  floor.regions = {{"pallets", 0.4, 0.6, 0.1, 0.4, 0.3}, {"machine", 0.0, 0.6, 0.6, 0.9, 1.0}};
-  return floor;
+  return test::lab_hall({{"pallets", 0.4, 0.6, 0.1, 0.4, 0.3}, {"machine", 0.0, 0.6, 0.6, 0.9, 1.0}});
 }
 
 /// press-feed (0.8, 1.3), cable 0.6 m, to bay-a (0.2, 0.2), cable 0.8 m, a load 0.1 m high.

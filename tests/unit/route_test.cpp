@@ -12,6 +12,7 @@
 #include "crane/model/kinematics.h"
 #include "crane/plan/floor.h"
 #include "crane/sim/crane_dynamics_3d.h"
+#include "lab_crane.h"
 
 namespace {
 
@@ -22,29 +23,13 @@ using plan::RoutePlan;
 using plan::RouteSettings;
 using plan::RouteTask;
 
-plan::CraneLimits lab_trolley() {
-  plan::CraneLimits l;
-  l.rail_min_m = 0.0;
-  l.rail_max_m = 1.0;
-  l.cable_min_m = 0.2;
-  l.cable_max_m = 0.8;
-  l.trolley_speed_max_mps = 0.3;
-  l.hoist_speed_max_mps = 0.3;
-  l.swing_limit_rad = 0.2;
-  return l;
-}
-const plan::RunwayLimits kRunway{0.0, 1.5, 0.2};
+plan::CraneLimits lab_trolley() { return test::lab_rail(); }
+const plan::RunwayLimits kRunway = test::lab_runway();
 plan::PlannerSettings planner() { return plan::PlannerSettings{}; }
 
 constexpr double kLoadHeightM = 0.1;
 
-Floor hall(std::vector<BlockedRegion> regions) {
-  Floor f;
-  f.hoist_height_m = 1.2;
-  f.clearance_m = 0.05;
-  f.regions = std::move(regions);
-  return f;
-}
+Floor hall(std::vector<BlockedRegion> regions) { return test::lab_hall(std::move(regions)); }
 
 /// Too tall at the shortest cable: 1.2 − 0.2 − 0.1 = 0.9 m < 0.9 + 0.05.
 BlockedRegion press() { return {"press", 0.3, 0.7, 0.6, 0.9, 0.9}; }
