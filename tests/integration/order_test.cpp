@@ -178,8 +178,12 @@ TEST_F(OrderSystemTest, OrderBetweenLocationsRunsAroundTheTallRegionWithConfirma
   const double empty = min_clearance(log, s->started_ns(), s->steps()[0].finished_ns(), config_.crane.hook.height_m);
   const double loaded =
       min_clearance(log, s->steps()[1].finished_ns(), s->steps()[2].finished_ns(), config_.crane.load_height_m);
-  std::cout << "[ MEASURED ] smallest clearance: empty " << empty << " m, loaded " << loaded << " m (needed "
-            << clearance << " m); carry " << carry->plan().duration_s() << " s" << std::endl;
+  std::cout << "[ MEASURED ] to_pick " << to_pick->plan().duration_s() << " s, residual "
+            << to_pick->outcome().residual_swing_rad() / kDeg << " deg; carry " << carry->plan().duration_s()
+            << " s, residual " << carry->outcome().residual_swing_rad() / kDeg << " deg, final error "
+            << carry->outcome().final_position_error_m() * 1e3 << " mm; smallest clearance: empty " << empty
+            << " m, loaded " << loaded << " m (needed " << clearance << " m); order "
+            << (s->finished_ns() - s->started_ns()) * 1e-9 << " s" << std::endl;
   EXPECT_GE(empty, clearance);
   EXPECT_GE(loaded, clearance);
 }
