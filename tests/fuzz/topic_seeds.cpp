@@ -92,6 +92,22 @@ int main(int argc, char** argv) {
 
   d = topic_dir(root, "JobStatus");
   write<JobStatusPubSubType>(d, "succeeded", fuzz::job_status());
+  crane_dds::JobStatus order_status = fuzz::job_status();
+  order_status.from_location("bay-a");
+  order_status.to_location("bay-b");
+  order_status.step(crane_dds::STEP_RELEASE);
+  order_status.load_on_hook(true);
+  for (auto step : {crane_dds::STEP_TO_PICK, crane_dds::STEP_ATTACH, crane_dds::STEP_CARRY}) {
+    crane_dds::StepReport report;
+    report.step(step);
+    report.finished_ns(order_status.finished_ns());
+    if (step != crane_dds::STEP_ATTACH) {
+      report.plan(order_status.plan());
+      report.outcome(order_status.outcome());
+    }
+    order_status.steps().push_back(report);
+  }
+  write<JobStatusPubSubType>(d, "order", order_status);
   write_big_endian(d, "big-endian", fuzz::job_status());
 
   d = topic_dir(root, "StopCommand");

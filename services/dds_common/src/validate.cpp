@@ -249,6 +249,51 @@ void check_legs(Checker& c, const crane_dds::Plan& p) {
             "target_position_m", "the legs do not end at the plan's target");
 }
 
+/// A job's plan summary (JobStatus.plan, StepReport.plan): in range once valid, numbers before.
+void check_plan_summary(Checker& c, const std::string& prefix, const crane_dds::PlanSummary& plan) {
+  const auto f = [&](const char* name) { return prefix + name; };
+  if (plan.valid()) {
+    c.number(f("duration_s").c_str(), plan.duration_s(), 0.0, kDurationS);
+    c.below(f("peak_swing_rad").c_str(), plan.peak_swing_rad(), kPlannedSwingRad);
+    c.number(f("cruise_speed_mps").c_str(), plan.cruise_speed_mps(), 0.0, kSpeedMps);
+    c.number(f("objective").c_str(), plan.objective(), 0.0, kObjective);
+    c.number(f("tf1_s").c_str(), plan.tf1_s(), 0.0, kDurationS);
+    c.number(f("tf2_s").c_str(), plan.tf2_s(), 0.0, kDurationS);
+  } else {
+    c.finite_all({{f("duration_s").c_str(), plan.duration_s()},
+                  {f("peak_swing_rad").c_str(), plan.peak_swing_rad()},
+                  {f("cruise_speed_mps").c_str(), plan.cruise_speed_mps()},
+                  {f("objective").c_str(), plan.objective()},
+                  {f("tf1_s").c_str(), plan.tf1_s()},
+                  {f("tf2_s").c_str(), plan.tf2_s()}});
+  }
+}
+
+/// A move's measured outcome (JobStatus.outcome, StepReport.outcome): in range once valid,
+/// numbers before.
+void check_outcome(Checker& c, const std::string& prefix, const crane_dds::MoveOutcome& outcome) {
+  const auto f = [&](const char* name) { return prefix + name; };
+  if (outcome.valid()) {
+    c.magnitude(f("final_position_m").c_str(), outcome.final_position_m(), kPositionM);
+    c.number(f("final_position_error_m").c_str(), outcome.final_position_error_m(), 0.0, 2 * kPositionM);
+    c.number(f("max_swing_rad").c_str(), outcome.max_swing_rad(), 0.0, kMeasuredSwingRad);
+    c.number(f("residual_swing_rad").c_str(), outcome.residual_swing_rad(), 0.0, kMeasuredSwingRad);
+    c.number(f("max_speed_mps").c_str(), outcome.max_speed_mps(), 0.0, kSpeedMps);
+    c.number(f("telemetry_gap_max_s").c_str(), outcome.telemetry_gap_max_s(), 0.0, kDurationS);
+    c.magnitude(f("final_bridge_position_m").c_str(), outcome.final_bridge_position_m(), kPositionM);
+    c.number(f("max_bridge_speed_mps").c_str(), outcome.max_bridge_speed_mps(), 0.0, kSpeedMps);
+  } else {
+    c.finite_all({{f("final_position_m").c_str(), outcome.final_position_m()},
+                  {f("final_position_error_m").c_str(), outcome.final_position_error_m()},
+                  {f("max_swing_rad").c_str(), outcome.max_swing_rad()},
+                  {f("residual_swing_rad").c_str(), outcome.residual_swing_rad()},
+                  {f("max_speed_mps").c_str(), outcome.max_speed_mps()},
+                  {f("telemetry_gap_max_s").c_str(), outcome.telemetry_gap_max_s()},
+                  {f("final_bridge_position_m").c_str(), outcome.final_bridge_position_m()},
+                  {f("max_bridge_speed_mps").c_str(), outcome.max_bridge_speed_mps()}});
+  }
+}
+
 void check_point(Checker& c, const crane_dds::TrajectoryPoint& q) {
   c.number("time_s", q.time_s(), 0.0, kDurationS);
   c.magnitude("x_m", q.x_m(), kPositionM);
@@ -313,42 +358,8 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
   c.magnitude("target_position_m", s.target_position_m(), kPositionM);
   c.magnitude("start_bridge_position_m", s.start_bridge_position_m(), kPositionM);
   c.magnitude("target_bridge_position_m", s.target_bridge_position_m(), kPositionM);
-  const auto& plan = s.plan();
-  if (plan.valid()) {
-    c.number("plan.duration_s", plan.duration_s(), 0.0, kDurationS);
-    c.below("plan.peak_swing_rad", plan.peak_swing_rad(), kPlannedSwingRad);
-    c.number("plan.cruise_speed_mps", plan.cruise_speed_mps(), 0.0, kSpeedMps);
-    c.number("plan.objective", plan.objective(), 0.0, kObjective);
-    c.number("plan.tf1_s", plan.tf1_s(), 0.0, kDurationS);
-    c.number("plan.tf2_s", plan.tf2_s(), 0.0, kDurationS);
-  } else {
-    c.finite_all({{"plan.duration_s", plan.duration_s()},
-                  {"plan.peak_swing_rad", plan.peak_swing_rad()},
-                  {"plan.cruise_speed_mps", plan.cruise_speed_mps()},
-                  {"plan.objective", plan.objective()},
-                  {"plan.tf1_s", plan.tf1_s()},
-                  {"plan.tf2_s", plan.tf2_s()}});
-  }
-  const auto& outcome = s.outcome();
-  if (outcome.valid()) {
-    c.magnitude("outcome.final_position_m", outcome.final_position_m(), kPositionM);
-    c.number("outcome.final_position_error_m", outcome.final_position_error_m(), 0.0, 2 * kPositionM);
-    c.number("outcome.max_swing_rad", outcome.max_swing_rad(), 0.0, kMeasuredSwingRad);
-    c.number("outcome.residual_swing_rad", outcome.residual_swing_rad(), 0.0, kMeasuredSwingRad);
-    c.number("outcome.max_speed_mps", outcome.max_speed_mps(), 0.0, kSpeedMps);
-    c.number("outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s(), 0.0, kDurationS);
-    c.magnitude("outcome.final_bridge_position_m", outcome.final_bridge_position_m(), kPositionM);
-    c.number("outcome.max_bridge_speed_mps", outcome.max_bridge_speed_mps(), 0.0, kSpeedMps);
-  } else {
-    c.finite_all({{"outcome.final_position_m", outcome.final_position_m()},
-                  {"outcome.final_position_error_m", outcome.final_position_error_m()},
-                  {"outcome.max_swing_rad", outcome.max_swing_rad()},
-                  {"outcome.residual_swing_rad", outcome.residual_swing_rad()},
-                  {"outcome.max_speed_mps", outcome.max_speed_mps()},
-                  {"outcome.telemetry_gap_max_s", outcome.telemetry_gap_max_s()},
-                  {"outcome.final_bridge_position_m", outcome.final_bridge_position_m()},
-                  {"outcome.max_bridge_speed_mps", outcome.max_bridge_speed_mps()}});
-  }
+  check_plan_summary(c, "plan.", s.plan());
+  check_outcome(c, "outcome.", s.outcome());
   c.text("from_location", s.from_location(), true);
   c.text("to_location", s.to_location(), true);
   c.enumeration("step", s.step(), crane_dds::STEP_DONE);
@@ -358,13 +369,8 @@ std::optional<Error> validate(const crane_dds::JobStatus& s) {
     c.element("steps", i);
     c.enumeration("step", step.step(), crane_dds::STEP_DONE);
     c.stamp("finished_ns", step.finished_ns());
-    c.finite_all({{"plan.duration_s", step.plan().duration_s()},
-                  {"plan.peak_swing_rad", step.plan().peak_swing_rad()},
-                  {"outcome.final_position_m", step.outcome().final_position_m()},
-                  {"outcome.final_position_error_m", step.outcome().final_position_error_m()},
-                  {"outcome.max_swing_rad", step.outcome().max_swing_rad()},
-                  {"outcome.residual_swing_rad", step.outcome().residual_swing_rad()},
-                  {"outcome.final_bridge_position_m", step.outcome().final_bridge_position_m()}});
+    check_plan_summary(c, "plan.", step.plan());
+    check_outcome(c, "outcome.", step.outcome());
   }
   c.end_element();
   return c.result();
