@@ -1298,6 +1298,8 @@ TEST(DispatcherOrders, AnOrderRunsItsStepsAndTheDwellConfirmsTheLoad) {
   EXPECT_EQ(to_pick.load_height_m, 0.05);
   EXPECT_EQ(to_pick.pendulum_offset_m, 0.01);
   h.plan("o1/to_pick");
+  const std::int64_t started_ns = h.status("o1").started_ns;
+  EXPECT_GT(started_ns, 0);
   h.controller("a", ControllerState::kTracking, "o1/to_pick", false);
   h.set_position("a", 0.2);
   h.telemetry("a");
@@ -1328,6 +1330,7 @@ TEST(DispatcherOrders, AnOrderRunsItsStepsAndTheDwellConfirmsTheLoad) {
   EXPECT_EQ(carry.pendulum_offset_m, h.config().model.pendulum_offset_m);
   h.plan("o1/carry");
   ASSERT_EQ(h.core().phase("o1"), Phase::kExecuting);
+  EXPECT_EQ(h.status("o1").started_ns, started_ns) << "an order started with its first move";
   // The empty travel's report, repeated, is not the carry's.
   h.controller("a", ControllerState::kDone, "o1/to_pick", true);
   EXPECT_EQ(h.core().phase("o1"), Phase::kExecuting);

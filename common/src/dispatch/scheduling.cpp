@@ -228,7 +228,8 @@ void DispatcherCore::advance_handing_over(Lane& lane, Job& job, Now now, Effects
   lane.metrics = MoveMetrics{};
   set_phase(job, Phase::kExecuting, now.mono_s, out);
   job.refusals_at_handover = c.refusals;
-  job.status.started_ns = now.wall_ns;
+  // An order started with its first move (its later moves keep that start).
+  if (job.status.started_ns == 0 || !job.resolved.order) job.status.started_ns = now.wall_ns;
   job.status.progress = 0.0;
   job.last_progress_s = now.mono_s;
   if (store_) record(lane.id(), encode_start(job.request.job_id, job.status.started_ns), out);
