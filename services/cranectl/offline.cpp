@@ -394,6 +394,21 @@ int print_with_plot(json& j, const Figure& figure, const std::string& plot_file)
   return kOk;
 }
 
+/// The figures of a closed loop in the plane, as `simulate` reports them for a crane with a bridge
+/// (and for a route): the total swing φ = acos(cos θx·cos θy), the position error as a distance in
+/// the plane, each axis's speed and force, where the crane ended.
+void add_planar_figures(json& j, const crane::control::PlanarClosedLoopResult& result) {
+  j["max_swing_deg"] = result.max_swing_deg;
+  j["residual_swing_deg"] = result.residual_swing_deg;
+  j["final_position_error_mm"] = result.final_position_error_mm;
+  j["max_speed_mps"] = result.max_trolley_speed_mps;
+  j["max_bridge_speed_mps"] = result.max_bridge_speed_mps;
+  j["max_force_n"] = result.max_trolley_force_n;
+  j["max_bridge_force_n"] = result.max_bridge_force_n;
+  j["final_position_m"] = result.final_crane.x_m;
+  j["final_bridge_position_m"] = result.final_crane.y_m;
+}
+
 /// The end of `simulate`'s report: the controller's state, a refusal (exit kJobFailed), or the
 /// stop's figures (stop_time_s: from the command until the controller reported the crane at
 /// rest; residual_swing_deg is then measured after that rest, over the settle window), the plot.
@@ -463,15 +478,7 @@ int simulate_in_plane(const SimulateOptions& options, ClosedLoopJob& prepared) {
   j["true_crane"] = true_crane_json(options.crane);
   j["settle_s"] = prepared.loop.settle_s;
   // The total swing φ = acos(cos θx·cos θy), and the position error as a distance in the plane.
-  j["max_swing_deg"] = result.max_swing_deg;
-  j["residual_swing_deg"] = result.residual_swing_deg;
-  j["final_position_error_mm"] = result.final_position_error_mm;
-  j["max_speed_mps"] = result.max_trolley_speed_mps;
-  j["max_bridge_speed_mps"] = result.max_bridge_speed_mps;
-  j["max_force_n"] = result.max_trolley_force_n;
-  j["max_bridge_force_n"] = result.max_bridge_force_n;
-  j["final_position_m"] = result.final_crane.x_m;
-  j["final_bridge_position_m"] = result.final_crane.y_m;
+  add_planar_figures(j, result);
   return finish_simulate(j, result.final_state, result.refusal, result.stop_time_s, options, figure);
 }
 
@@ -1152,15 +1159,7 @@ int simulate_between_locations(const SimulateOptions& options) {
     json j = route_json(*job, move, (*planned)[m]);
     j["settle_s"] = loop->settle_s;
     j["payload_mass_kg"] = crane.payload_mass_kg;
-    j["max_swing_deg"] = result.max_swing_deg;
-    j["residual_swing_deg"] = result.residual_swing_deg;
-    j["final_position_error_mm"] = result.final_position_error_mm;
-    j["max_speed_mps"] = result.max_trolley_speed_mps;
-    j["max_bridge_speed_mps"] = result.max_bridge_speed_mps;
-    j["max_force_n"] = result.max_trolley_force_n;
-    j["max_bridge_force_n"] = result.max_bridge_force_n;
-    j["final_position_m"] = result.final_crane.x_m;
-    j["final_bridge_position_m"] = result.final_crane.y_m;
+    add_planar_figures(j, result);
     j["measured_min_clearance_m"] = clearance_json(result.min_clearance_m);
     j["measured_clears"] = !(result.min_clearance_m < job->floor.clearance_m);
     moves.push_back(std::move(j));

@@ -224,34 +224,42 @@ std::string block_name(std::size_t panel, std::size_t series) {
   return "$p" + std::to_string(panel) + "s" + std::to_string(series);
 }
 
-std::string script(const Figure& figure, Format format) {
-  const int panels = static_cast<int>(figure.panels.size());
-  const int height_px = kPanelHeight_px * panels + (figure.title.empty() ? 0 : kTitleHeight_px);
-  const std::string size = std::to_string(kWidth_px) + "," + std::to_string(height_px);
-  std::ostringstream gp;
-  // The output file is the script's first argument (gnuplot -c): no path in the script, no quoting.
+/// The script's terminal for `format` at `size` ("W,H" pixels); the output file is the script's
+/// first argument (gnuplot -c): no path in the script, no quoting.
+void terminal(std::ostream& gp, Format format, const std::string& size) {
   if (format == Format::kPng) {
     gp << "set terminal pngcairo size " << size << " noenhanced font 'sans,10' background rgb 'white'\n";
   } else {
     gp << "set terminal svg size " << size << " dynamic noenhanced font 'sans,10' background rgb 'white'\n";
   }
   gp << "set output ARG1\n";
+}
+
+/// The data blocks of panel `p`'s series, and their time range folded into [t_min, t_max].
+void series_blocks(std::ostream& gp, std::size_t p, const Panel& panel, double& t_min, double& t_max) {
+  for (std::size_t s = 0; s < panel.series.size(); ++s) {
+    const Series& series = panel.series[s];
+    gp << block_name(p, s) << " << EOD\n";
+    for (std::size_t i : kept_points(series.time_s.size())) {
+      gp << crane::text::number(series.time_s[i], kDataDigits) << ' '
+         << crane::text::number(series.value[i], kDataDigits) << '\n';
+    }
+    gp << "EOD\n";
+    const auto [lo, hi] = std::minmax_element(series.time_s.begin(), series.time_s.end());
+    t_min = std::min(t_min, *lo);
+    t_max = std::max(t_max, *hi);
+  }
+}
+
+std::string script(const Figure& figure, Format format) {
+  const int panels = static_cast<int>(figure.panels.size());
+  const int height_px = kPanelHeight_px * panels + (figure.title.empty() ? 0 : kTitleHeight_px);
+  const std::string size = std::to_string(kWidth_px) + "," + std::to_string(height_px);
+  std::ostringstream gp;
+  terminal(gp, format, size);
 
   double t_min = INFINITY, t_max = -INFINITY;
-  for (std::size_t p = 0; p < figure.panels.size(); ++p) {
-    for (std::size_t s = 0; s < figure.panels[p].series.size(); ++s) {
-      const Series& series = figure.panels[p].series[s];
-      gp << block_name(p, s) << " << EOD\n";
-      for (std::size_t i : kept_points(series.time_s.size())) {
-        gp << crane::text::number(series.time_s[i], kDataDigits) << ' '
-           << crane::text::number(series.value[i], kDataDigits) << '\n';
-      }
-      gp << "EOD\n";
-      const auto [lo, hi] = std::minmax_element(series.time_s.begin(), series.time_s.end());
-      t_min = std::min(t_min, *lo);
-      t_max = std::max(t_max, *hi);
-    }
-  }
+  for (std::size_t p = 0; p < figure.panels.size(); ++p) series_blocks(gp, p, figure.panels[p], t_min, t_max);
   if (t_min == t_max) {
     t_min -= 0.5;
     t_max += 0.5;
@@ -333,12 +341,7 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   const std::string size = std::to_string(kWidth_px) + "," + std::to_string(height_px);
   const auto num = [](double v) { return crane::text::number(v, kDataDigits); };
   std::ostringstream gp;
-  if (format == Format::kPng) {
-    gp << "set terminal pngcairo size " << size << " noenhanced font 'sans,10' background rgb 'white'\n";
-  } else {
-    gp << "set terminal svg size " << size << " dynamic noenhanced font 'sans,10' background rgb 'white'\n";
-  }
-  gp << "set output ARG1\n";
+  terminal(gp, format, size);
   const FloorPlan& plan = figure.plan;
   for (std::size_t i = 0; i < plan.paths.size(); ++i) {
     const Path& path = plan.paths[i];
@@ -349,17 +352,7 @@ std::string floor_script(const FloorFigure& figure, Format format) {
   }
   const Panel& panel = figure.time_panel;
   double t_min = INFINITY, t_max = -INFINITY;
-  for (std::size_t s = 0; s < panel.series.size(); ++s) {
-    const Series& series = panel.series[s];
-    gp << block_name(0, s) << " << EOD\n";
-    for (std::size_t i : kept_points(series.time_s.size())) {
-      gp << num(series.time_s[i]) << ' ' << num(series.value[i]) << '\n';
-    }
-    gp << "EOD\n";
-    const auto [lo, hi] = std::minmax_element(series.time_s.begin(), series.time_s.end());
-    t_min = std::min(t_min, *lo);
-    t_max = std::max(t_max, *hi);
-  }
+  series_blocks(gp, 0, panel, t_min, t_max);
   if (t_min == t_max) {
     t_min -= 0.5;
     t_max += 0.5;
