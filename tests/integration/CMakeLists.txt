@@ -136,6 +136,6 @@ set(CRANE_HOSTILE_CASES
   HostileTest.GarbageStatusesDoNotDisturbTheMove
   HostileCrashLoopTest.RestartedDispatcherReadsTheHeldHostileRequestsAndStaysUp)
 crane_add_dds_cases(hostile crane_hostile_tests 90 180 "integration;dds;reliability" ${CRANE_HOSTILE_CASES})
-# A plan through a blocked region (lab-hall-it.yaml), refused by the controller's floor check: domain 69.
-crane_add_dds_cases(hostile crane_hostile_tests 69 180 "integration;dds;reliability"
+# A plan through a blocked region (lab-hall-it.yaml), refused by the controller's floor check: domain 49.
+crane_add_dds_cases(hostile crane_hostile_tests 49 180 "integration;dds;reliability"
   HostileFloorTest.FakeSupervisorsPlanThroughABlockedRegionIsRefusedByTheController)
